@@ -1,0 +1,61 @@
+# The README's two commands: `make reproduce` and `make test`.
+# Both create .venv from environment.lock when it is missing or older than the lock.
+SHELL := /bin/bash
+.SHELLFLAGS := -euo pipefail -c
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-from-lock
+UV := $(PYTHON) -m uv
+PYTEST_WORKERS ?= 2
+
+.PHONY: venv test unit notebooks lint format reproduce bench lock clean-venv system-deps
+
+venv: $(STAMP)
+
+# open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0).
+system-deps:
+	@if ! ldconfig -p | grep -q 'libusb-1.0.so.0'; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing libusb-1.0-0 (needed by open3d)"; \
+	    (apt-get install -y -q libusb-1.0-0 || (apt-get update -q && apt-get install -y -q libusb-1.0-0)) >/dev/null; \
+	  else \
+	    echo "error: open3d needs the system library libusb-1.0 (Debian/Ubuntu: sudo apt-get install libusb-1.0-0)." >&2; \
+	    exit 1; \
+	  fi; \
+	fi
+
+$(STAMP): environment.lock pyproject.toml | system-deps
+	@$(PYTHON) -m uv --version >/dev/null 2>&1 || $(PYTHON) -m pip install -q uv
+	$(UV) venv -q --allow-existing --python $(PYTHON) $(VENV)
+	$(UV) pip sync -q --python $(PY) environment.lock
+	$(UV) pip install -q --python $(PY) --no-deps -e .
+	@touch $(STAMP)
+
+lint: venv
+	$(VENV)/bin/ruff check .
+
+format: venv
+	$(VENV)/bin/ruff format .
+
+unit: venv
+	$(PY) -m pytest -n $(PYTEST_WORKERS) tests
+
+notebooks: venv
+	NAO_FUSION_QUICK=1 MPLBACKEND=Agg $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
+
+test: lint unit notebooks
+
+reproduce: venv
+	MPLBACKEND=Agg $(VENV)/bin/nao-fusion reproduce
+
+bench: venv
+	$(VENV)/bin/nao-fusion bench
+
+# Regenerate the hashed lock after editing pyproject.toml.
+lock:
+	$(UV) pip compile pyproject.toml --extra test --extra bench --generate-hashes \
+	  --python-version 3.11 -o environment.lock
+
+clean-venv:
+	rm -rf $(VENV)

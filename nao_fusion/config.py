@@ -1,0 +1,41 @@
+"""Project-wide locations and switches (where data and figures go, quick mode).
+
+Everything is read from the environment at call time, so a notebook, a test and the command
+line all see the same rules:
+
+``NAO_FUSION_DATA``
+    directory of built datasets (default: ``data/`` at the repository root).
+``NAO_FUSION_FIGURES``
+    directory where :func:`nao_fusion.plotting.save_figure` and ``save_table`` write; unset
+    means "do not write" (tests and quick runs must never overwrite the committed figures).
+``NAO_FUSION_QUICK``
+    ``1`` selects small sample sizes (used by ``make test``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+MANIFEST_DIR = REPO_ROOT / "data_manifests"
+
+
+def _flag(name: str) -> bool:
+    return os.environ.get(name, "0").strip().lower() in {"1", "true", "yes", "on"}
+
+
+def quick_mode() -> bool:
+    """True when ``NAO_FUSION_QUICK`` asks for small sample sizes."""
+    return _flag("NAO_FUSION_QUICK")
+
+
+def data_dir() -> Path:
+    """Directory holding built datasets (``$NAO_FUSION_DATA`` or ``<repo>/data``)."""
+    return Path(os.environ.get("NAO_FUSION_DATA", REPO_ROOT / "data"))
+
+
+def figures_dir() -> Path | None:
+    """Directory for reproduction outputs, or None when outputs must not be written."""
+    value = os.environ.get("NAO_FUSION_FIGURES")
+    return Path(value) if value else None
