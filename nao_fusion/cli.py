@@ -1,0 +1,117 @@
+"""The ``nao-fusion`` command line.
+
+``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
+``nao-fusion reproduce [--quick]`` · ``nao-fusion bench [--quick] [NAME ...]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from nao_fusion import config
+
+
+def _data(args: argparse.Namespace) -> int:
+    from nao_fusion import datasets
+
+    if args.data_command == "list":
+        print(datasets.list_datasets().to_string(index=False))
+        return 0
+    if args.data_command == "build":
+        datasets.build(args.name, progress=True, jobs=args.jobs)
+        return 0
+    problems = datasets.verify(args.name)
+    for problem in problems:
+        print(problem, file=sys.stderr)
+    if problems:
+        print(f"verify: {len(problems)} problem(s) found; nothing was rebuilt.", file=sys.stderr)
+        return 1
+    print("verify: every file matches its manifest checksum.")
+    return 0
+
+
+def notebook_paths() -> list[Path]:
+    """The notebooks of ``notebooks/``, in the order ``make reproduce`` runs them."""
+    return sorted((config.REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    import papermill
+
+    figures = Path(args.figures).resolve()
+    os.environ["NAO_FUSION_FIGURES"] = str(figures)
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    if args.quick:
+        os.environ["NAO_FUSION_QUICK"] = "1"
+    for path in notebook_paths():
+        if args.only and not any(key in path.name for key in args.only):
+            continue
+        print(f"reproduce: executing {path.relative_to(config.REPO_ROOT)}", flush=True)
+        papermill.execute_notebook(
+            str(path),
+            str(path),
+            parameters={"QUICK": bool(args.quick)},
+            cwd=str(path.parent),
+            progress_bar=False,
+            kernel_name="python3",
+        )
+    print(f"reproduce: outputs in {figures}")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    import importlib.util
+
+    path = config.REPO_ROOT / "benchmarks" / "run.py"
+    spec = importlib.util.spec_from_file_location("benchmarks_run", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.main((["--quick"] if args.quick else []) + list(args.names))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="nao-fusion", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    data = sub.add_parser("data", help="build, verify and list datasets from data_manifests/")
+    data_sub = data.add_subparsers(dest="data_command", required=True)
+    build = data_sub.add_parser("build", help="build a dataset from its manifest")
+    build.add_argument("name", help="manifest name, e.g. balls or balls_quick")
+    build.add_argument(
+        "--jobs", type=int, default=None, help="worker processes (default: all cores)"
+    )
+    verify = data_sub.add_parser("verify", help="check built files against manifest checksums")
+    verify.add_argument("name", nargs="?", default=None, help="one dataset (default: all built)")
+    data_sub.add_parser("list", help="list the manifests and whether each is built")
+    data.set_defaults(func=_data)
+
+    rep = sub.add_parser("reproduce", help="execute every notebook in order and write figures/")
+    rep.add_argument("--quick", action="store_true", help="small sample sizes")
+    rep.add_argument(
+        "--figures", default=str(config.REPO_ROOT / "figures"), help="output directory"
+    )
+    rep.add_argument(
+        "--only",
+        nargs="*",
+        default=None,
+        help="run only notebooks whose name contains one of these",
+    )
+    rep.set_defaults(func=_reproduce)
+
+    bench = sub.add_parser("bench", help="run benchmarks/ and print ratios against peers")
+    bench.add_argument("--quick", action="store_true")
+    bench.add_argument("names", nargs="*")
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""One figure style and one saver for every notebook.
+
+``save_figure`` and ``save_table`` write only when :func:`nao_fusion.config.figures_dir`
+names a directory (``make reproduce`` sets it); in tests and quick runs they return without
+writing, so the committed reproduction outputs are never overwritten by a small-sample run.
+Outputs are byte-stable: SVG without a date and with a fixed hash salt, PNG without
+metadata, CSV with a fixed float format.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib as mpl
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from nao_fusion import config
+
+STYLE = {
+    "figure.dpi": 100,
+    "savefig.dpi": 110,
+    "figure.figsize": (7.0, 4.2),
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "font.size": 10,
+    "svg.hashsalt": "nao-fusion",
+    "svg.fonttype": "path",
+    "image.cmap": "viridis",
+}
+
+
+def use_style() -> None:
+    """Apply the project's matplotlib style (call once at the top of a notebook)."""
+    mpl.rcParams.update(STYLE)
+
+
+def save_figure(fig: plt.Figure, name: str) -> list[Path]:
+    """Write ``fig`` as ``<figures_dir>/<name>.png`` and ``.svg``.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    name : str
+        File stem, prefixed by the notebook number, e.g. ``"04_bel_pl_betp"``.
+
+    Returns
+    -------
+    list of Path
+        The files written; empty when no figures directory is configured.
+    """
+    _check_name(name)
+    out = config.figures_dir()
+    if out is None:
+        return []
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.png", out / f"{name}.svg"]
+    with mpl.rc_context({"svg.hashsalt": "nao-fusion"}):
+        fig.savefig(paths[0], metadata={"Software": None}, bbox_inches="tight")
+        fig.savefig(paths[1], metadata={"Date": None, "Creator": None}, bbox_inches="tight")
+    return paths
+
+
+def save_table(table: pd.DataFrame, name: str, *, float_format: str = "%.6g") -> Path | None:
+    """Write ``table`` as ``<figures_dir>/<name>.csv`` (no index), or do nothing.
+
+    The float format is fixed so that two runs give byte-identical files.
+    """
+    _check_name(name)
+    out = config.figures_dir()
+    if out is None:
+        return None
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.csv"
+    table.to_csv(path, index=False, float_format=float_format, lineterminator="\n")
+    return path
+
+
+def _check_name(name: str) -> None:
+    if not isinstance(name, str) or not name or "/" in name or name.startswith("."):
+        raise ValueError(f"name: expected a plain file stem such as '04_primer', got {name!r}")

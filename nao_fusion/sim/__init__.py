@@ -1,0 +1,1 @@
+"""Scene simulation with pybullet (DIRECT mode, CPU TinyRenderer) and camera models."""
