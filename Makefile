@@ -28,7 +28,7 @@ system-deps:
 $(STAMP): environment.lock pyproject.toml | system-deps
 	@$(PYTHON) -m uv --version >/dev/null 2>&1 || $(PYTHON) -m pip install -q uv
 	$(UV) venv -q --allow-existing --python $(PYTHON) $(VENV)
-	$(UV) pip sync -q --python $(PY) environment.lock
+	$(UV) pip sync -q --require-hashes --python $(PY) environment.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
 	@touch $(STAMP)
 
