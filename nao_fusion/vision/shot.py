@@ -1,0 +1,325 @@
+"""SHOT352 (Signature of Histograms of OrienTations) in numpy, following PCL's ``SHOTEstimation``.
+
+Tombari, Salti & Di Stefano, "Unique signatures of histograms for local surface description",
+ECCV 2010, as implemented in the Point Cloud Library 1.13 (``features/impl/shot.hpp`` and
+``features/impl/shot_lrf.hpp``); thesis §4 uses SHOT on the ASUS Xtion clouds (DESIGN.md §4.12).
+The thesis does not give its SHOT parameters (thesis: not available; our choice: PCL's defaults —
+local reference frame radius = support radius, 11 cosine bins, 32 volumes — because the thesis
+used PCL's implementation).
+
+What is computed, per keypoint ``p`` with support radius ``R`` (all pairs (keypoint, neighbour)
+are processed at once as flat arrays; the neighbourhoods come from Open3D's batched fixed-radius
+search, the accumulation from :func:`numpy.bincount`):
+
+1. **Local reference frame** (``SHOTLocalReferenceFrameEstimation``), over the neighbours ``q``
+   within ``lrf_radius`` that are not equal to ``p``: covariance ``Σ w (q − p)(q − p)ᵀ / Σ w``
+   with ``w = lrf_radius − |q − p|``; x = eigenvector of the largest eigenvalue, z = of the
+   smallest; the sign of x (and of z) is the one that the majority of ``(q − p)`` agree with
+   (``≥ 0`` counts as agreeing); on a tie, the 5 neighbours around the median distance decide
+   (strictly ``> 0``); y = z × x. Fewer than 5 such neighbours → the frame is invalid (NaN).
+2. **Descriptor** over the neighbours within ``R`` (``interpolateSingleChannel``): 32 volumes
+   (8 azimuth sectors × 2 elevations × 2 radial shells split at R/2) × 11 bins of
+   ``cos θ = n_q · z``. Each neighbour votes into its bin with PCL's interpolation, which adds the
+   four linear weights (cosine, radial, elevation, azimuth) rather than multiplying them, and
+   which sends the cosine neighbour of bin 9 to bin 0 (``(step + 1) % 10``) — we reproduce both
+   quirks, because the goal is to match PCL. Neighbours at distance 0 (the keypoint itself) and
+   neighbours with a non-finite normal are skipped. Finally the histogram is divided by its L2
+   norm.
+3. **Validity**, as in ``SHOTEstimation::computeFeature``: an invalid frame or no neighbour
+   within ``R`` → descriptor and frame NaN; fewer than 5 points within ``R`` (the keypoint and
+   neighbours with non-finite normals included) → descriptor NaN, frame kept.
+
+Checked against PCL 1.13's ``SHOTEstimationOMP`` (``tools/pcl_shot_reference``): see
+``tests/test_shot.py`` and ``benchmarks/bench_shot.py``.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "shot352"]
+
+N_BINS = 10  # PCL's nr_shape_bins_: the cosine axis has N_BINS + 1 = 11 cells per volume
+N_VOLUMES = 32  # 8 azimuth sectors x 2 elevations x 2 radial shells
+SHOT_LENGTH = N_VOLUMES * (N_BINS + 1)  # 352
+MIN_NEIGHBOURS = 5  # PCL: fewer than 5 neighbours -> invalid frame / NaN descriptor
+_PAIR_CHUNK = 2_000_000  # (keypoint, neighbour) pairs per chunk, bounds the memory use
+
+
+def _as_cloud(name: str, value, n: int | None = None, allow_nan: bool = False) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise TypeError(
+            f"{name} must be an array of shape (N, 3), got {type(value).__name__}"
+        ) from exc
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.number):
+        raise TypeError(f"{name} must be a numeric array of shape (N, 3), got dtype {arr.dtype}")
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3), got {arr.shape}")
+    if n is None and arr.shape[0] == 0:
+        raise ValueError(f"{name} must hold at least one point, got shape {arr.shape}")
+    if n is not None and arr.shape[0] != n:
+        raise ValueError(f"{name} must have shape ({n}, 3) like points, got {arr.shape}")
+    arr = arr.astype(np.float64, copy=False)
+    if allow_nan:
+        if np.isinf(arr).any():
+            raise ValueError(f"{name} must be finite or NaN (NaN = no normal), got ±inf")
+    elif not np.isfinite(arr).all():
+        raise ValueError(
+            f"{name} must be finite, got {int((~np.isfinite(arr)).any(1).sum())} rows with NaN/inf"
+        )
+    return arr
+
+
+def _as_radius(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value}")
+    return value
+
+
+def _keypoint_coords(points: np.ndarray, keypoints) -> np.ndarray:
+    kp = np.asarray(keypoints)
+    if kp.dtype == bool:
+        raise TypeError(
+            "keypoints must be integer indices (K,) or coordinates (K, 3), got dtype bool"
+        )
+    if kp.ndim == 1 and (np.issubdtype(kp.dtype, np.integer) or kp.size == 0):
+        kp = kp.astype(np.int64)
+        n = len(points)
+        if kp.size and (kp.min() < -n or kp.max() >= n):
+            raise ValueError(
+                f"keypoints indices must lie in [0, {n}), got min {kp.min()} and max {kp.max()}"
+            )
+        return points[kp % n] if kp.size else np.zeros((0, 3))
+    if kp.ndim == 2 and kp.shape[1] == 3 and np.issubdtype(kp.dtype, np.number):
+        kp = kp.astype(np.float64)
+        if not np.isfinite(kp).all():
+            raise ValueError("keypoints coordinates must be finite")
+        return kp
+    raise ValueError(
+        "keypoints must be integer indices of shape (K,) or coordinates of shape (K, 3), "
+        f"got shape {kp.shape} and dtype {kp.dtype}"
+    )
+
+
+def _radius_neighbours(index, queries: np.ndarray, radius: float):
+    """Flat neighbour lists: (owner, neighbour index, squared distance), sorted by distance."""
+    import open3d as o3d
+
+    idx, d2, splits = index.fixed_radius_search(
+        o3d.core.Tensor(np.ascontiguousarray(queries)), radius, sort=True
+    )
+    splits = splits.numpy().astype(np.int64)
+    counts = np.diff(splits)
+    owner = np.repeat(np.arange(len(queries)), counts)
+    return owner, idx.numpy().astype(np.int64), d2.numpy(), counts
+
+
+def _local_reference_frames(points, centres, owner, nbr, d2, radius):
+    """PCL's SHOT LRF for every centre; returns (frames (K, 3, 3) rows x, y, z; valid (K,))."""
+    k = len(centres)
+    v = points[nbr] - centres[owner]
+    keep = np.any(v != 0.0, axis=1)  # PCL skips points equal to the centre
+    owner, v, d2 = owner[keep], v[keep], d2[keep]
+    w = radius - np.sqrt(d2)
+    count = np.bincount(owner, minlength=k)
+    wsum = np.bincount(owner, weights=w, minlength=k)
+    cov = np.empty((k, 3, 3))
+    for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
+        cov[:, a, b] = cov[:, b, a] = np.bincount(owner, weights=w * v[:, a] * v[:, b], minlength=k)
+    valid = (count >= MIN_NEIGHBOURS) & (wsum > 0)
+    cov[valid] /= wsum[valid, None, None]
+    cov[~valid] = np.eye(3)
+    _, vecs = np.linalg.eigh(cov)  # ascending eigenvalues, like Eigen's SelfAdjointEigenSolver
+    x = vecs[:, :, 2]
+    z = vecs[:, :, 0]
+
+    # rank of each kept pair within its keypoint (pairs are sorted by distance per keypoint)
+    start = np.concatenate(([0], np.cumsum(count)[:-1]))
+    rank = np.arange(len(owner)) - start[owner]
+    median_window = np.abs(rank - (count // 2)[owner]) <= 2
+
+    def disambiguate(axis):
+        dots = np.einsum("ij,ij->i", v, axis[owner])
+        plus = 2 * np.bincount(owner, weights=dots >= 0, minlength=k) - count
+        near = np.bincount(owner, weights=median_window & (dots > 0), minlength=k)
+        flip = (plus < 0) | ((plus == 0) & (near < 3))
+        return np.where(flip[:, None], -axis, axis)
+
+    x = disambiguate(x)
+    z = disambiguate(z)
+    y = np.cross(z, x)
+    frames = np.stack([x, y, z], axis=1)
+    frames[~valid] = np.nan
+    return frames, valid
+
+
+def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
+    """PCL's interpolateSingleChannel for all (keypoint, neighbour) pairs; unnormalised (K, 352)."""
+    k = len(centres)
+    nb = N_BINS
+    dist = np.sqrt(d2)
+    delta = points[nbr] - centres[owner]
+    frame = frames[owner]
+    local = np.einsum("pij,pj->pi", frame, delta)
+    cos_desc = np.einsum("ij,ij->i", normals[nbr], frame[:, 2])
+    use = (dist != 0.0) & np.isfinite(cos_desc)
+    owner, dist, local, cos_desc = owner[use], dist[use], local[use], cos_desc[use]
+    local[np.abs(local) < 1e-30] = 0.0
+    x, y, z = local[:, 0], local[:, 1], local[:, 2]
+
+    # volume index: 8 azimuth sectors (bits 4, 3, 2) x 2 radial (bit 1) x 2 elevation (bit 0)
+    bit4 = (y > 0) | ((y == 0) & (x < 0))
+    bit3 = np.where((x > 0) | ((x == 0) & (y > 0)), ~bit4, bit4)
+    vol = (bit4.astype(np.int64) << 4) + (bit3.astype(np.int64) << 3)
+    ax, ay = np.abs(x), np.abs(y)
+    same_sign = (x * y > 0) | (x == 0)
+    vol += np.where(same_sign, np.where(ax >= ay, 0, 4), np.where(ax > ay, 4, 0))
+    vol += z > 0
+    r12, r14, r34 = radius / 2, radius / 4, radius * 3 / 4
+    outer = dist > r12
+    vol += np.where(outer, 2, 0)
+
+    # cosine axis
+    bin_dist = (1.0 + np.clip(cos_desc, -1.0, 1.0)) * nb / 2
+    step = np.floor(bin_dist + 0.5).astype(np.int64)
+    frac = bin_dist - step
+    weight = 1.0 - np.abs(frac)
+    cos_bin = np.where(frac > 0, (step + 1) % nb, (step - 1 + nb) % nb)
+    cos_w = np.abs(frac)
+
+    # radial axis (two shells)
+    rd = np.where(outer, (dist - r34) / r12, (dist - r14) / r12)
+    rad_alone = np.where(outer, dist > r34, dist < r14)
+    weight += np.where(
+        outer, np.where(rad_alone, 1 - rd, 1 + rd), np.where(rad_alone, 1 + rd, 1 - rd)
+    )
+    rad_vol = np.where(outer, vol - 2, vol + 2)
+    rad_w = np.where(rad_alone, 0.0, np.where(outer, -rd, rd))
+
+    # elevation axis (two hemispheres)
+    incl = np.arccos(np.clip(z / dist, -1.0, 1.0))
+    lower = (incl > np.pi / 2) | ((np.abs(incl - np.pi / 2) < 1e-30) & (z <= 0))
+    idist = np.where(lower, (incl - 3 * np.pi / 4) / (np.pi / 2), (incl - np.pi / 4) / (np.pi / 2))
+    inc_alone = np.where(lower, incl > 3 * np.pi / 4, incl < np.pi / 4)
+    weight += np.where(
+        lower, np.where(inc_alone, 1 - idist, 1 + idist), np.where(inc_alone, 1 + idist, 1 - idist)
+    )
+    inc_vol = np.where(lower, vol + 1, vol - 1)
+    inc_w = np.where(inc_alone, 0.0, np.where(lower, -idist, idist))
+
+    # azimuth axis (8 sectors, circular)
+    has_az = (x != 0) | (y != 0)
+    azimuth = np.arctan2(y, x)
+    sector_centre = -7 * np.pi / 8 + (np.pi / 4) * (vol >> 2)
+    azd = np.clip((azimuth - sector_centre) / (np.pi / 4), -0.5, 0.5)
+    weight += np.where(has_az, 1 - np.abs(azd), 0.0)
+    az_vol = np.where(azd > 0, (vol + 4) % N_VOLUMES, (vol - 4 + N_VOLUMES) % N_VOLUMES)
+    az_w = np.where(has_az, np.abs(azd), 0.0)
+
+    base = owner * SHOT_LENGTH
+    cells = N_BINS + 1
+    flat = np.concatenate(
+        [
+            base + vol * cells + step,
+            base + vol * cells + cos_bin,
+            base + rad_vol * cells + step,
+            base + inc_vol * cells + step,
+            base + az_vol * cells + step,
+        ]
+    )
+    weights = np.concatenate([weight, cos_w, rad_w, inc_w, az_w])
+    hist = np.bincount(flat, weights=weights, minlength=k * SHOT_LENGTH)
+    return hist.reshape(k, SHOT_LENGTH)
+
+
+def shot352(points, normals, keypoints, radius, lrf_radius=None):
+    """SHOT352 descriptors and local reference frames at keypoints, as PCL computes them.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        The search surface, finite coordinates (metres, or any unit shared with ``radius``).
+    normals : array_like, shape (N, 3)
+        Unit normals of ``points``; a row of NaN means "no normal" (PCL skips such neighbours).
+        The descriptor uses them as given (their orientation matters: it flips cos θ).
+    keypoints : array_like
+        Either integer indices into ``points``, shape (K,), or coordinates, shape (K, 3). The two
+        are equivalent: like PCL (``setInputCloud(keypoints)`` + ``setSearchSurface(points)``),
+        the descriptor is computed at the keypoint coordinates with the whole of ``points`` as
+        the support; a point of ``points`` equal to the keypoint is left out of the frame and a
+        neighbour at distance 0 is left out of the histogram.
+    radius : float
+        Support radius R of the descriptor (same unit as ``points``), > 0.
+    lrf_radius : float, optional
+        Radius of the local-reference-frame support; default ``radius`` (PCL's default when
+        ``setLRFRadius`` is not called).
+
+    Returns
+    -------
+    descriptors : ndarray, shape (K, 352), float64
+        Unit-L2-norm histograms in PCL's bin order (volume-major, 11 cosine cells per volume);
+        a row of NaN where PCL aborts the description (see the module docstring).
+    lrfs : ndarray, shape (K, 3, 3), float64
+        Local reference frames, rows x, y, z (PCL's ``rf`` in the same order); orthonormal and
+        right-handed; NaN where the frame is invalid.
+
+    Raises
+    ------
+    TypeError, ValueError
+        On arrays of the wrong type, shape or values, or a non-positive radius; the message
+        names the argument.
+
+    Notes
+    -----
+    Tombari, Salti & Di Stefano, ECCV 2010; PCL 1.13 ``SHOTEstimation`` (checked against it with
+    ``tools/pcl_shot_reference``). Thesis: the SHOT parameters are not available; see the module
+    docstring for our choices.
+    """
+    pts = _as_cloud("points", points)
+    nrm = _as_cloud("normals", normals, n=len(pts), allow_nan=True)
+    r = _as_radius("radius", radius)
+    r_lrf = r if lrf_radius is None else _as_radius("lrf_radius", lrf_radius)
+    centres = _keypoint_coords(pts, keypoints)
+    k = len(centres)
+    descriptors = np.full((k, SHOT_LENGTH), np.nan)
+    lrfs = np.full((k, 3, 3), np.nan)
+    if k == 0:
+        return descriptors, lrfs
+
+    import open3d as o3d
+
+    index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(pts))
+    index.fixed_radius_index(max(r, r_lrf))
+
+    # chunks of keypoints, sized from a first estimate of the neighbourhood size
+    probe = centres[np.linspace(0, k - 1, min(k, 64)).astype(int)]
+    _, _, _, probe_counts = _radius_neighbours(index, probe, max(r, r_lrf))
+    mean_count = max(1.0, float(probe_counts.mean()))
+    chunk = max(1, int(_PAIR_CHUNK / mean_count))
+    for lo in range(0, k, chunk):
+        sl = slice(lo, min(k, lo + chunk))
+        c = centres[sl]
+        owner, nbr, d2, counts = _radius_neighbours(index, c, r)
+        if r_lrf == r:
+            frames, valid = _local_reference_frames(pts, c, owner, nbr, d2, r_lrf)
+        else:
+            lo_owner, lo_nbr, lo_d2, _ = _radius_neighbours(index, c, r_lrf)
+            frames, valid = _local_reference_frames(pts, c, lo_owner, lo_nbr, lo_d2, r_lrf)
+        described = valid & (counts > 0)
+        enough = described & (counts >= MIN_NEIGHBOURS)
+        sel = enough[owner]
+        hist = _describe(pts, nrm, c, frames, owner[sel], nbr[sel], d2[sel], r)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hist /= np.sqrt(np.einsum("ij,ij->i", hist, hist))[:, None]
+        hist[~enough] = np.nan
+        frames[~described] = np.nan
+        descriptors[sl] = hist
+        lrfs[sl] = frames
+    return descriptors, lrfs
