@@ -39,7 +39,7 @@ import numbers
 
 import numpy as np
 
-__all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "shot352"]
+__all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "find_pcl_reference", "pcl_shot352", "shot352"]
 
 N_BINS = 10  # PCL's nr_shape_bins_: the cosine axis has N_BINS + 1 = 11 cells per volume
 N_VOLUMES = 32  # 8 azimuth sectors x 2 elevations x 2 radial shells
@@ -166,9 +166,16 @@ def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
     nb = N_BINS
     dist = np.sqrt(d2)
     delta = points[nbr] - centres[owner]
-    frame = frames[owner]
-    local = np.einsum("pij,pj->pi", frame, delta)
-    cos_desc = np.einsum("ij,ij->i", normals[nbr], frame[:, 2])
+    zaxis = frames[:, 2][owner]
+    cos_desc = np.einsum("ij,ij->i", normals[nbr], zaxis)
+    local = np.stack(
+        [
+            np.einsum("ij,ij->i", delta, frames[:, 0][owner]),
+            np.einsum("ij,ij->i", delta, frames[:, 1][owner]),
+            np.einsum("ij,ij->i", delta, zaxis),
+        ],
+        axis=1,
+    )
     use = (dist != 0.0) & np.isfinite(cos_desc)
     owner, dist, local, cos_desc = owner[use], dist[use], local[use], cos_desc[use]
     local[np.abs(local) < 1e-30] = 0.0
@@ -194,34 +201,29 @@ def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
     cos_bin = np.where(frac > 0, (step + 1) % nb, (step - 1 + nb) % nb)
     cos_w = np.abs(frac)
 
-    # radial axis (two shells)
-    rd = np.where(outer, (dist - r34) / r12, (dist - r14) / r12)
-    rad_alone = np.where(outer, dist > r34, dist < r14)
-    weight += np.where(
-        outer, np.where(rad_alone, 1 - rd, 1 + rd), np.where(rad_alone, 1 + rd, 1 - rd)
-    )
+    # radial axis (two shells). PCL's four branches all reduce to: own volume 1 - |d|, the
+    # adjacent shell |d| unless the neighbour lies beyond the shell centre (R/4 or 3R/4).
+    rd = (dist - np.where(outer, r34, r14)) / r12
+    weight += 1.0 - np.abs(rd)
     rad_vol = np.where(outer, vol - 2, vol + 2)
-    rad_w = np.where(rad_alone, 0.0, np.where(outer, -rd, rd))
+    rad_w = np.where(np.where(outer, dist > r34, dist < r14), 0.0, np.abs(rd))
 
-    # elevation axis (two hemispheres)
+    # elevation axis (two hemispheres), the same reduction around 45 and 135 degrees
     incl = np.arccos(np.clip(z / dist, -1.0, 1.0))
     lower = (incl > np.pi / 2) | ((np.abs(incl - np.pi / 2) < 1e-30) & (z <= 0))
-    idist = np.where(lower, (incl - 3 * np.pi / 4) / (np.pi / 2), (incl - np.pi / 4) / (np.pi / 2))
-    inc_alone = np.where(lower, incl > 3 * np.pi / 4, incl < np.pi / 4)
-    weight += np.where(
-        lower, np.where(inc_alone, 1 - idist, 1 + idist), np.where(inc_alone, 1 + idist, 1 - idist)
-    )
+    idist = (incl - np.where(lower, 3 * np.pi / 4, np.pi / 4)) / (np.pi / 2)
+    weight += 1.0 - np.abs(idist)
     inc_vol = np.where(lower, vol + 1, vol - 1)
-    inc_w = np.where(inc_alone, 0.0, np.where(lower, -idist, idist))
+    inc_w = np.where(np.where(lower, incl > 3 * np.pi / 4, incl < np.pi / 4), 0.0, np.abs(idist))
 
-    # azimuth axis (8 sectors, circular)
+    # azimuth axis (8 sectors, circular); skipped on the z axis (x = y = 0)
     has_az = (x != 0) | (y != 0)
     azimuth = np.arctan2(y, x)
     sector_centre = -7 * np.pi / 8 + (np.pi / 4) * (vol >> 2)
     azd = np.clip((azimuth - sector_centre) / (np.pi / 4), -0.5, 0.5)
-    weight += np.where(has_az, 1 - np.abs(azd), 0.0)
-    az_vol = np.where(azd > 0, (vol + 4) % N_VOLUMES, (vol - 4 + N_VOLUMES) % N_VOLUMES)
     az_w = np.where(has_az, np.abs(azd), 0.0)
+    weight += np.where(has_az, 1.0 - az_w, 0.0)
+    az_vol = np.where(azd > 0, (vol + 4) % N_VOLUMES, (vol - 4 + N_VOLUMES) % N_VOLUMES)
 
     base = owner * SHOT_LENGTH
     cells = N_BINS + 1
@@ -323,3 +325,92 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
         descriptors[sl] = hist
         lrfs[sl] = frames
     return descriptors, lrfs
+
+
+# --------------------------------------------------------------------------------------------
+# PCL reference (optional): tools/pcl_shot_reference builds a CLI wrapper of SHOTEstimationOMP.
+
+PCL_SHOT_ENV = "NAO_FUSION_PCL_SHOT"
+
+
+def find_pcl_reference():
+    """Path of the PCL ``shot_reference`` binary, or None when it is not built.
+
+    Looked up in the environment variable ``NAO_FUSION_PCL_SHOT``, then at
+    ``tools/pcl_shot_reference/build/shot_reference`` in the repository (what
+    ``tools/pcl_shot_reference/build.sh`` writes).
+    """
+    import os
+    from pathlib import Path
+
+    from nao_fusion.config import REPO_ROOT
+
+    env = os.environ.get(PCL_SHOT_ENV)
+    candidates = [Path(env)] if env else []
+    candidates.append(REPO_ROOT / "tools" / "pcl_shot_reference" / "build" / "shot_reference")
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    return None
+
+
+def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, binary=None):
+    """Run PCL 1.13's ``SHOTEstimationOMP`` on the same inputs as :func:`shot352`.
+
+    The arrays are written as text with 9 significant digits, so PCL sees them rounded to
+    float32 (pass float32-representable values for a bit-for-bit comparable input).
+
+    Parameters
+    ----------
+    points, normals, keypoints, radius, lrf_radius
+        As for :func:`shot352`.
+    threads : int
+        OpenMP threads of ``SHOTEstimationOMP`` (1 = single thread; 0 = all cores).
+    binary : path, optional
+        The ``shot_reference`` executable; default :func:`find_pcl_reference`.
+
+    Returns
+    -------
+    descriptors : ndarray (K, 352); lrfs : ndarray (K, 3, 3); seconds : float
+        PCL's output (NaN where PCL aborts) and the wall time of ``compute()`` (KD-tree build,
+        frames and descriptors; file input/output excluded).
+
+    Raises
+    ------
+    FileNotFoundError
+        When no binary is given and none is built (see ``tools/pcl_shot_reference/build.sh``).
+    RuntimeError
+        When the binary fails.
+    """
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    pts = _as_cloud("points", points)
+    nrm = _as_cloud("normals", normals, n=len(pts), allow_nan=True)
+    r = _as_radius("radius", radius)
+    centres = _keypoint_coords(pts, keypoints)
+    if not isinstance(threads, numbers.Integral) or threads < 0:
+        raise ValueError(f"threads must be an integer >= 0, got {threads!r}")
+    binary = find_pcl_reference() if binary is None else Path(binary)
+    if binary is None or not binary.is_file():
+        raise FileNotFoundError(
+            f"PCL shot_reference binary not found (set {PCL_SHOT_ENV} or run "
+            "tools/pcl_shot_reference/build.sh as root)"
+        )
+    if len(centres) == 0:
+        return np.zeros((0, SHOT_LENGTH)), np.zeros((0, 3, 3)), 0.0
+    with tempfile.TemporaryDirectory(prefix="pcl_shot_") as tmp:
+        tmp = Path(tmp)
+        np.savetxt(tmp / "cloud.xyz", np.hstack([pts, nrm]), fmt="%.9g")
+        np.savetxt(tmp / "keypoints.xyz", centres, fmt="%.9g")
+        cmd = [str(binary), str(tmp / "cloud.xyz"), str(tmp / "out.csv"), f"{r:.9g}"]
+        cmd += ["--keypoints", str(tmp / "keypoints.xyz"), "--threads", str(int(threads))]
+        if lrf_radius is not None:
+            cmd += ["--lrf-radius", f"{_as_radius('lrf_radius', lrf_radius):.9g}"]
+        run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if run.returncode != 0:
+            raise RuntimeError(f"{binary} failed ({run.returncode}): {run.stderr.strip()[-2000:]}")
+        seconds = float(run.stderr.rsplit("compute_seconds=", 1)[1].split()[0])
+        out = np.loadtxt(tmp / "out.csv", delimiter=",", ndmin=2)
+    return out[:, 9:], out[:, :9].reshape(-1, 3, 3), seconds

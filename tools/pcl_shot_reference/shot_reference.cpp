@@ -4,7 +4,8 @@
 // usage: shot_reference IN.xyz OUT.csv SHOT_RADIUS [NORMAL_RADIUS]
 //                       [--keypoints KP.xyz] [--lrf-radius R] [--threads T]
 //   IN.xyz   whitespace lines "x y z" or "x y z nx ny nz" (normals used as given when present,
-//            otherwise estimated by NormalEstimationOMP with NORMAL_RADIUS, default SHOT_RADIUS/3).
+//            "nan" allowed; otherwise estimated by NormalEstimationOMP with NORMAL_RADIUS,
+//            default SHOT_RADIUS/3).
 //   KP.xyz   optional keypoint coordinates, lines "x y z"; the descriptors are computed at these
 //            points with IN as the search surface (setSearchSurface). Without it: at every point.
 //   --lrf-radius R   SHOTEstimation::setLRFRadius (default 0: PCL uses SHOT_RADIUS).
@@ -21,7 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <sstream>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,9 @@ static int read_xyz(const char* path, pcl::PointCloud<pcl::PointXYZ>& cloud,
   if (!in) { std::fprintf(stderr, "cannot open %s\n", path); return 1; }
   std::string line; have_n = true;
   while (std::getline(in, line)) {
-    std::istringstream ss(line); float v[6]; int k = 0; while (k < 6 && ss >> v[k]) ++k;
+    // strtof (not operator>>) so that "nan" parses: a NaN normal means "no normal" in PCL
+    float v[6]; int k = 0; const char* c = line.c_str(); char* end = nullptr;
+    while (k < 6) { float x = std::strtof(c, &end); if (end == c) break; v[k++] = x; c = end; }
     if (k < 3) continue;
     cloud.push_back(pcl::PointXYZ(v[0], v[1], v[2]));
     if (k == 6 && normals) normals->push_back(pcl::Normal(v[3], v[4], v[5])); else have_n = false;
