@@ -92,11 +92,11 @@ def _keypoint_coords(points: np.ndarray, keypoints) -> np.ndarray:
     if kp.ndim == 1 and (np.issubdtype(kp.dtype, np.integer) or kp.size == 0):
         kp = kp.astype(np.int64)
         n = len(points)
-        if kp.size and (kp.min() < -n or kp.max() >= n):
+        if kp.size and (kp.min() < 0 or kp.max() >= n):
             raise ValueError(
                 f"keypoints indices must lie in [0, {n}), got min {kp.min()} and max {kp.max()}"
             )
-        return points[kp % n] if kp.size else np.zeros((0, 3))
+        return points[kp] if kp.size else np.zeros((0, 3))
     if kp.ndim == 2 and kp.shape[1] == 3 and np.issubdtype(kp.dtype, np.number):
         kp = kp.astype(np.float64)
         if not np.isfinite(kp).all():
@@ -238,7 +238,7 @@ def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
     )
     weights = np.concatenate([weight, cos_w, rad_w, inc_w, az_w])
     hist = np.bincount(flat, weights=weights, minlength=k * SHOT_LENGTH)
-    return hist.reshape(k, SHOT_LENGTH)
+    return hist.astype(np.float64, copy=False).reshape(k, SHOT_LENGTH)  # int64 when no pairs
 
 
 def shot352(points, normals, keypoints, radius, lrf_radius=None):
