@@ -1,0 +1,659 @@
+"""Membership functions and a vectorised zero-order Sugeno system on the colour circle.
+
+Thesis §2.3.3 and §2.4 (the Sugeno fuzzy system of the colour detector). What the thesis
+says: the inputs H, S, V (or L, a, b) are fuzzified by membership functions, rules conclude
+with the colour constants of Table 2.1, and the output y is numeric (thesis_facts.md §2.1,
+§2.5). What it does not say (thesis: not available) and we chose (DESIGN.md §4.2–4.3):
+
+* zero order, **product** t-norm for "and" (the thesis's piecewise-multilinear argument points
+  to it), rule weights multiply the firing strength (MATLAB's convention; see the note on
+  simpful below);
+* the output is the weighted average of the rule constants **unwrapped on the colour
+  circle**: the scale 1…9 is a circle (Cyan 9 is next to Blue 1), so each constant is shifted
+  by a multiple of 9 to lie within ±4.5 of the constant of the strongest rule, averaged, and
+  wrapped back into [0.5, 9.5). Away from the Cyan–Blue seam this *is* the textbook
+  Σ wᵢzᵢ / Σ wᵢ; across the seam y stays between the colours that fired instead of landing on
+  Brown (the "special case" of thesis §2.4.4, Fig. 2.15);
+* when no rule fires (Σ wᵢ = 0, e.g. an achromatic pixel) y is NaN, meaning "no colour" —
+  never a silent 0 (simpful returns 0 and prints a warning).
+
+Membership functions are trapezoids, triangles and circular trapezoids (hue wraps at 360°),
+all vectorised over arrays of any shape.
+
+Note on simpful 2.12's rule weights: its Sugeno output is Σ wᵢ·weightᵢ·zᵢ / Σ wᵢ (the weight
+scales the constant, not the firing strength; ``simpful.py`` ``mediate``). Our weights enter
+numerator and denominator, so a rule of weight 2 is the same rule written twice.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion import colours
+
+__all__ = [
+    "ColourLUT",
+    "LinguisticVariable",
+    "MembershipFunction",
+    "Rule",
+    "SugenoSystem",
+    "circular_trapezoid",
+    "colour_map",
+    "parse_rule",
+    "trapezoid",
+    "triangle",
+]
+
+MF_KINDS = ("trapezoid", "triangle", "circular_trapezoid")
+
+
+# --------------------------------------------------------------------------------------------
+# membership functions
+# --------------------------------------------------------------------------------------------
+
+
+def _check_params(kind: str, params: Sequence[float]) -> tuple[float, ...]:
+    n = 3 if kind == "triangle" else 4
+    try:
+        p = tuple(float(v) for v in params)
+    except (TypeError, ValueError):
+        raise TypeError(f"{kind}: expected {n} numbers, got {params!r}") from None
+    if len(p) != n:
+        raise ValueError(f"{kind}: expected {n} breakpoints, got {len(p)}: {p}")
+    if any(math.isnan(v) for v in p):
+        raise ValueError(f"{kind}: breakpoints must not be NaN, got {p}")
+    if kind == "circular_trapezoid":
+        if not all(math.isfinite(v) for v in p):
+            raise ValueError(f"circular_trapezoid: breakpoints must be finite, got {p}")
+        return p
+    if list(p) != sorted(p):
+        raise ValueError(f"{kind}: breakpoints must be non-decreasing, got {p}")
+    a, b = p[0], p[1]
+    c, d = p[-2], p[-1]
+    if math.isinf(a) and not math.isinf(b):
+        raise ValueError(f"{kind}: an open left shoulder needs a = b = -inf, got {p}")
+    if math.isinf(d) and not math.isinf(c):
+        raise ValueError(f"{kind}: an open right shoulder needs c = d = +inf, got {p}")
+    if a == d:
+        raise ValueError(f"{kind}: support must have positive length, got {p}")
+    return p
+
+
+def trapezoid(x, a: float, b: float, c: float, d: float) -> np.ndarray:
+    """Trapezoidal membership: 0 below a, rising to 1 on [b, c], falling to 0 at d.
+
+    Parameters
+    ----------
+    x : array_like
+        Input values (any shape), in the unit of the variable.
+    a, b, c, d : float
+        Breakpoints, a ≤ b ≤ c ≤ d. ``a == b`` is a vertical left edge (μ(b) = 1);
+        ``a = b = -inf`` an open left shoulder; likewise ``c = d = +inf`` on the right.
+
+    Returns
+    -------
+    ndarray of float64, same shape as ``x``, values in [0, 1].
+    """
+    a, b, c, d = _check_params("trapezoid", (a, b, c, d))
+    return _trapezoid(np.asarray(x, dtype=np.float64), a, b, c, d)
+
+
+def _trapezoid(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        left = np.where(x >= b, 1.0, np.where(x <= a, 0.0, (x - a) / (b - a)))
+        right = np.where(x <= c, 1.0, np.where(x >= d, 0.0, (d - x) / (d - c)))
+    return np.minimum(left, right)
+
+
+def triangle(x, a: float, b: float, c: float) -> np.ndarray:
+    """Triangular membership with feet a, c and peak b (a ≤ b ≤ c); see :func:`trapezoid`."""
+    a, b, c = _check_params("triangle", (a, b, c))
+    return _trapezoid(np.asarray(x, dtype=np.float64), a, b, b, c)
+
+
+def circular_trapezoid(x, a: float, b: float, c: float, d: float, period: float = 360.0):
+    """Trapezoid on a circle (hue in degrees wraps at 360°).
+
+    The breakpoints are visited in increasing angle *around the circle* starting at ``a``:
+    ``(335, 350, 10, 20)`` is red, rising from 335° to 350°, 1 up to 10°, 0 again at 20°.
+
+    Parameters
+    ----------
+    x : array_like
+        Angles (any real value; taken modulo ``period``).
+    a, b, c, d : float
+        Breakpoints in the unit of ``x``; the arcs a→b→c→d must total less than one turn.
+    period : float
+        Length of the circle (360 for degrees).
+
+    Returns
+    -------
+    ndarray of float64, same shape as ``x``.
+    """
+    a, b, c, d = _check_params("circular_trapezoid", (a, b, c, d))
+    return _circular_trapezoid(np.asarray(x, dtype=np.float64), a, b, c, d, float(period))
+
+
+def _circular_offsets(a, b, c, d, period):
+    ob = (b - a) % period
+    oc = ob + (c - b) % period
+    od = oc + (d - c) % period
+    return ob, oc, od
+
+
+def _circular_trapezoid(x, a, b, c, d, period):
+    ob, oc, od = _circular_offsets(a, b, c, d, period)
+    u = np.mod(x - a, period)
+    return _trapezoid(u, 0.0, ob, oc, od)
+
+
+@dataclass(frozen=True)
+class MembershipFunction:
+    """A named shape with its breakpoints: ``MembershipFunction("trapezoid", (0, 0, .2, .3))``.
+
+    ``kind`` is one of ``"trapezoid"``, ``"triangle"``, ``"circular_trapezoid"``; ``period``
+    only matters for the circular kind. Calling it evaluates the membership on an array.
+    """
+
+    kind: str
+    params: tuple[float, ...]
+    period: float = 360.0
+
+    def __post_init__(self):
+        if self.kind not in MF_KINDS:
+            raise ValueError(f"kind: expected one of {MF_KINDS}, got {self.kind!r}")
+        object.__setattr__(self, "params", _check_params(self.kind, self.params))
+        if self.kind == "circular_trapezoid":
+            if not (self.period > 0 and math.isfinite(self.period)):
+                raise ValueError(f"period: expected a positive number, got {self.period}")
+            od = _circular_offsets(*self.params, self.period)[2]
+            if od <= 0 or od >= self.period:
+                raise ValueError(
+                    f"circular_trapezoid: breakpoints {self.params} must span more than 0 "
+                    f"and less than one turn ({self.period}), got {od}"
+                )
+
+    def __call__(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        if self.kind == "triangle":
+            a, b, c = self.params
+            return _trapezoid(x, a, b, b, c)
+        if self.kind == "trapezoid":
+            return _trapezoid(x, *self.params)
+        return _circular_trapezoid(x, *self.params, self.period)
+
+    def core(self) -> tuple[float, float]:
+        """The plateau [b, c] where μ = 1 (peak twice for a triangle)."""
+        p = self.params
+        return (p[1], p[1]) if self.kind == "triangle" else (p[1], p[2])
+
+
+@dataclass(frozen=True)
+class LinguisticVariable:
+    """An input variable (e.g. H) with its unit, range and linguistic labels.
+
+    Parameters
+    ----------
+    name : str
+        Name used in rules ("H").
+    terms : mapping label -> MembershipFunction
+        Ordered labels ("red", "orange", ...).
+    unit : str
+        Unit, for documentation and plots ("degree").
+    range : (float, float)
+        Domain for plotting and random tests; not a clip.
+    circular : bool
+        True for hue; the terms should then be circular trapezoids.
+    """
+
+    name: str
+    terms: Mapping[str, MembershipFunction]
+    unit: str = ""
+    range: tuple[float, float] = (0.0, 1.0)
+    circular: bool = False
+
+    def __post_init__(self):
+        if not self.terms:
+            raise ValueError(f"variable {self.name!r}: needs at least one label")
+        object.__setattr__(self, "terms", dict(self.terms))
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(self.terms)
+
+    def memberships(self, x) -> np.ndarray:
+        """μ of every label: (..., T) for x of shape (...)."""
+        x = np.asarray(x, dtype=np.float64)
+        return np.stack([mf(x) for mf in self.terms.values()], axis=-1)
+
+
+# --------------------------------------------------------------------------------------------
+# rules
+# --------------------------------------------------------------------------------------------
+
+_RULE_RE = re.compile(
+    r"^\s*(?:if\s+)?(?P<premise>.+?)\s*(?:->|→|\bthen\b)\s*(?P<colour>[A-Za-z_][\w-]*)"
+    r"\s*(?:\(\s*weight\s*(?:=|:)?\s*(?P<weight>[-+0-9.eE]+)\s*\))?\s*$",
+    re.IGNORECASE,
+)
+_CLAUSE_RE = re.compile(r"^\s*(?P<var>[A-Za-z_]\w*)\s+is\s+(?P<label>[A-Za-z_][\w-]*)\s*$")
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One rule: ``premise`` = ((variable, label), ...) joined by "and"; ``colour``; ``weight``."""
+
+    premise: tuple[tuple[str, str], ...]
+    colour: str
+    weight: float = 1.0
+    text: str = ""
+
+    def __str__(self) -> str:
+        if self.text:
+            return self.text
+        lhs = " and ".join(f"{v} is {lab}" for v, lab in self.premise)
+        w = "" if self.weight == 1.0 else f" (weight {self.weight:g})"
+        return f"{lhs} -> {self.colour}{w}"
+
+
+def parse_rule(text: str, *, where: str = "rule") -> Rule:
+    """Parse ``"H is orange and S is high and V is low -> brown"`` (optional ``(weight 0.5)``).
+
+    ``where`` names the rule in error messages (e.g. ``"rule 7 (line 88 of hsv.toml)"``).
+
+    Raises
+    ------
+    ValueError
+        Malformed rule (no ``->``, clause not of the form "X is label", bad weight).
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"{where}: expected a rule string, got {type(text).__name__}")
+    m = _RULE_RE.match(text)
+    if not m:
+        raise ValueError(
+            f"{where}: cannot parse {text!r}; expected 'X is label and Y is label -> colour'"
+        )
+    clauses = re.split(r"\s+and\s+", m.group("premise"), flags=re.IGNORECASE)
+    premise = []
+    for clause in clauses:
+        cm = _CLAUSE_RE.match(clause)
+        if not cm:
+            raise ValueError(f"{where}: cannot parse clause {clause!r} in {text!r}")
+        premise.append((cm.group("var"), cm.group("label")))
+    names = [v for v, _ in premise]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{where}: a variable appears twice in {text!r}")
+    weight = 1.0
+    if m.group("weight") is not None:
+        try:
+            weight = float(m.group("weight"))
+        except ValueError:
+            raise ValueError(f"{where}: bad weight {m.group('weight')!r} in {text!r}") from None
+        if not (math.isfinite(weight) and weight >= 0):
+            raise ValueError(f"{where}: weight must be finite and ≥ 0, got {weight}")
+    return Rule(tuple(premise), m.group("colour").lower(), weight, text.strip())
+
+
+# --------------------------------------------------------------------------------------------
+# the Sugeno system
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class SugenoSystem:
+    """Zero-order Sugeno system whose rule constants live on the colour circle.
+
+    Parameters
+    ----------
+    variables : sequence of LinguisticVariable
+        The inputs, in the order of the last axis of ``x`` (H, S, V or L, a, b).
+    rules : sequence of Rule or str
+        Rules; strings are parsed with :func:`parse_rule`.
+    scale : mapping colour -> constant
+        Rule constants (default :data:`nao_fusion.colours.SCALE`, Blue 1 … Cyan 9).
+    period : float
+        Length of the scale circle (default 9: Cyan is next to Blue).
+    name, space : str
+        Name of the system and the colour space of its inputs (``"hsv"``/``"lab"``).
+    source : str
+        Where it came from (file path), used in error messages.
+
+    Notes
+    -----
+    Firing strength of rule i: wᵢ = weightᵢ · Πⱼ μ_{ij}(xⱼ) (product t-norm). Output (DESIGN.md
+    §4.2): let r be the rule with the largest wᵢ; z̃ᵢ = zᵢ + 9·round((z_r − zᵢ)/9);
+    y = wrap(Σ wᵢz̃ᵢ / Σ wᵢ) into [0.5, 9.5); y = NaN when Σ wᵢ = 0.
+    """
+
+    variables: Sequence[LinguisticVariable]
+    rules: Sequence[Rule | str]
+    scale: Mapping[str, float] = field(default_factory=lambda: dict(colours.SCALE))
+    period: float = float(colours.SCALE_PERIOD)
+    name: str = "sugeno"
+    space: str = ""
+    source: str = ""
+    line_of_rule: Sequence[int | None] = ()
+
+    def __post_init__(self):
+        self.variables = tuple(self.variables)
+        if not self.variables:
+            raise ValueError("variables: need at least one input variable")
+        names = [v.name for v in self.variables]
+        if len(set(names)) != len(names):
+            raise ValueError(f"variables: duplicate names in {names}")
+        self.scale = {str(k).lower(): float(v) for k, v in dict(self.scale).items()}
+        lines = list(self.line_of_rule) + [None] * (len(self.rules) - len(self.line_of_rule))
+        self.line_of_rule = tuple(lines[: len(self.rules)])
+        parsed = []
+        for i, rule in enumerate(self.rules):
+            where = self._where(i)
+            r = parse_rule(rule, where=where) if isinstance(rule, str) else rule
+            if not isinstance(r, Rule):
+                raise TypeError(f"{where}: expected a Rule or a string, got {type(r).__name__}")
+            for var, label in r.premise:
+                if var not in names:
+                    raise ValueError(
+                        f"{where}: unknown variable {var!r} in {str(r)!r} (known: {names})"
+                    )
+                labels = self.variables[names.index(var)].labels
+                if label not in labels:
+                    raise ValueError(
+                        f"{where}: unknown label {label!r} for variable {var!r} in {str(r)!r} "
+                        f"(known: {list(labels)})"
+                    )
+            if r.colour not in self.scale:
+                raise ValueError(
+                    f"{where}: unknown colour {r.colour!r} in {str(r)!r} "
+                    f"(known: {list(self.scale)})"
+                )
+            parsed.append(r)
+        if not parsed:
+            raise ValueError("rules: need at least one rule")
+        self.rules = tuple(parsed)
+        # index arrays: term index per (rule, variable), -1 = variable not in the premise
+        terms = np.full((len(parsed), len(names)), -1, dtype=np.intp)
+        for i, r in enumerate(parsed):
+            for var, label in r.premise:
+                j = names.index(var)
+                terms[i, j] = self.variables[j].labels.index(label)
+        self._terms = terms
+        self._constants = np.array([self.scale[r.colour] for r in parsed], dtype=np.float64)
+        self._weights = np.array([r.weight for r in parsed], dtype=np.float64)
+
+    def _where(self, i: int) -> str:
+        line = self.line_of_rule[i] if i < len(self.line_of_rule) else None
+        if line is not None and self.source:
+            return f"rule {i + 1} (line {line} of {self.source})"
+        if self.source:
+            return f"rule {i + 1} of {self.source}"
+        return f"rule {i + 1}"
+
+    # ---------------------------------------------------------------- introspection
+    @property
+    def n_inputs(self) -> int:
+        return len(self.variables)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.variables)
+
+    @property
+    def constants(self) -> np.ndarray:
+        """Rule constants zᵢ, shape (R,)."""
+        return self._constants.copy()
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Rule weights, shape (R,)."""
+        return self._weights.copy()
+
+    def variable(self, name: str) -> LinguisticVariable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise ValueError(f"name: expected one of {self.input_names}, got {name!r}")
+
+    def with_rules(self, rules: Sequence[Rule | str]) -> SugenoSystem:
+        """A copy with a different rule list (same variables, scale and period)."""
+        return SugenoSystem(
+            self.variables, list(rules), self.scale, self.period, self.name, self.space
+        )
+
+    def rule_table(self) -> pd.DataFrame:
+        """One row per rule: its premise labels per variable ("" = any), colour, constant, weight."""
+        rows = []
+        for i, r in enumerate(self.rules):
+            row = {"rule": i + 1}
+            prem = dict(r.premise)
+            for v in self.input_names:
+                row[v] = prem.get(v, "")
+            row.update(colour=r.colour, constant=self.scale[r.colour], weight=r.weight)
+            rows.append(row)
+        return pd.DataFrame(rows)
+
+    # ---------------------------------------------------------------- evaluation
+    def _prepare(self, x) -> np.ndarray:
+        arr = np.asarray(x)
+        if arr.dtype == object or not (
+            np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
+        ):
+            raise TypeError(f"x: expected a numeric array, got dtype {arr.dtype}")
+        arr = arr.astype(np.float64, copy=False)
+        if arr.ndim == 0 or arr.shape[-1] != self.n_inputs:
+            raise ValueError(
+                f"x: expected shape (..., {self.n_inputs}) with inputs {self.input_names}, "
+                f"got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("x: contains NaN or infinite values")
+        return arr
+
+    def firing_strengths(self, x) -> np.ndarray:
+        """Weighted firing strengths wᵢ = weightᵢ · Πⱼ μ_{ij}(xⱼ), shape (..., R).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., n_inputs)
+            Inputs in the units of the variables (H degrees, S and V in [0, 1]; or L*, a*, b*).
+        """
+        arr = self._prepare(x)
+        return self._firing(arr)
+
+    def _firing(self, arr: np.ndarray) -> np.ndarray:
+        w = np.broadcast_to(self._weights, (*arr.shape[:-1], len(self.rules))).copy()
+        for j, var in enumerate(self.variables):
+            idx = self._terms[:, j]
+            used = idx >= 0
+            if not used.any():
+                continue
+            mu = var.memberships(arr[..., j])  # (..., T)
+            w[..., used] *= mu[..., idx[used]]
+        return w
+
+    def _aggregate(self, w: np.ndarray) -> np.ndarray:
+        z = self._constants
+        total = w.sum(axis=-1)
+        ref = z[np.argmax(w, axis=-1)]  # constant of the strongest rule, (...)
+        shift = np.round((ref[..., None] - z) / self.period) * self.period
+        z_unwrapped = z + shift  # (..., R), within ±period/2 of ref
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y = (w * z_unwrapped).sum(axis=-1) / total
+        lo = self._wrap_low()
+        y = np.mod(y - lo, self.period) + lo
+        return np.where(total > 0, y, np.nan)
+
+    def _wrap_low(self) -> float:
+        return float(min(self.scale.values())) - 0.5
+
+    def evaluate(self, x) -> np.ndarray:
+        """Sugeno output y, shape (...) for x of shape (..., n_inputs).
+
+        Returns
+        -------
+        ndarray of float64
+            y in [0.5, 9.5) on the colour scale (Blue 1 … Cyan 9); NaN where no rule fires
+            ("no colour"; :func:`nao_fusion.threshold.decide` maps it to the no-colour code).
+        """
+        return self._aggregate(self._firing(self._prepare(x)))
+
+    __call__ = evaluate
+
+    def explain(self, sample) -> pd.DataFrame:
+        """The rules that fired for one input vector, strongest first.
+
+        Parameters
+        ----------
+        sample : array_like, shape (n_inputs,)
+
+        Returns
+        -------
+        DataFrame
+            Columns: ``rule`` (1-based), ``text``, ``colour``, ``constant``, ``unwrapped``
+            (constant after unwrapping on the circle), one column ``mu_<var>`` per variable
+            (membership of the rule's label; 1 when the variable is not in the premise),
+            ``weight``, ``strength`` (wᵢ) and ``share`` (wᵢ/Σw). ``df.attrs["y"]`` holds y.
+        """
+        arr = self._prepare(sample)
+        if arr.shape != (self.n_inputs,):
+            raise ValueError(
+                f"sample: expected one input vector of shape ({self.n_inputs},), got {arr.shape}"
+            )
+        w = self._firing(arr)
+        y = float(self._aggregate(w))
+        fired = np.flatnonzero(w > 0)
+        order = fired[np.argsort(-w[fired], kind="stable")]
+        z = self._constants
+        ref = z[np.argmax(w)] if fired.size else np.nan
+        rows = []
+        for i in order:
+            row = {
+                "rule": int(i + 1),
+                "text": str(self.rules[i]),
+                "colour": self.rules[i].colour,
+                "constant": z[i],
+                "unwrapped": z[i] + np.round((ref - z[i]) / self.period) * self.period,
+            }
+            for j, var in enumerate(self.variables):
+                t = self._terms[i, j]
+                row[f"mu_{var.name}"] = 1.0 if t < 0 else float(var.memberships(arr[j])[t])
+            row.update(weight=self._weights[i], strength=w[i], share=w[i] / w.sum())
+            rows.append(row)
+        cols = ["rule", "text", "colour", "constant", "unwrapped"]
+        cols += [f"mu_{v}" for v in self.input_names] + ["weight", "strength", "share"]
+        df = pd.DataFrame(rows, columns=cols)
+        df.attrs["y"] = y
+        return df
+
+    # ---------------------------------------------------------------- images
+    def inputs_from_rgb(self, image, *, order: str = "rgb") -> np.ndarray:
+        """Convert an sRGB image (uint8 or float in [0, 1], (..., 3)) to this system's inputs."""
+        if self.space == "hsv":
+            return colours.to_hsv(image, order=order)
+        if self.space == "lab":
+            return colours.to_lab(image, order=order)
+        raise ValueError(
+            f"space: this system's colour space must be 'hsv' or 'lab' to read RGB, got "
+            f"{self.space!r}"
+        )
+
+    def evaluate_rgb(self, image, *, order: str = "rgb") -> np.ndarray:
+        """y for every pixel of an sRGB image (direct evaluation, no lookup table)."""
+        return self.evaluate(self.inputs_from_rgb(image, order=order))
+
+
+# --------------------------------------------------------------------------------------------
+# fast per-pixel colour map
+# --------------------------------------------------------------------------------------------
+
+
+class ColourLUT:
+    """Lookup table of a Sugeno system over the quantised uint8 RGB cube.
+
+    Each channel is quantised to ``bits`` bits (cells of 2^(8−bits) grey levels); the system
+    is evaluated once at the centre of every cell (converted with :mod:`nao_fusion.colours`
+    to the system's HSV or Lab units), and a frame is mapped by one gather. Agreement with
+    direct evaluation: exact at cell centres; elsewhere within the change of y across one
+    cell (tested in ``tests/test_fuzzy.py``). Our choice, not the thesis's (which evaluates
+    one mean colour per ball, where speed does not matter).
+
+    Parameters
+    ----------
+    system : SugenoSystem
+        With ``space`` "hsv" or "lab".
+    bits : int
+        Bits kept per channel, 4…8 (table of 2^(3·bits) float32: 6 → 1 MB, 8 → 64 MB).
+    """
+
+    def __init__(self, system: SugenoSystem, bits: int = 6, *, chunk: int = 1 << 16):
+        if not isinstance(system, SugenoSystem):
+            raise TypeError(f"system: expected a SugenoSystem, got {type(system).__name__}")
+        if not isinstance(bits, int | np.integer) or not 4 <= bits <= 8:
+            raise ValueError(f"bits: expected an integer in 4…8, got {bits!r}")
+        self.system = system
+        self.bits = int(bits)
+        self.shift = 8 - self.bits
+        n = 1 << self.bits
+        levels = self.cell_centres()
+        r, g, b = np.meshgrid(levels, levels, levels, indexing="ij")
+        rgb = np.stack([r, g, b], axis=-1).reshape(-1, 3) / 255.0
+        table = np.empty(rgb.shape[0], dtype=np.float32)
+        for start in range(0, rgb.shape[0], chunk):
+            part = rgb[start : start + chunk]
+            table[start : start + chunk] = system.evaluate(system.inputs_from_rgb(part))
+        self.table = table
+        self.size = n
+
+    def cell_centres(self) -> np.ndarray:
+        """Grey level (0–255, float) at the centre of each quantisation cell."""
+        step = 1 << self.shift
+        return np.arange(1 << self.bits) * step + (step - 1) / 2.0
+
+    def index(self, image) -> np.ndarray:
+        """Flat table index of every pixel of a uint8 RGB image (..., 3)."""
+        arr = np.asarray(image)
+        if arr.dtype != np.uint8:
+            raise ValueError(f"image: expected dtype uint8 (0–255) RGB, got {arr.dtype}")
+        if arr.ndim == 0 or arr.shape[-1] != 3:
+            raise ValueError(f"image: expected an array of shape (..., 3), got shape {arr.shape}")
+        q = (arr >> self.shift).astype(np.uint32)
+        return (q[..., 0] << (2 * self.bits)) | (q[..., 1] << self.bits) | q[..., 2]
+
+    def __call__(self, image, *, order: str = "rgb") -> np.ndarray:
+        """y (float32, NaN = no colour) for each pixel of a uint8 image of shape (..., 3)."""
+        if order not in ("rgb", "bgr"):
+            raise ValueError(f"order: expected 'rgb' or 'bgr', got {order!r}")
+        arr = np.asarray(image)
+        if order == "bgr" and arr.ndim >= 1:
+            arr = arr[..., ::-1]
+        return self.table[self.index(arr)]
+
+
+def colour_map(image, system: SugenoSystem | ColourLUT, *, order: str = "rgb") -> np.ndarray:
+    """Per-pixel Sugeno output y of an sRGB image.
+
+    Parameters
+    ----------
+    image : array_like, shape (..., 3)
+        uint8 RGB (or BGR with ``order="bgr"``); float images in [0, 1] are evaluated directly.
+    system : SugenoSystem or ColourLUT
+        A ``ColourLUT`` maps uint8 images by table lookup (fast path, ~ms per VGA frame);
+        a ``SugenoSystem`` is evaluated directly.
+
+    Returns
+    -------
+    ndarray, shape (...): y on the colour scale, NaN = no colour.
+    """
+    if isinstance(system, ColourLUT):
+        arr = np.asarray(image)
+        if arr.dtype == np.uint8:
+            return system(arr, order=order)
+        return system.system.evaluate_rgb(arr, order=order)
+    if isinstance(system, SugenoSystem):
+        return system.evaluate_rgb(image, order=order)
+    raise TypeError(f"system: expected a SugenoSystem or ColourLUT, got {type(system).__name__}")

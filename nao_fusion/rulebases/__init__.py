@@ -1,0 +1,244 @@
+"""Rule bases as data: membership functions and one rule per line, in TOML.
+
+``load("hsv")`` and ``load("lab")`` read the files shipped beside this module;
+``load(path)`` reads any file of the same format::
+
+    [system]
+    name = "hsv"
+    space = "hsv"                      # colour space of the inputs: "hsv" or "lab"
+
+    [[variables]]
+    name = "H"
+    unit = "degree"
+    range = [0, 360]
+    circular = true
+    terms.red = ["circular_trapezoid", 335, 350, 10, 20]
+
+    [scale]                            # optional; default nao_fusion.colours.SCALE
+    blue = 1
+
+    [rules]
+    lines = [
+      "H is orange and S is high and V is low -> brown",
+      "H is red and S is mid -> pink (weight 0.5)",
+    ]
+
+Thesis: the breakpoints and rules of Tables 2.2, 2.3 and Figs 2.13, 2.14 are not available
+(thesis_facts.md §2.3–2.4); the shipped rule bases are ours, designed and tuned as their file
+headers say.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+from nao_fusion.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+
+__all__ = ["available", "load", "loads"]
+
+_BUILTIN = ("hsv", "lab")
+
+
+def available() -> tuple[str, ...]:
+    """Names of the rule bases shipped with the package."""
+    return _BUILTIN
+
+
+def load(name_or_path: str | Path) -> SugenoSystem:
+    """Load a shipped rule base (``"hsv"``, ``"lab"``) or a TOML file at a path.
+
+    Raises
+    ------
+    ValueError
+        Unknown name, missing file, or a malformed file (the message names the table, label
+        or rule and its line).
+    """
+    if isinstance(name_or_path, str) and name_or_path in _BUILTIN:
+        ref = resources.files(__name__).joinpath(f"{name_or_path}.toml")
+        return loads(ref.read_text(encoding="utf-8"), source=f"{name_or_path}.toml")
+    if not isinstance(name_or_path, str | Path):
+        raise TypeError(
+            f"name_or_path: expected one of {_BUILTIN} or a path, got {type(name_or_path).__name__}"
+        )
+    path = Path(name_or_path)
+    if path.suffix != ".toml" and not path.exists():
+        raise ValueError(f"name_or_path: expected one of {_BUILTIN} or a .toml path, got {path!s}")
+    if not path.is_file():
+        raise ValueError(f"name_or_path: no rule-base file at {path!s}")
+    return loads(path.read_text(encoding="utf-8"), source=path.name)
+
+
+def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
+    """Build a :class:`~nao_fusion.fuzzy.SugenoSystem` from the TOML text of a rule base."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    system = doc.get("system", {})
+    if not isinstance(system, dict):
+        raise ValueError(f"{source}: [system] must be a table")
+    raw_vars = doc.get("variables")
+    if not isinstance(raw_vars, list) or not raw_vars:
+        raise ValueError(f"{source}: needs at least one [[variables]] table")
+    variables = [_variable(v, k, source) for k, v in enumerate(raw_vars)]
+    rules_table = doc.get("rules")
+    if not isinstance(rules_table, dict) or not isinstance(rules_table.get("lines"), list):
+        raise ValueError(f"{source}: needs a [rules] table with a list 'lines' of rule strings")
+    lines = rules_table["lines"]
+    scale = doc.get("scale")
+    kwargs = {}
+    if scale is not None:
+        if not isinstance(scale, dict) or not all(
+            isinstance(v, int | float) and math.isfinite(v) for v in scale.values()
+        ):
+            raise ValueError(f"{source}: [scale] must map colour names to numbers")
+        kwargs["scale"] = scale
+        if "period" in system:
+            kwargs["period"] = float(system["period"])
+    return SugenoSystem(
+        variables,
+        lines,
+        name=str(system.get("name", Path(source).stem)),
+        space=str(system.get("space", "")),
+        source=source,
+        line_of_rule=_rule_lines(text, lines),
+        **kwargs,
+    )
+
+
+def _variable(raw: dict, k: int, source: str) -> LinguisticVariable:
+    where = f"{source}: [[variables]] #{k + 1}"
+    if not isinstance(raw, dict) or "name" not in raw:
+        raise ValueError(f"{where}: needs a 'name'")
+    name = raw["name"]
+    where = f"{source}: variable {name!r}"
+    terms_raw = raw.get("terms")
+    if not isinstance(terms_raw, dict) or not terms_raw:
+        raise ValueError(f"{where}: needs 'terms.<label> = [kind, breakpoints...]' entries")
+    period = float(raw.get("period", 360.0))
+    terms = {}
+    for label, spec in terms_raw.items():
+        if not isinstance(spec, list) or len(spec) < 2 or not isinstance(spec[0], str):
+            raise ValueError(
+                f"{where}: label {label!r}: expected [kind, breakpoints...], got {spec!r}"
+            )
+        try:
+            terms[label] = MembershipFunction(spec[0], tuple(spec[1:]), period)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}: label {label!r}: {exc}") from None
+    rng = raw.get("range", [0.0, 1.0])
+    return LinguisticVariable(
+        name=str(name),
+        terms=terms,
+        unit=str(raw.get("unit", "")),
+        range=(float(rng[0]), float(rng[1])),
+        circular=bool(raw.get("circular", False)),
+    )
+
+
+def _rule_lines(text: str, rules: list) -> list[int | None]:
+    """1-based line of each rule string in the file (searched in order after ``[rules]``)."""
+    raw = text.splitlines()
+    start = next((i for i, line in enumerate(raw) if line.strip() == "[rules]"), 0)
+    out: list[int | None] = []
+    pos = start
+    for rule in rules:
+        found = None
+        if isinstance(rule, str):
+            for i in range(pos, len(raw)):
+                if rule in raw[i]:
+                    found = i
+                    break
+        if found is None:
+            out.append(None)
+        else:
+            out.append(found + 1)
+            pos = found + 1
+    return out
+
+
+def fit_consequents(
+    variables,
+    x,
+    truth,
+    *,
+    min_support: float = 0.5,
+    skip=None,
+    weights: str = "one",
+    balance: bool = True,
+) -> list[str]:
+    """Choose a colour for every premise cell by weighted vote on labelled data (Wang–Mendel).
+
+    For every combination of one label per variable (a cell), each labelled sample votes
+    for its colour with the cell's firing strength Πⱼ μⱼ(xⱼ); the cell's rule concludes the
+    colour with the largest vote. Cells with total vote below ``min_support`` get no rule
+    (no rule → y NaN → "no colour" there). This is how the shipped rule bases chose their
+    consequents, on the **calibration** split only (Wang & Mendel 1992, "Generating fuzzy
+    rules by learning from examples", IEEE SMC 22(6), with fuzzy instead of max votes).
+
+    Parameters
+    ----------
+    variables : sequence of LinguisticVariable
+    x : array_like, shape (N, n_variables)
+        Inputs in the variables' units.
+    truth : array_like of int, shape (N,)
+        Indices into :data:`nao_fusion.colours.COLOURS`.
+    min_support : float
+        Minimum Σ firing for a cell to get a rule.
+    skip : callable(dict label-by-variable) -> bool, optional
+        Cells to leave without a rule by design (e.g. the achromatic cell S is low).
+    weights : {"one", "purity"}
+        Rule weight 1, or the share of the winning colour in the cell's vote.
+    balance : bool
+        Divide each colour's vote by its number of samples (equal prior over the nine
+        colours, as for the robot's balls); without it a frequent name (xkcd has 113 blues
+        and 6 cyans) wins every shared cell.
+
+    Returns
+    -------
+    list of str
+        Rule lines such as ``"H is orange and S is high and V is low -> brown"``.
+    """
+    import itertools
+
+    import numpy as np
+
+    from nao_fusion import colours
+
+    if weights not in ("one", "purity"):
+        raise ValueError(f"weights: expected 'one' or 'purity', got {weights!r}")
+    x = np.asarray(x, dtype=np.float64)
+    truth = np.asarray(truth)
+    if x.ndim != 2 or x.shape[1] != len(variables):
+        raise ValueError(f"x: expected shape (N, {len(variables)}), got {x.shape}")
+    if truth.shape != (x.shape[0],):
+        raise ValueError(f"truth: expected shape ({x.shape[0]},), got {truth.shape}")
+    mus = [v.memberships(x[:, j]) for j, v in enumerate(variables)]
+    onehot = np.eye(len(colours.COLOURS))[truth]
+    if balance:
+        counts = onehot.sum(axis=0)
+        onehot = (
+            onehot
+            / np.where(counts > 0, counts, 1.0)
+            * counts.sum()
+            / max(int((counts > 0).sum()), 1)
+        )
+    lines = []
+    for combo in itertools.product(*[range(len(v.labels)) for v in variables]):
+        labels = {v.name: v.labels[k] for v, k in zip(variables, combo, strict=True)}
+        if skip is not None and skip(labels):
+            continue
+        w = np.prod([mus[j][:, k] for j, k in enumerate(combo)], axis=0)
+        votes = w @ onehot
+        if votes.sum() < min_support:
+            continue
+        best = int(np.argmax(votes))
+        premise = " and ".join(f"{n} is {lab}" for n, lab in labels.items())
+        line = f"{premise} -> {colours.COLOURS[best]}"
+        if weights == "purity":
+            line += f" (weight {votes[best] / votes.sum():.2f})"
+        lines.append(line)
+    return lines

@@ -1,0 +1,284 @@
+"""Tests of nao_fusion.fuzzy: membership functions, the circular Sugeno system, the LUT."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from nao_fusion import colours, rulebases
+from nao_fusion.fuzzy import (
+    ColourLUT,
+    LinguisticVariable,
+    MembershipFunction,
+    Rule,
+    SugenoSystem,
+    circular_trapezoid,
+    colour_map,
+    parse_rule,
+    trapezoid,
+    triangle,
+)
+
+INF = np.inf
+
+
+# ------------------------------------------------------------------ membership functions
+def test_trapezoid_values_and_shape():
+    x = np.array([[-1.0, 0.0, 0.5], [1.0, 2.5, 4.0]])
+    mu = trapezoid(x, 0, 1, 2, 4)
+    np.testing.assert_allclose(mu, [[0, 0, 0.5], [1, 0.75, 0]])
+    assert mu.shape == x.shape
+
+
+def test_trapezoid_vertical_edges_and_open_shoulders():
+    np.testing.assert_allclose(trapezoid([0.0, 0.1, 0.3], 0, 0, 0.1, 0.2), [1, 1, 0])
+    np.testing.assert_allclose(trapezoid([-5.0, 0.15, 9.0], -INF, -INF, 0.1, 0.2), [1, 0.5, 0])
+    np.testing.assert_allclose(trapezoid([-5.0, 0.15, 9.0], 0.1, 0.2, INF, INF), [0, 0.5, 1])
+
+
+def test_triangle():
+    np.testing.assert_allclose(triangle([0.0, 0.5, 1.0, 1.5, 2.0], 0, 1, 2), [0, 0.5, 1, 0.5, 0])
+
+
+def test_circular_trapezoid_wraps_at_360():
+    h = np.array([330.0, 342.5, 355.0, 0.0, 5.0, 15.0, 20.0, 180.0, 720.0 - 5.0])
+    mu = circular_trapezoid(h, 335, 350, 10, 20)
+    np.testing.assert_allclose(mu, [0, 0.5, 1, 1, 1, 0.5, 0, 0, 1])
+
+
+def test_circular_equals_plain_when_not_wrapping():
+    h = np.linspace(0, 359.9, 500)
+    np.testing.assert_allclose(
+        circular_trapezoid(h, 200, 220, 260, 290), trapezoid(h, 200, 220, 260, 290)
+    )
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: trapezoid(0.0, 1, 0, 2, 3), "non-decreasing"),
+        (lambda: trapezoid(0.0, -INF, 0, 2, 3), "open left shoulder"),
+        (lambda: trapezoid(0.0, 1, 1, 1, 1), "positive length"),
+        (lambda: MembershipFunction("triangle", (0, 1)), "expected 3 breakpoints"),
+        (lambda: MembershipFunction("gauss", (0, 1)), "expected one of"),
+        (lambda: MembershipFunction("circular_trapezoid", (10, 10, 10, 10)), "less than one turn"),
+    ],
+)
+def test_bad_membership_parameters(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+# ------------------------------------------------------------------ rules
+def test_parse_rule_and_weight():
+    r = parse_rule("H is orange and S is high and V is low -> brown")
+    assert r.premise == (("H", "orange"), ("S", "high"), ("V", "low")) and r.colour == "brown"
+    assert r.weight == 1.0
+    assert parse_rule("IF x is a THEN red (weight 0.25)").weight == 0.25
+    assert parse_rule("x is a → red").colour == "red"
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("H is orange", "cannot parse"),
+        ("H orange -> red", "cannot parse clause"),
+        ("H is a and H is b -> red", "appears twice"),
+    ],
+)
+def test_parse_rule_errors(text, match):
+    with pytest.raises(ValueError, match=match):
+        parse_rule(text, where="rule 3")
+
+
+# ------------------------------------------------------------------ a small system by hand
+def _one_input_system(rules, *, extra=()):
+    """x in [0, 10]; labels lo (0..4), mid (2..8), hi (6..10), plus extra labels."""
+    terms = {
+        "lo": MembershipFunction("trapezoid", (-INF, -INF, 2, 4)),
+        "mid": MembershipFunction("triangle", (2, 5, 8)),
+        "hi": MembershipFunction("trapezoid", (6, 8, INF, INF)),
+    }
+    terms.update(extra)
+    return SugenoSystem([LinguisticVariable("x", terms, range=(0, 10))], rules)
+
+
+def test_textbook_weighted_average_away_from_seam():
+    fis = _one_input_system(["x is lo -> red", "x is mid -> orange", "x is hi -> yellow"])
+    x = np.array([[3.0], [5.0], [7.0], [0.0]])
+    y = fis.evaluate(x)
+    # x = 3: lo 0.5 (red 4), mid 1/3 (orange 6) -> (0.5*4 + 6/3) / (0.5 + 1/3)
+    expect3 = (0.5 * 4 + (1 / 3) * 6) / (0.5 + 1 / 3)
+    np.testing.assert_allclose(y, [expect3, 6.0, (1 / 3 * 6 + 0.5 * 7) / (1 / 3 + 0.5), 4.0])
+    np.testing.assert_allclose(fis.firing_strengths(x)[0], [0.5, 1 / 3, 0.0])
+
+
+def test_cyan_blue_seam_is_unwrapped_not_brown():
+    fis = _one_input_system(["x is lo -> cyan", "x is hi -> blue", "x is mid -> purple"])
+    # lo and mid both fire at x = 3: cyan (9) and purple (2) → unwrapped around cyan: 9 and 11
+    w = fis.firing_strengths([3.0])
+    y = fis.evaluate([3.0])
+    expect = (w[0] * 9 + w[2] * 11) / (w[0] + w[2]) - 9  # wrapped back into [0.5, 9.5)
+    np.testing.assert_allclose(y, expect)
+    # equal cyan and blue: textbook average would give 5 (brown); ours gives the seam, 9.5 ≡ 0.5
+    fis2 = _one_input_system(["x is mid -> cyan", "x is mid -> blue"])
+    assert float(fis2.evaluate([5.0])) == pytest.approx(0.5)
+    assert colours.circular_scale_distance(fis2.evaluate([5.0]), 9) == pytest.approx(0.5)
+
+
+def test_nan_when_no_rule_fires_and_any_shape():
+    fis = _one_input_system(["x is hi -> green"])
+    x = np.array([[[1.0], [9.0]], [[7.0], [3.0]]])  # shape (2, 2, 1)
+    y = fis.evaluate(x)
+    assert y.shape == (2, 2)
+    assert np.isnan(y[0, 0]) and np.isnan(y[1, 1]) and y[0, 1] == 8.0 and y[1, 0] == 8.0
+    assert fis.firing_strengths(x).shape == (2, 2, 1)
+
+
+def test_rule_weight_two_equals_rule_written_twice():
+    a = _one_input_system(["x is lo -> red (weight 2)", "x is mid -> orange"])
+    b = _one_input_system(["x is lo -> red", "x is lo -> red", "x is mid -> orange"])
+    x = np.linspace(0, 10, 41)[:, None]
+    np.testing.assert_allclose(a.evaluate(x), b.evaluate(x), equal_nan=True)
+
+
+def test_explain_lists_fired_rules_strongest_first():
+    fis = _one_input_system(["x is lo -> red", "x is mid -> orange", "x is hi -> yellow"])
+    df = fis.explain([3.0])
+    assert list(df["rule"]) == [1, 2] and list(df["colour"]) == ["red", "orange"]
+    assert df["share"].sum() == pytest.approx(1.0)
+    assert df.attrs["y"] == pytest.approx(float(fis.evaluate([3.0])))
+    assert fis.explain([10.0])["rule"].tolist() == [3]
+    empty = _one_input_system(["x is hi -> red"]).explain([0.0])
+    assert len(empty) == 0 and np.isnan(empty.attrs["y"])
+
+
+@pytest.mark.parametrize(
+    ("rules", "match"),
+    [
+        (["y is lo -> red"], r"rule 1: unknown variable 'y'"),
+        (["x is lo -> red", "x is low -> red"], r"rule 2: unknown label 'low' for variable 'x'"),
+        (["x is lo -> magenta"], r"unknown colour 'magenta'"),
+    ],
+)
+def test_system_errors_name_the_rule(rules, match):
+    with pytest.raises(ValueError, match=match):
+        _one_input_system(rules)
+
+
+@pytest.mark.parametrize(
+    ("x", "exc", "match"),
+    [
+        (np.zeros((4, 2)), ValueError, r"expected shape \(\.\.\., 1\)"),
+        (np.array([[np.nan]]), ValueError, "NaN"),
+        (np.array([["a"]]), TypeError, "numeric"),
+    ],
+)
+def test_bad_inputs(x, exc, match):
+    fis = _one_input_system(["x is lo -> red"])
+    with pytest.raises(exc, match=match):
+        fis.evaluate(x)
+
+
+# ------------------------------------------------------------------ properties (hypothesis)
+LABELS = ("lo", "mid", "hi")
+
+
+@st.composite
+def systems_and_inputs(draw):
+    n_rules = draw(st.integers(1, 6))
+    rules = []
+    for _ in range(n_rules):
+        label = draw(st.sampled_from(LABELS))
+        colour = draw(st.sampled_from(colours.COLOURS))
+        weight = draw(st.sampled_from([0.25, 0.5, 1.0, 2.0]))
+        rules.append(Rule((("x", label),), colour, weight))
+    xs = draw(st.lists(st.floats(0, 10, allow_nan=False), min_size=1, max_size=20))
+    return rules, np.array(xs)[:, None]
+
+
+def _signed(z, y):
+    """Signed circular difference z − y in [−4.5, 4.5)."""
+    return np.mod(z - y + 4.5, 9.0) - 4.5
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems_and_inputs())
+def test_property_y_on_arc_between_fired_constants(case):
+    rules, x = case
+    fis = _one_input_system(rules)
+    w = fis.firing_strengths(x)
+    y = fis.evaluate(x)
+    z = fis.constants
+    for i in range(len(x)):
+        fired = w[i] > 0
+        if not fired.any():
+            continue
+        zf = z[fired]
+        spread = np.ptp(_signed(zf, zf[np.argmax(w[i][fired])]))
+        if spread >= 4.5:  # the fired constants do not fit in a half circle: no unique arc
+            continue
+        s = _signed(zf, y[i])
+        assert s.min() <= 1e-9 and s.max() >= -1e-9
+        assert 0.5 <= y[i] < 9.5
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems_and_inputs(), st.sampled_from(LABELS), st.sampled_from(colours.COLOURS))
+def test_property_zero_weight_rules_change_nothing(case, label, colour):
+    rules, x = case
+    base = _one_input_system(rules).evaluate(x)
+    more = _one_input_system([*rules, Rule((("x", label),), colour, 0.0)]).evaluate(x)
+    np.testing.assert_array_equal(np.isnan(base), np.isnan(more))
+    np.testing.assert_allclose(base, more, equal_nan=True, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems_and_inputs())
+def test_property_nan_only_when_nothing_fires(case):
+    rules, x = case
+    fis = _one_input_system(rules)
+    np.testing.assert_array_equal(np.isnan(fis.evaluate(x)), fis.firing_strengths(x).sum(-1) == 0)
+
+
+# ------------------------------------------------------------------ lookup table
+@pytest.fixture(scope="module")
+def hsv_lut():
+    return ColourLUT(rulebases.load("hsv"), bits=6)
+
+
+def test_lut_exact_at_cell_centres(hsv_lut):
+    fis = hsv_lut.system
+    rng = np.random.default_rng(0)
+    q = rng.integers(0, 64, (500, 3))
+    centres = hsv_lut.cell_centres()[q] / 255.0
+    direct = fis.evaluate(colours.to_hsv(centres))
+    lut = hsv_lut.table[(q[:, 0] << 12) | (q[:, 1] << 6) | q[:, 2]]
+    np.testing.assert_allclose(lut, direct.astype(np.float32), equal_nan=True, rtol=1e-6)
+
+
+def test_lut_agrees_with_direct_within_quantisation(hsv_lut):
+    fis = hsv_lut.system
+    rng = np.random.default_rng(1)
+    img = rng.integers(0, 256, (40, 50, 3), dtype=np.uint8)
+    fast = colour_map(img, hsv_lut)
+    slow = colour_map(img, fis)
+    assert fast.shape == slow.shape == (40, 50)
+    both = ~np.isnan(fast) & ~np.isnan(slow)
+    # NaN (no colour) only differs for pixels next to the achromatic/black boundary
+    assert np.mean(np.isnan(fast) != np.isnan(slow)) < 0.02
+    d = colours.circular_scale_distance(fast[both], slow[both])
+    assert np.median(d) < 0.02 and np.mean(d < 0.25) > 0.98
+    # and the decided colour (nearest constant) is the same almost everywhere
+    assert np.mean(np.mod(np.round(fast[both]) - np.round(slow[both]), 9) == 0) > 0.97
+
+
+def test_lut_bgr_order_and_errors(hsv_lut):
+    img = np.array([[[255, 0, 0], [0, 0, 255]]], dtype=np.uint8)
+    np.testing.assert_array_equal(hsv_lut(img), hsv_lut(img[..., ::-1], order="bgr"))
+    with pytest.raises(ValueError, match="uint8"):
+        hsv_lut(img.astype(float))
+    with pytest.raises(ValueError, match="bits"):
+        ColourLUT(hsv_lut.system, bits=9)
+    with pytest.raises(TypeError, match="SugenoSystem"):
+        colour_map(img, "hsv")

@@ -1,0 +1,281 @@
+"""Tests of the shipped rule bases: loading, errors naming lines, simpful oracle, colour sense."""
+
+import contextlib
+import io
+
+import numpy as np
+import pytest
+import simpful as sf
+
+from nao_fusion import colours, naming, rulebases
+from nao_fusion.fuzzy import Rule, SugenoSystem
+
+
+@pytest.fixture(scope="module", params=["hsv", "lab"])
+def fis(request):
+    return rulebases.load(request.param)
+
+
+def test_load_both_and_from_path(tmp_path):
+    hsv, lab = rulebases.load("hsv"), rulebases.load("lab")
+    assert hsv.input_names == ("H", "S", "V") and hsv.space == "hsv"
+    assert lab.input_names == ("L", "a", "b") and lab.space == "lab"
+    assert hsv.variable("H").circular
+    from importlib import resources
+
+    text = resources.files("nao_fusion.rulebases").joinpath("hsv.toml").read_text()
+    path = tmp_path / "copy.toml"
+    path.write_text(text)
+    again = rulebases.load(path)
+    x = np.random.default_rng(0).random((50, 3)) * [360, 1, 1]
+    np.testing.assert_array_equal(again.evaluate(x), hsv.evaluate(x))
+
+
+def test_header_says_thesis_tables_are_not_available():
+    from importlib import resources
+
+    for name in ("hsv", "lab"):
+        text = resources.files("nao_fusion.rulebases").joinpath(f"{name}.toml").read_text()
+        assert "not available" in text and "CALIBRATION" in text and "EVALUATION" in text
+
+
+BAD = """\
+[system]
+name = "bad"
+space = "hsv"
+
+[[variables]]
+name = "H"
+range = [0, 360]
+terms.red = ["circular_trapezoid", 330, 345, 5, 15]
+
+[rules]
+lines = [
+  "H is red -> red",
+  "H is orange -> brown",
+]
+"""
+
+
+def test_unknown_label_names_the_line():
+    with pytest.raises(ValueError, match=r"rule 2 \(line 13 of bad.toml\): unknown label 'orange'"):
+        rulebases.loads(BAD, source="bad.toml")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ('"H is orange -> brown"', '"V is low -> brown"', r"line 13 .*unknown variable 'V'"),
+        ('"H is orange -> brown"', '"H is red -> magenta"', r"line 13 .*unknown colour"),
+        ('"circular_trapezoid", 330', '"gauss", 330', r"variable 'H': label 'red'"),
+        ("[rules]", "[rulez]", r"needs a \[rules\] table"),
+        ("lines = [", "lines = [[", "not valid TOML"),
+    ],
+)
+def test_malformed_files(old, new, match):
+    with pytest.raises(ValueError, match=match):
+        rulebases.loads(BAD.replace(old, new), source="bad.toml")
+
+
+def test_load_unknown_name():
+    with pytest.raises(ValueError, match="expected one of"):
+        rulebases.load("rgb")
+
+
+# ------------------------------------------------------------------ simpful oracle
+def _simpful(fis: SugenoSystem, *, weighted: bool = False) -> sf.FuzzySystem:
+    """The same rule base in simpful: product AND; circular sets split at 360° and OR-ed."""
+    fs = sf.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
+    big = 1e6
+    for var in fis.variables:
+        sets = []
+        for label, mf in var.terms.items():
+            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
+            if mf.kind == "triangle":
+                p = [p[0], p[1], p[1], p[2]]
+            if mf.kind == "circular_trapezoid":
+                a, b, c, d = p
+                # unroll onto [a, a + 360) and cut at 360 into at most two plain trapezoids
+                b, c, d = [a + ((v - a) % 360) for v in (b, c, d)]
+                if d <= 360:
+                    sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(a, b, c, d), term=label))
+                else:  # two plain trapezoids: unrolled on [a, 360) and shifted by -360°
+                    sets.append(
+                        sf.FuzzySet(function=sf.Trapezoidal_MF(a, b, c, d), term=label + "xa")
+                    )
+                    shifted = sf.Trapezoidal_MF(a - 360, b - 360, c - 360, d - 360)
+                    sets.append(sf.FuzzySet(function=shifted, term=label + "xb"))
+            else:
+                sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label))
+        fs.add_linguistic_variable(var.name, sf.LinguisticVariable(sets, concept=var.name))
+    for name, c in fis.scale.items():
+        fs.set_crisp_output_value(name, c)
+    rules = _rule_strings(fis)
+    if weighted:
+        rules = [f"{line} WEIGHT {r.weight}" for line, r in zip(rules, fis.rules, strict=True)]
+    fs.add_rules(rules)
+    return fs
+
+
+def _rule_strings(fis):
+    rules = []
+    for r in fis.rules:
+        clauses = []
+        for vname, label in r.premise:
+            mf = fis.variable(vname).terms[label]
+            if mf.kind == "circular_trapezoid" and _wraps(mf):
+                clauses.append(f"(({vname} IS {label}xa) OR ({vname} IS {label}xb))")
+            else:
+                clauses.append(f"({vname} IS {label})")
+        rules.append(f"IF {' AND '.join(clauses)} THEN (colour IS {r.colour})")
+    return rules
+
+
+def _wraps(mf):
+    a, d = mf.params[0], mf.params[-1]
+    return a + ((d - a) % 360) > 360
+
+
+def _random_inputs(fis, n, seed):
+    rng = np.random.default_rng(seed)
+    if fis.space == "hsv":
+        return np.column_stack([rng.uniform(0, 360, n), rng.random(n), rng.random(n)])
+    return colours.to_lab(rng.random((n, 3)))  # real Lab colours, not the empty corners
+
+
+def _unit_weights(fis):
+    return fis.with_rules([Rule(r.premise, r.colour, 1.0) for r in fis.rules])
+
+
+def test_agrees_with_simpful_away_from_the_seam(fis):
+    """Same rule base (unit weights: simpful's weights mean something else, see below)."""
+    fis = _unit_weights(fis)
+    fs = _simpful(fis)
+    x = _random_inputs(fis, 300, seed=7)
+    ours = fis.evaluate(x)
+    w = fis.firing_strengths(x)
+    z = fis.constants
+    compared = 0
+    for i in range(len(x)):
+        for name, v in zip(fis.input_names, x[i], strict=True):
+            fs.set_variable(name, float(v))
+        with contextlib.redirect_stdout(io.StringIO()) as out:
+            ref = fs.Sugeno_inference(["colour"])["colour"]
+        fired = w[i] > 0
+        if not fired.any():
+            assert np.isnan(ours[i])
+            assert ref == 0.0 and "WARNING" in out.getvalue()  # simpful's silent 0
+            continue
+        straddles = np.any(np.abs(z[fired] - z[np.argmax(w[i])]) > 4.5)
+        if straddles:
+            continue
+        compared += 1
+        assert ours[i] == pytest.approx(ref, abs=1e-9), (x[i], fis.explain(x[i]))
+    assert compared > 150
+
+
+def test_simpful_weights_scale_the_constant_not_the_firing(fis):
+    """simpful 2.12: y = Σ wᵢ·qᵢ·zᵢ / Σ wᵢ (q = rule weight); ours: Σ qᵢwᵢzᵢ / Σ qᵢwᵢ."""
+    base = _unit_weights(fis)
+    fs = _simpful(fis, weighted=True)
+    x = _random_inputs(fis, 40, seed=3)
+    w = base.firing_strengths(x)
+    q = fis.weights
+    z = fis.constants
+    checked = 0
+    for i in range(len(x)):
+        if w[i].sum() == 0 or np.any(np.abs(z[w[i] > 0] - z[np.argmax(w[i])]) > 4.5):
+            continue
+        for name, v in zip(fis.input_names, x[i], strict=True):
+            fs.set_variable(name, float(v))
+        ref = fs.Sugeno_inference(["colour"])["colour"]
+        assert ref == pytest.approx((w[i] * q * z).sum() / w[i].sum(), abs=1e-9)
+        ours = fis.evaluate(x[i])
+        assert ours == pytest.approx((w[i] * q * z).sum() / (w[i] * q).sum(), abs=1e-9)
+        checked += 1
+    assert checked > 10
+
+
+def test_simpful_membership_oracle_for_circular_hue():
+    hsv = rulebases.load("hsv")
+    fs = _simpful(hsv)
+    h = np.linspace(0, 359.5, 720)
+    red = hsv.variable("H").terms["red"]
+    lv = fs._lvs["H"]
+    ref = [
+        max(lv.get_values(float(v)).get("redxa", 0), lv.get_values(float(v)).get("redxb", 0))
+        for v in h
+    ]
+    np.testing.assert_allclose(red(h), ref, atol=1e-12)
+
+
+# ------------------------------------------------------------------ colour sense
+FOCAL = {  # the sRGB primaries/secondaries and textbook browns/pinks
+    "blue": [0, 0, 255],
+    "purple": [128, 0, 128],
+    "pink": [255, 105, 180],
+    "red": [255, 0, 0],
+    "brown": [139, 69, 19],
+    "orange": [255, 140, 0],
+    "yellow": [255, 255, 0],
+    "green": [0, 160, 0],
+    "cyan": [0, 255, 255],
+}
+
+
+def test_focal_colours_are_named_right(fis):
+    rgb = np.array(list(FOCAL.values()), dtype=np.uint8)
+    y = fis.evaluate_rgb(rgb)
+    k = np.mod(np.round(y) - 1, 9).astype(int)
+    assert [colours.COLOURS[i] for i in k] == list(FOCAL)
+
+
+def test_achromatic_gives_no_colour(fis):
+    grey = np.array([[0, 0, 0], [128, 128, 128], [255, 255, 255], [20, 20, 20]], dtype=np.uint8)
+    assert np.all(np.isnan(fis.evaluate_rgb(grey)))
+    # xkcd achromatic names (grey, white, black heads) are often tinted ("battleship grey",
+    # S ≈ 0.2): only a part gets "no colour"; the notebook reports the share.
+    ach = naming.xkcd_achromatic()
+    assert np.mean(np.isnan(fis.evaluate_rgb(naming.rgb_array(ach)))) > 0.2
+
+
+def test_held_out_agreement_is_reasonable(fis):
+    _, evaluation = naming.split()
+    y = fis.evaluate_rgb(naming.rgb_array(evaluation))
+    k = np.where(np.isnan(y), -1, np.mod(np.round(y) - 1, 9))
+    assert np.mean(k == evaluation["truth"].to_numpy()) > 0.7
+
+
+def test_consequents_reproduce_from_calibration_except_overrides(fis):
+    """The documented procedure on the calibration split gives the shipped rules (bar overrides)."""
+    from importlib import resources
+
+    text = resources.files("nao_fusion.rulebases").joinpath(f"{fis.space}.toml").read_text()
+    n_override = text.count("# override")
+    calibration, _ = naming.split()
+    x = fis.inputs_from_rgb(naming.rgb_array(calibration))
+    if fis.space == "hsv":
+        skip, support = (lambda c: c["S"] == "low" or c["V"] == "dark"), 0.5
+    else:
+        skip, support = (lambda c: c["a"] == "zero" and c["b"] == "zero"), 0.3
+    lines = rulebases.fit_consequents(
+        fis.variables,
+        x,
+        calibration["truth"].to_numpy(),
+        skip=skip,
+        weights="purity",
+        balance=True,
+        min_support=support,
+    )
+    shipped = [str(r) for r in fis.rules]
+    assert len(lines) == len(shipped)
+    differ = [(a, b) for a, b in zip(lines, shipped, strict=True) if a != b]
+    assert len(differ) == n_override
+
+
+def test_fit_consequents_errors():
+    hsv = rulebases.load("hsv")
+    with pytest.raises(ValueError, match=r"x: expected shape \(N, 3\)"):
+        rulebases.fit_consequents(hsv.variables, np.zeros((4, 2)), np.zeros(4, int))
+    with pytest.raises(ValueError, match="weights"):
+        rulebases.fit_consequents(hsv.variables, np.zeros((4, 3)), np.zeros(4, int), weights="x")
