@@ -1,0 +1,1469 @@
+"""Belief functions (Dempster–Shafer theory) on a finite frame, batched in numpy.
+
+The thesis fuses cameras with Dempster's rule and decides by maximum pignistic probability
+(thesis §3.2, §3.3.1 "Combination and Decision", §4.2.5); its worked examples also compare
+Yager's and Florea's rules (§3.3.2, Tables 3.3–3.5 and 3.8–3.10 — the numbers of those
+tables are not available to us). This module holds that algebra:
+
+* :class:`Frame` — up to 20 string labels; a subset is a bitmask (bit ``i`` = label ``i``).
+* :class:`MassFunction` — a **batch** of mass functions with leading batch dimensions,
+  stored sparsely as two padded arrays: ``focal`` (uint32 bitmasks, shape ``(..., F)``)
+  and ``mass`` (float64, shape ``(..., F)``). Padding entries have mass 0 (and focal 0).
+  A row may list the same focal set twice; every function treats the masses as summed.
+* :func:`combine` — conjunctive, Dempster, disjunctive, Yager, Dubois–Prade, Florea, PCR6
+  and mean, each on any number of sources; non-associative rules combine all sources at
+  once. :func:`conflict`, :func:`discount`, :func:`decide`, :func:`normalize`,
+  :func:`florea_weights`.
+* Dense conversion (``to_dense`` / ``from_dense``, length ``2**n`` in binary order: index
+  = bitmask) with the exact fast Möbius / zeta transforms (:func:`subset_sum`,
+  :func:`superset_sum` and their inverses) giving bel, pl, q and b of every subset.
+
+Sparse combination enumerates the products of the sources' focal sets (``F1·F2·…`` terms
+per row, vectorised over the batch: bitwise AND / OR of the focal arrays, products of the
+masses), then merges equal focal sets of each row by a sort along the last axis and a
+segment sum — no Python loop over rows. Large batches are processed in chunks of rows.
+
+References
+----------
+.. [Shafer1976] G. Shafer, *A Mathematical Theory of Evidence*, Princeton, 1976.
+.. [Smets1990] P. Smets, "The combination of evidence in the transferable belief model",
+   IEEE TPAMI 12(5), 447–458, 1990.
+.. [SmetsKennes1994] P. Smets, R. Kennes, "The transferable belief model", Artificial
+   Intelligence 66(2), 191–234, 1994.
+.. [Yager1987] R. R. Yager, "On the Dempster–Shafer framework and new combination rules",
+   Information Sciences 41, 93–137, 1987.
+.. [DuboisPrade1988] D. Dubois, H. Prade, "Representation and combination of uncertainty
+   with belief functions and possibility measures", Computational Intelligence 4(3),
+   244–264, 1988.
+.. [SmarandacheDezert2004] F. Smarandache, J. Dezert (eds.), *Advances and Applications
+   of DSmT for Information Fusion*, vol. 1, American Research Press, 2004.
+.. [MartinOsswald2006] A. Martin, C. Osswald, "A new generalization of the proportional
+   conflict redistribution rule stable in terms of decision", in *Advances and
+   Applications of DSmT for Information Fusion*, vol. 2, ch. 2, 2006.
+.. [Florea2009] M. C. Florea, A.-L. Jousselme, É. Bossé, D. Grenier, "Robust combination
+   rules for evidence theory", Information Fusion 10(2), 183–197, 2009.
+.. [Kennes1992] R. Kennes, "Computational aspects of the Möbius transformation of graphs",
+   IEEE TSMC 22(2), 201–223, 1992.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "MAX_LABELS",
+    "RULES",
+    "SUM_TOLERANCE",
+    "Frame",
+    "MassFunction",
+    "TotalConflictError",
+    "combine",
+    "conflict",
+    "decide",
+    "discount",
+    "florea_weights",
+    "normalize",
+    "subset_mobius",
+    "subset_sum",
+    "superset_mobius",
+    "superset_sum",
+]
+
+MAX_LABELS = 20
+"""Largest frame: subsets are uint32 bitmasks and dense vectors have ``2**n`` entries."""
+
+SUM_TOLERANCE = 1e-9
+"""Masses of one mass function must sum to 1 within this tolerance."""
+
+RULES = (
+    "conjunctive",
+    "dempster",
+    "disjunctive",
+    "yager",
+    "dubois_prade",
+    "florea",
+    "pcr6",
+    "mean",
+)
+"""Combination rules understood by :func:`combine`."""
+
+_INVALID = np.uint32(0xFFFFFFFF)  # sort key of zero-mass terms (above every mask of ≤ 20 bits)
+_CHUNK_TERMS = 1 << 17  # rows × terms processed at once (bounds the temporary memory)
+_DENSE_LIMIT = 1 << 27  # largest number of dense entries to_dense() will allocate
+_DENSE_RULES = ("conjunctive", "dempster", "disjunctive", "yager", "florea", "mean")
+_KINDS = ("mass", "belief", "plausibility", "commonality", "implicability")
+
+
+class TotalConflictError(ValueError):
+    """Dempster's rule met total conflict (the conjunctive mass of the empty set is 1).
+
+    Dempster's normalisation divides by ``1 - k``; with ``k = 1`` it is undefined. Pass
+    ``on_total_conflict="vacuous"`` to :func:`combine` to get the vacuous mass instead.
+    """
+
+
+# --------------------------------------------------------------------------------------
+# small helpers
+# --------------------------------------------------------------------------------------
+
+if hasattr(np, "bitwise_count"):
+
+    def _popcount(a: np.ndarray) -> np.ndarray:
+        return np.bitwise_count(a).astype(np.int64)
+
+else:  # numpy < 2.0
+    _POP8 = np.array([bin(i).count("1") for i in range(256)], dtype=np.int64)
+
+    def _popcount(a: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=np.uint32)
+        return (
+            _POP8[a & 0xFF]
+            + _POP8[(a >> 8) & 0xFF]
+            + _POP8[(a >> 16) & 0xFF]
+            + _POP8[(a >> 24) & 0xFF]
+        )
+
+
+def _first_index(bad: np.ndarray) -> tuple[int, ...]:
+    """Batch index (tuple) of the first True entry of ``bad``."""
+    if bad.ndim == 0:
+        return ()
+    return tuple(int(i) for i in np.argwhere(bad)[0])
+
+
+def _scalar_or_array(a: np.ndarray) -> Any:
+    """Return a numpy scalar for 0-d arrays (batch shape ()), the array otherwise."""
+    return a[()] if a.ndim == 0 else a
+
+
+def _pad_concat(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Concatenate row chunks of (focal, mass) with different widths, padding with 0."""
+    if len(parts) == 1:
+        return parts[0]
+    width = max(f.shape[1] for f, _ in parts)
+    focal = [np.pad(f, ((0, 0), (0, width - f.shape[1]))) for f, _ in parts]
+    mass = [np.pad(m, ((0, 0), (0, width - m.shape[1]))) for _, m in parts]
+    return np.concatenate(focal), np.concatenate(mass)
+
+
+def _aggregate(focal: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge equal focal sets of each row and drop zero masses.
+
+    Parameters
+    ----------
+    focal : ndarray of uint32, shape (B, T)
+    mass : ndarray of float64, shape (B, T)
+
+    Returns
+    -------
+    focal, mass : ndarrays of shape (B, F')
+        Per row: the distinct focal sets of nonzero mass in increasing bitmask order,
+        each with the sum of its masses, then padding (focal 0, mass 0). ``F'`` is the
+        largest count of distinct focal sets over the rows (at least 1).
+
+    Notes
+    -----
+    One sort along the last axis of keys that pack the bitmask and the term position
+    (``mask << 8 | t``, so no separate argsort is needed), then a segment sum with
+    ``np.bincount``; no Python loop over rows.
+    """
+    n_rows, n_terms = focal.shape
+    key = np.where(mass != 0, focal, _INVALID)
+    if n_terms == 1:
+        return np.where(key == _INVALID, 0, key).astype(np.uint32), mass.copy()
+    if n_terms <= 256:
+        shift = np.uint64(8)
+        packed = key.astype(np.uint64)
+        packed <<= shift
+        packed |= np.arange(n_terms, dtype=np.uint64)
+        packed.sort(axis=1)
+        order = (packed & np.uint64(0xFF)).astype(np.intp)
+        packed >>= shift
+        key = packed.astype(np.uint32)
+    else:
+        order = np.argsort(key, axis=1)
+        key = np.take_along_axis(key, order, axis=1)
+    order += (np.arange(n_rows, dtype=np.intp) * n_terms)[:, None]
+    mass = mass.ravel()[order]
+    start = np.empty(key.shape, dtype=bool)
+    start[:, 0] = True
+    np.not_equal(key[:, 1:], key[:, :-1], out=start[:, 1:])
+    seg = np.cumsum(start.ravel()).reshape(n_rows, n_terms)
+    seg -= seg[:, :1].copy()
+    valid = key != _INVALID
+    width = int(np.max(seg, where=valid, initial=0)) + 1
+    np.minimum(seg, width - 1, out=seg)  # zero-mass tail of a row stays inside the row
+    seg += (np.arange(n_rows, dtype=seg.dtype) * width)[:, None]
+    out_mass = np.bincount(seg.ravel(), weights=mass.ravel(), minlength=n_rows * width)
+    start &= valid
+    out_focal = np.zeros(n_rows * width, dtype=np.uint32)
+    out_focal[seg[start]] = key[start]
+    return out_focal.reshape(n_rows, width), out_mass.reshape(n_rows, width)
+
+
+def _rows_per_chunk(terms_per_row: int) -> int:
+    return max(1, _CHUNK_TERMS // max(terms_per_row, 1))
+
+
+# --------------------------------------------------------------------------------------
+# fast Möbius / zeta transforms (dense vectors in binary order)
+# --------------------------------------------------------------------------------------
+
+
+def _fmt(x: np.ndarray, superset: bool, inverse: bool) -> np.ndarray:
+    x = np.array(x, dtype=np.float64, copy=True, order="C")
+    if x.ndim == 0:
+        raise ValueError("x: expected an array of shape (..., 2**n), got a scalar")
+    size = x.shape[-1]
+    n = size.bit_length() - 1
+    if size < 1 or (1 << n) != size:
+        raise ValueError(f"x: expected a last axis of length 2**n, got length {size}")
+    lead = x.shape[:-1]
+    for i in range(n):
+        v = x.reshape((*lead, 1 << (n - 1 - i), 2, 1 << i))
+        lo, hi = v[..., 0, :], v[..., 1, :]
+        if superset:
+            if inverse:
+                lo -= hi
+            else:
+                lo += hi
+        elif inverse:
+            hi -= lo
+        else:
+            hi += lo
+    return x
+
+
+def subset_sum(x: np.ndarray) -> np.ndarray:
+    """Zeta transform over subsets: ``y[A] = Σ_{B ⊆ A} x[B]`` (mass → implicability b).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 2**n)
+        Vectors in binary order (index = bitmask of the subset).
+
+    Returns
+    -------
+    ndarray, shape (..., 2**n)
+        Exact (additions only), ``n·2**(n-1)`` additions per vector [Kennes1992]_.
+    """
+    return _fmt(x, superset=False, inverse=False)
+
+
+def subset_mobius(x: np.ndarray) -> np.ndarray:
+    """Möbius inverse of :func:`subset_sum`: ``x[A] = Σ_{B ⊆ A} (-1)^|A∖B| y[B]``."""
+    return _fmt(x, superset=False, inverse=True)
+
+
+def superset_sum(x: np.ndarray) -> np.ndarray:
+    """Zeta transform over supersets: ``y[A] = Σ_{B ⊇ A} x[B]`` (mass → commonality q)."""
+    return _fmt(x, superset=True, inverse=False)
+
+
+def superset_mobius(x: np.ndarray) -> np.ndarray:
+    """Möbius inverse of :func:`superset_sum` (commonality q → mass)."""
+    return _fmt(x, superset=True, inverse=True)
+
+
+# --------------------------------------------------------------------------------------
+# Frame
+# --------------------------------------------------------------------------------------
+
+
+class Frame:
+    """A frame of discernment Ω: an ordered set of 1 to 20 string labels.
+
+    Subsets of Ω are bitmasks: bit ``i`` stands for ``labels[i]``; ∅ is 0 and Ω is
+    ``2**n - 1``. Strings are labels, never split into letters: the subset spec ``"red"``
+    means ``{"red"}``.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        Distinct labels, e.g. ``nao_fusion.colours.COLOURS``.
+
+    Raises
+    ------
+    TypeError
+        ``labels`` is a single string or holds something other than strings.
+    ValueError
+        empty frame, duplicate labels, more than 20 labels.
+
+    Examples
+    --------
+    >>> f = Frame(["red", "pink", "blue"])
+    >>> f.to_mask(("red", "blue")), f.to_labels(5)
+    (5, ('red', 'blue'))
+    """
+
+    __slots__ = ("_index", "_labels")
+
+    def __init__(self, labels: Sequence[str]):
+        if isinstance(labels, str | bytes):
+            raise TypeError(
+                f"labels: expected a sequence of label strings, got the single string "
+                f"{labels!r} (strings are labels, never split into letters; write [{labels!r}])"
+            )
+        if isinstance(labels, Frame):
+            labels = labels.labels
+        try:
+            labels = tuple(labels)
+        except TypeError:
+            raise TypeError(
+                f"labels: expected a sequence of strings, got {type(labels).__name__}"
+            ) from None
+        if not labels:
+            raise ValueError("labels: the frame is empty; expected 1 to 20 labels")
+        for label in labels:
+            if not isinstance(label, str):
+                raise TypeError(
+                    f"labels: expected strings, got {label!r} of type {type(label).__name__}"
+                )
+        if len(labels) > MAX_LABELS:
+            raise ValueError(
+                f"labels: at most {MAX_LABELS} labels are supported, got {len(labels)}"
+            )
+        seen: set[str] = set()
+        dupes = sorted({lab for lab in labels if lab in seen or seen.add(lab)})
+        if dupes:
+            raise ValueError(f"labels: duplicate labels {dupes}")
+        self._labels = labels
+        self._index = {lab: i for i, lab in enumerate(labels)}
+
+    # -- basic protocol -------------------------------------------------------------
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The labels in frame order (also the subset spec of Ω)."""
+        return self._labels
+
+    @property
+    def n(self) -> int:
+        """Number of labels."""
+        return len(self._labels)
+
+    @property
+    def omega(self) -> int:
+        """Bitmask of Ω, ``2**n - 1``."""
+        return (1 << len(self._labels)) - 1
+
+    def __len__(self) -> int:
+        return len(self._labels)
+
+    def __iter__(self):
+        return iter(self._labels)
+
+    def __contains__(self, label: object) -> bool:
+        return label in self._index
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Frame) and other._labels == self._labels
+
+    def __hash__(self) -> int:
+        return hash(self._labels)
+
+    def __repr__(self) -> str:
+        return f"Frame({list(self._labels)!r})"
+
+    # -- subsets ---------------------------------------------------------------------
+    def index(self, label: str) -> int:
+        """Position of ``label`` in the frame; ValueError naming the label if unknown."""
+        try:
+            return self._index[label]
+        except (KeyError, TypeError):
+            raise ValueError(
+                f"unknown label {label!r}; the frame's labels are {list(self._labels)}"
+            ) from None
+
+    def to_mask(self, subset: Any) -> int:
+        """Bitmask of a subset spec.
+
+        Parameters
+        ----------
+        subset : str, iterable of str, or int
+            A single label (``"red"`` → {red}), an iterable of labels (tuple, list, set,
+            frozenset; ``()`` is ∅, ``frame.labels`` is Ω), or an int taken as a bitmask.
+
+        Returns
+        -------
+        int
+        """
+        if isinstance(subset, str):
+            return 1 << self.index(subset)
+        if isinstance(subset, int | np.integer) and not isinstance(subset, bool):
+            mask = int(subset)
+            if not 0 <= mask <= self.omega:
+                raise ValueError(
+                    f"subset: bitmask {mask} is outside a frame of {self.n} labels "
+                    f"(expected 0 … {self.omega})"
+                )
+            return mask
+        try:
+            items = list(subset)
+        except TypeError:
+            raise TypeError(
+                f"subset: expected a label, an iterable of labels or an int bitmask, "
+                f"got {type(subset).__name__}"
+            ) from None
+        mask = 0
+        for label in items:
+            if not isinstance(label, str):
+                raise TypeError(f"subset: expected labels (str) inside {subset!r}, got {label!r}")
+            mask |= 1 << self.index(label)
+        return mask
+
+    def to_masks(self, subsets: Iterable[Any]) -> np.ndarray:
+        """uint32 array of the bitmasks of several subset specs."""
+        return np.array([self.to_mask(s) for s in subsets], dtype=np.uint32)
+
+    def to_labels(self, mask: int) -> tuple[str, ...]:
+        """Labels of a bitmask, in frame order (``()`` for ∅)."""
+        mask = self.to_mask(int(mask))
+        return tuple(lab for i, lab in enumerate(self._labels) if mask >> i & 1)
+
+    def singletons(self) -> np.ndarray:
+        """uint32 array ``[1, 2, 4, …]``: the bitmask of each label's singleton."""
+        return (np.uint32(1) << np.arange(self.n, dtype=np.uint32)).astype(np.uint32)
+
+    # -- constructors ----------------------------------------------------------------
+    def _dict_arrays(self, masses: Mapping[Any, float], what: str) -> tuple[list, list]:
+        if isinstance(masses, MassFunction):
+            raise TypeError(f"{what}: expected a dict of subset → mass, got a MassFunction")
+        if not isinstance(masses, Mapping):
+            raise TypeError(
+                f"{what}: expected a dict mapping subsets to masses, got {type(masses).__name__}"
+            )
+        if not masses:
+            raise ValueError(f"{what}: the dict is empty; expected at least one focal set")
+        focal, mass = [], []
+        for subset, value in masses.items():
+            focal.append(self.to_mask(subset))
+            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+                raise TypeError(f"{what}: mass of {subset!r} must be a real number, got {value!r}")
+            mass.append(float(value))
+        return focal, mass
+
+    def mass(self, masses: Mapping[Any, float]) -> MassFunction:
+        """One mass function (batch shape ``()``) from a dict ``{subset spec: mass}``.
+
+        Keys naming the same subset (``("red", "pink")`` and ``("pink", "red")``) are
+        summed. Masses are validated (finite, ≥ 0, sum 1 within 1e-9).
+        """
+        focal, mass = self._dict_arrays(masses, "masses")
+        return MassFunction(self, np.array(focal, dtype=np.uint32), np.array(mass))
+
+    def stack(self, items: Sequence[Mapping[Any, float] | MassFunction]) -> MassFunction:
+        """A batch of shape ``(N,)`` from N dicts (or MassFunctions of batch shape ``()``)."""
+        if isinstance(items, Mapping | MassFunction):
+            raise TypeError("items: expected a sequence of dicts, got a single one; use Frame.mass")
+        rows = []
+        for i, item in enumerate(items):
+            if isinstance(item, MassFunction):
+                if item.frame != self:
+                    raise ValueError(f"items[{i}]: frames differ: {item.frame} vs {self}")
+                if item.batch_shape != ():
+                    raise ValueError(f"items[{i}]: expected batch shape (), got {item.batch_shape}")
+                rows.append((item.focal.tolist(), item.mass.tolist()))
+            else:
+                rows.append(self._dict_arrays(item, f"items[{i}]"))
+        if not rows:
+            raise ValueError("items: expected at least one mass function, got none")
+        width = max(len(f) for f, _ in rows)
+        focal = np.zeros((len(rows), width), dtype=np.uint32)
+        mass = np.zeros((len(rows), width))
+        for i, (f, m) in enumerate(rows):
+            focal[i, : len(f)] = f
+            mass[i, : len(m)] = m
+        return MassFunction(self, focal, mass)
+
+    def vacuous(self, batch_shape: int | tuple[int, ...] = ()) -> MassFunction:
+        """The vacuous mass function m(Ω) = 1 (total ignorance), broadcast to ``batch_shape``."""
+        shape = (batch_shape,) if isinstance(batch_shape, int) else tuple(batch_shape)
+        focal = np.full((*shape, 1), self.omega, dtype=np.uint32)
+        return MassFunction(self, focal, np.ones((*shape, 1)), validate=False)
+
+    def categorical(self, subset: Any, batch_shape: int | tuple[int, ...] = ()) -> MassFunction:
+        """The categorical mass function m(A) = 1 on one subset spec ``A``."""
+        shape = (batch_shape,) if isinstance(batch_shape, int) else tuple(batch_shape)
+        focal = np.full((*shape, 1), self.to_mask(subset), dtype=np.uint32)
+        return MassFunction(self, focal, np.ones((*shape, 1)), validate=False)
+
+    def from_dense(self, values: np.ndarray, kind: str = "mass") -> MassFunction:
+        """Shortcut for :meth:`MassFunction.from_dense` on this frame."""
+        return MassFunction.from_dense(self, values, kind=kind)
+
+
+# --------------------------------------------------------------------------------------
+# MassFunction
+# --------------------------------------------------------------------------------------
+
+
+class MassFunction:
+    """A batch of mass functions on one :class:`Frame`, stored sparsely.
+
+    Parameters
+    ----------
+    frame : Frame
+    focal : array_like of int, shape (..., F)
+        Bitmasks of the focal sets of each mass function (bit ``i`` = ``frame.labels[i]``).
+        The leading dimensions are the batch shape.
+    mass : array_like of float, shape (..., F)
+        Their masses. Padding entries have mass 0. A focal set listed twice in a row
+        counts with the sum of its masses. ``m(∅) > 0`` (open world, [Smets1990]_) is
+        allowed.
+    validate : bool
+        Check the arrays (default True). Internal results skip it.
+
+    Raises
+    ------
+    TypeError
+        non-integer ``focal`` or non-real ``mass``.
+    ValueError
+        shapes differ; a bitmask outside the frame; a NaN/infinite or negative mass;
+        masses of a mass function that do not sum to 1 within 1e-9.
+    """
+
+    __slots__ = ("focal", "frame", "mass")
+    __array_priority__ = 100  # keep numpy from broadcasting over MassFunction objects
+
+    def __init__(self, frame: Frame, focal: Any, mass: Any, *, validate: bool = True):
+        if not isinstance(frame, Frame):
+            raise TypeError(f"frame: expected a Frame, got {type(frame).__name__}")
+        if validate:
+            focal, mass = _validate_arrays(frame, focal, mass)
+        self.frame = frame
+        self.focal = focal
+        self.mass = mass
+
+    # -- shape -------------------------------------------------------------------------
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Leading (batch) dimensions."""
+        return self.focal.shape[:-1]
+
+    @property
+    def ndim(self) -> int:
+        """Number of batch dimensions."""
+        return self.focal.ndim - 1
+
+    @property
+    def size(self) -> int:
+        """Number of mass functions in the batch."""
+        return math.prod(self.batch_shape)
+
+    @property
+    def n_focal(self) -> int:
+        """Width F of the padded focal arrays (an upper bound on focal sets per function)."""
+        return self.focal.shape[-1]
+
+    def __len__(self) -> int:
+        if self.ndim == 0:
+            raise TypeError("len() of a MassFunction with batch shape ()")
+        return self.batch_shape[0]
+
+    def __iter__(self):
+        if self.ndim == 0:
+            raise TypeError("iteration over a MassFunction with batch shape ()")
+        for i in range(len(self)):
+            yield self[i]
+
+    def __getitem__(self, index: Any) -> MassFunction:
+        """Index the batch with any numpy index (ints, slices, boolean or integer arrays)."""
+        rows = np.arange(self.size).reshape(self.batch_shape)[index]
+        focal = self.focal.reshape(self.size, -1)[rows]
+        mass = self.mass.reshape(self.size, -1)[rows]
+        return MassFunction(self.frame, focal, mass, validate=False)
+
+    def reshape(self, *shape: int | tuple[int, ...]) -> MassFunction:
+        """The same mass functions with a new batch shape."""
+        if len(shape) == 1 and isinstance(shape[0], tuple | list):
+            shape = tuple(shape[0])
+        new = np.empty(self.batch_shape, dtype=np.int8).reshape(shape).shape
+        f = self.n_focal
+        return MassFunction(
+            self.frame,
+            self.focal.reshape((*new, f)),
+            self.mass.reshape((*new, f)),
+            validate=False,
+        )
+
+    def ravel(self) -> MassFunction:
+        """The batch flattened to shape ``(size,)``."""
+        return self.reshape(self.size)
+
+    def broadcast_to(self, batch_shape: tuple[int, ...]) -> MassFunction:
+        """The batch broadcast to ``batch_shape`` (copies)."""
+        shape = (*tuple(batch_shape), self.n_focal)
+        return MassFunction(
+            self.frame,
+            np.broadcast_to(self.focal, shape).copy(),
+            np.broadcast_to(self.mass, shape).copy(),
+            validate=False,
+        )
+
+    def simplify(self) -> MassFunction:
+        """Canonical form: equal focal sets merged, zero masses dropped, masks sorted."""
+        f, m = _aggregate(self.focal.reshape(self.size, -1), self.mass.reshape(self.size, -1))
+        shape = (*self.batch_shape, f.shape[1])
+        return MassFunction(self.frame, f.reshape(shape), m.reshape(shape), validate=False)
+
+    # -- conversions -----------------------------------------------------------------
+    def to_dict(self) -> dict[frozenset[str], float]:
+        """``{frozenset of labels: mass}`` of the focal sets with positive mass.
+
+        Only for batch shape ``()``; index a batch first (``m[i].to_dict()``).
+        """
+        if self.ndim != 0:
+            raise ValueError(
+                f"to_dict: expected batch shape (), got {self.batch_shape}; "
+                "index the batch first, e.g. m[0].to_dict()"
+            )
+        out: dict[frozenset[str], float] = {}
+        for mask, value in zip(self.focal.tolist(), self.mass.tolist(), strict=True):
+            if value != 0.0:
+                key = frozenset(self.frame.to_labels(mask))
+                out[key] = out.get(key, 0.0) + value
+        return out
+
+    def to_dense(self, kind: str = "mass") -> np.ndarray:
+        """Dense vectors over all ``2**n`` subsets, in binary order (index = bitmask).
+
+        Parameters
+        ----------
+        kind : {"mass", "belief", "plausibility", "commonality", "implicability"}
+            ``belief``: bel(A) = Σ_{∅≠B⊆A} m(B); ``plausibility``: pl(A) = Σ_{B∩A≠∅} m(B);
+            ``commonality``: q(A) = Σ_{B⊇A} m(B); ``implicability``: b(A) = Σ_{B⊆A} m(B)
+            (= bel + m(∅)). Computed by the exact fast zeta transforms [Kennes1992]_.
+
+        Returns
+        -------
+        ndarray of float64, shape (..., 2**n)
+        """
+        kind = _check_kind(kind)
+        n = self.frame.n
+        rows = self.size
+        if rows * (1 << n) > _DENSE_LIMIT:
+            raise ValueError(
+                f"to_dense: {rows} mass functions × 2**{n} subsets exceeds the dense limit "
+                f"of {_DENSE_LIMIT} entries; use the sparse methods (belief(A), …) instead"
+            )
+        flat = (
+            self.focal.reshape(rows, -1).astype(np.int64)
+            + (np.arange(rows, dtype=np.int64) << n)[:, None]
+        )
+        m = np.bincount(
+            flat.ravel(), weights=self.mass.reshape(rows, -1).ravel(), minlength=rows << n
+        ).reshape((*self.batch_shape, 1 << n))
+        if kind == "mass":
+            return m
+        if kind == "commonality":
+            return superset_sum(m)
+        b = subset_sum(m)
+        if kind == "implicability":
+            return b
+        if kind == "belief":
+            return b - m[..., :1]
+        return b[..., -1:] - b[..., ::-1]  # plausibility: pl(A) = b(Ω) − b(Ā)
+
+    @classmethod
+    def from_dense(cls, frame: Frame, values: Any, kind: str = "mass") -> MassFunction:
+        """Build from dense vectors of shape ``(..., 2**n)`` (binary order).
+
+        ``kind`` says what the vectors hold (see :meth:`to_dense`); bel, pl, b and q are
+        turned into masses by the exact Möbius inverses. For ``belief`` the mass of ∅ is
+        taken as ``1 − bel(Ω)``; for ``plausibility`` the masses are assumed to sum to 1.
+        The resulting masses are validated like any input.
+        """
+        if not isinstance(frame, Frame):
+            raise TypeError(f"frame: expected a Frame, got {type(frame).__name__}")
+        kind = _check_kind(kind)
+        values = np.asarray(values, dtype=np.float64)
+        size = 1 << frame.n
+        if values.ndim == 0 or values.shape[-1] != size:
+            raise ValueError(
+                f"values: expected shape (..., {size}) for a frame of {frame.n} labels, "
+                f"got {values.shape}"
+            )
+        if not np.all(np.isfinite(values)):
+            raise ValueError("values: NaN or infinite entries")
+        if kind == "mass":
+            m = values
+        elif kind == "commonality":
+            m = superset_mobius(values)
+        elif kind == "implicability":
+            m = subset_mobius(values)
+        elif kind == "belief":
+            m = subset_mobius(values + (1.0 - values[..., -1:]))
+        else:
+            m = subset_mobius(1.0 - values[..., ::-1])
+        if kind != "mass":  # rounding of the inverse transforms: exact zeros stay zeros
+            m = np.where(np.abs(m) <= 1e-13, 0.0, m)
+        return _from_dense_masses(frame, m, validate=True)
+
+    # -- values of one subset --------------------------------------------------------
+    def _query(self, subset: Any) -> np.ndarray:
+        return _query_masks(self.frame, subset)
+
+    def mass_of(self, subset: Any) -> Any:
+        """m(A) for a subset spec ``A`` (or an int array of bitmasks broadcast on the batch)."""
+        a = self._query(subset)
+        return _scalar_or_array(np.sum(self.mass * (self.focal == a[..., None]), axis=-1))
+
+    def belief(self, subset: Any) -> Any:
+        """bel(A) = Σ_{∅ ≠ B ⊆ A} m(B), shape = batch shape."""
+        a = self._query(subset)[..., None]
+        inside = ((self.focal & ~a) == 0) & (self.focal != 0)
+        return _scalar_or_array(np.sum(self.mass * inside, axis=-1))
+
+    def plausibility(self, subset: Any) -> Any:
+        """pl(A) = Σ_{B ∩ A ≠ ∅} m(B), shape = batch shape."""
+        a = self._query(subset)[..., None]
+        return _scalar_or_array(np.sum(self.mass * ((self.focal & a) != 0), axis=-1))
+
+    def commonality(self, subset: Any) -> Any:
+        """q(A) = Σ_{B ⊇ A} m(B), shape = batch shape (q(∅) = Σ m = 1)."""
+        a = self._query(subset)[..., None]
+        return _scalar_or_array(np.sum(self.mass * ((self.focal & a) == a), axis=-1))
+
+    def empty_mass(self) -> Any:
+        """m(∅), shape = batch shape."""
+        return self.mass_of(0)
+
+    def pignistic(self, *, if_empty: str = "raise") -> np.ndarray:
+        """Pignistic probability BetP, shape ``(..., n)`` in frame order.
+
+        BetP(ω) = Σ_{B ∋ ω} m(B) / (|B| · (1 − m(∅))) [SmetsKennes1994]_ (thesis §3.3.1:
+        the decision is the maximum of BetP). The denominator is computed as
+        Σ_{B ≠ ∅} m(B), which equals 1 − m(∅) and makes each row sum to 1 exactly.
+
+        Parameters
+        ----------
+        if_empty : {"raise", "uniform", "nan"}
+            What to do where m(∅) = 1 (BetP is then undefined: no mass is left on Ω).
+            ``"raise"`` (default): ValueError naming the first such batch element;
+            ``"uniform"``: 1/n for every label (the BetP of the vacuous mass; our choice:
+            a completely conflicting body of evidence says nothing about Ω);
+            ``"nan"``: NaN rows, when the caller asked for them explicitly.
+        """
+        return _pignistic(self, if_empty)
+
+    # -- delegating methods (the functions hold the maths) ---------------------------
+    def combine(self, *others: MassFunction, rule: str = "dempster", **options) -> MassFunction:
+        """``combine([self, *others], rule=rule, **options)``."""
+        return combine([self, *others], rule=rule, **options)
+
+    def discount(self, reliability: Any) -> MassFunction:
+        """``discount(self, reliability)`` (Shafer discounting)."""
+        return discount(self, reliability)
+
+    def normalize(self, *, on_total_conflict: str = "raise") -> MassFunction:
+        """``normalize(self)``: Dempster's normalisation (m(∅) shared out proportionally)."""
+        return normalize(self, on_total_conflict=on_total_conflict)
+
+    def decide(self, criterion: str = "pignistic", reject: float | None = None) -> Any:
+        """``decide(self, criterion, reject)``."""
+        return decide(self, criterion=criterion, reject=reject)
+
+    def allclose(self, other: MassFunction, atol: float = 1e-9) -> bool:
+        """True when both batches hold the same masses (after merging) within ``atol``."""
+        if not isinstance(other, MassFunction):
+            raise TypeError(f"other: expected a MassFunction, got {type(other).__name__}")
+        if other.frame != self.frame:
+            return False
+        try:
+            shape = np.broadcast_shapes(self.batch_shape, other.batch_shape)
+        except ValueError:
+            return False
+        a, b = self.broadcast_to(shape), other.broadcast_to(shape)
+        rows = math.prod(shape)
+        focal = np.concatenate([a.focal.reshape(rows, -1), b.focal.reshape(rows, -1)], axis=1)
+        mass = np.concatenate([a.mass.reshape(rows, -1), -b.mass.reshape(rows, -1)], axis=1)
+        _, diff = _aggregate(focal, mass)
+        return bool(np.all(np.abs(diff) <= atol))
+
+    def __repr__(self) -> str:
+        if self.ndim == 0:
+            body = ", ".join(
+                f"{_subset_repr(self.frame, k)}: {v:.6g}"
+                for k, v in zip(self.focal.tolist(), self.mass.tolist(), strict=True)
+                if v != 0.0
+            )
+            return f"MassFunction({{{body}}})"
+        return (
+            f"MassFunction(batch_shape={self.batch_shape}, n_focal={self.n_focal}, "
+            f"frame of {self.frame.n} labels)"
+        )
+
+
+def _subset_repr(frame: Frame, mask: int) -> str:
+    if mask == 0:
+        return "∅"
+    if mask == frame.omega:
+        return "Ω"
+    return repr(frame.to_labels(mask))
+
+
+# --------------------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------------------
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in _KINDS:
+        raise ValueError(f"kind: expected one of {list(_KINDS)}, got {kind!r}")
+    return kind
+
+
+def _validate_arrays(frame: Frame, focal: Any, mass: Any) -> tuple[np.ndarray, np.ndarray]:
+    focal = np.asarray(focal)
+    mass_in = np.asarray(mass)
+    if focal.dtype == bool or not np.issubdtype(focal.dtype, np.integer):
+        raise TypeError(f"focal: expected an integer array of bitmasks, got dtype {focal.dtype}")
+    if mass_in.dtype == bool or not (
+        np.issubdtype(mass_in.dtype, np.floating) or np.issubdtype(mass_in.dtype, np.integer)
+    ):
+        raise TypeError(f"mass: expected a real array, got dtype {mass_in.dtype}")
+    if focal.ndim == 0 or focal.shape != mass_in.shape:
+        raise ValueError(
+            f"focal and mass: expected two arrays of the same shape (..., F), "
+            f"got {focal.shape} and {mass_in.shape}"
+        )
+    if focal.shape[-1] == 0:
+        raise ValueError("focal and mass: expected at least one focal set (F ≥ 1), got F = 0")
+    if focal.size and (focal.min() < 0 or focal.max() > frame.omega):
+        bad = (focal < 0) | (focal > frame.omega)
+        where = _first_index(bad.any(axis=-1))
+        value = int(focal[bad][0])
+        raise ValueError(
+            f"focal: bitmask {value} at batch index {where} is outside a frame of "
+            f"{frame.n} labels (expected 0 … {frame.omega})"
+        )
+    mass = np.array(mass_in, dtype=np.float64)  # copy: the object owns its arrays
+    focal = np.array(focal, dtype=np.uint32)
+    finite = np.isfinite(mass)
+    if not finite.all():
+        where = _first_index(~finite.all(axis=-1))
+        raise ValueError(f"mass: NaN or infinite value at batch index {where}")
+    if (mass < 0).any():
+        neg = mass < 0
+        where = _first_index(neg.any(axis=-1))
+        value = float(mass[neg][0])
+        raise ValueError(f"mass: negative value {value:g} at batch index {where}")
+    total = mass.sum(axis=-1)
+    off = np.abs(total - 1.0) > SUM_TOLERANCE
+    if off.any():
+        where = _first_index(off)
+        value = float(np.asarray(total)[where])
+        raise ValueError(
+            f"mass: masses sum to {value:.12g} at batch index {where}, expected 1 "
+            f"within {SUM_TOLERANCE:g}"
+        )
+    return focal, mass
+
+
+def _query_masks(frame: Frame, subset: Any) -> np.ndarray:
+    """Bitmask(s) of a query as a uint32 array (0-d for one subset spec)."""
+    if isinstance(subset, np.ndarray):
+        if subset.dtype == bool or not np.issubdtype(subset.dtype, np.integer):
+            raise TypeError(f"subset: expected an integer array of bitmasks, got {subset.dtype}")
+        if subset.size and (subset.min() < 0 or subset.max() > frame.omega):
+            raise ValueError(
+                f"subset: bitmasks must lie in 0 … {frame.omega} for a frame of {frame.n} labels"
+            )
+        return subset.astype(np.uint32)
+    return np.asarray(frame.to_mask(subset), dtype=np.uint32)
+
+
+def _from_dense_masses(frame: Frame, m: np.ndarray, validate: bool) -> MassFunction:
+    """Sparse MassFunction from dense masses (..., 2**n): the nonzero entries of each row."""
+    lead = m.shape[:-1]
+    rows = math.prod(lead)
+    m2 = m.reshape(rows, -1)
+    nonzero = m2 != 0
+    counts = nonzero.sum(axis=1)
+    width = max(int(counts.max(initial=0)), 1)
+    pos = np.cumsum(nonzero, axis=1) - 1
+    r, c = np.nonzero(nonzero)
+    focal = np.zeros((rows, width), dtype=np.uint32)
+    mass = np.zeros((rows, width))
+    focal[r, pos[r, c]] = c
+    mass[r, pos[r, c]] = m2[r, c]
+    focal = focal.reshape((*lead, width))
+    mass = mass.reshape((*lead, width))
+    return MassFunction(frame, focal, mass, validate=validate)
+
+
+def _sources(masses: Any, what: str = "masses") -> tuple[list[MassFunction], tuple[int, ...]]:
+    """Check a sequence of MassFunctions: same frame, broadcastable batch shapes."""
+    if isinstance(masses, MassFunction):
+        raise TypeError(
+            f"{what}: expected a sequence of MassFunction (e.g. [m1, m2]), got one MassFunction"
+        )
+    try:
+        sources = list(masses)
+    except TypeError:
+        raise TypeError(
+            f"{what}: expected a sequence of MassFunction, got {type(masses).__name__}"
+        ) from None
+    if not sources:
+        raise ValueError(f"{what}: expected at least one MassFunction, got an empty sequence")
+    for i, s in enumerate(sources):
+        if not isinstance(s, MassFunction):
+            raise TypeError(f"{what}[{i}]: expected a MassFunction, got {type(s).__name__}")
+    frame = sources[0].frame
+    for i, s in enumerate(sources[1:], start=1):
+        if s.frame != frame:
+            raise ValueError(
+                f"{what}: frames differ between sources: source 0 has {frame}, "
+                f"source {i} has {s.frame}"
+            )
+    try:
+        shape = np.broadcast_shapes(*(s.batch_shape for s in sources))
+    except ValueError:
+        raise ValueError(
+            f"{what}: batch shapes {[s.batch_shape for s in sources]} do not broadcast"
+        ) from None
+    return sources, shape
+
+
+# --------------------------------------------------------------------------------------
+# combination
+# --------------------------------------------------------------------------------------
+
+
+def florea_weights(k: Any, family: str = "rational", x: float = 0.9) -> tuple[Any, Any]:
+    """Weights (α, β) of Florea's robust rule m = β(k)·m∩ + α(k)·m∪ [Florea2009]_.
+
+    Parameters
+    ----------
+    k : float or ndarray
+        Conflict, the conjunctive mass of ∅, in [0, 1].
+    family : {"rational", "log"}
+        ``"rational"`` (default, DESIGN §4.8): α = k/(1−k+k²), β = (1−k)/(1−k+k²).
+        ``"log"``: with L = ln((1+x)/x), β = ln((1+x)/(k+x))/L (conjunctive weight) and
+        α = ln((1+x)^k (k+x)^(1−k)/x)/L (disjunctive weight). This is ibelief's
+        criterion 7 with the pairing of the two weights corrected: ibelief multiplies
+        them the other way round, and its output does not sum to 1 (peers.md §1.3).
+    x : float
+        Parameter of the log family, > 0 (ibelief fixes 0.9; thesis: not available).
+
+    Returns
+    -------
+    alpha, beta
+        Both families satisfy α + β(1 − k) = 1, α(0) = 0, β(0) = 1, α(1) = 1, β(1) = 0:
+        the rule is conjunctive (= Dempster) at k = 0 and disjunctive at k = 1.
+    """
+    k = np.asarray(k, dtype=np.float64)
+    if family == "rational":
+        d = 1.0 - k + k * k
+        return _scalar_or_array(k / d), _scalar_or_array((1.0 - k) / d)
+    if family == "log":
+        if not (isinstance(x, int | float | np.number) and np.isfinite(x) and x > 0):
+            raise ValueError(f"florea_x: expected a finite number > 0, got {x!r}")
+        big_l = math.log((1.0 + x) / x)
+        beta = np.log((1.0 + x) / (k + x)) / big_l
+        alpha = (k * math.log(1.0 + x) + (1.0 - k) * np.log(k + x) - math.log(x)) / big_l
+        return _scalar_or_array(alpha), _scalar_or_array(beta)
+    raise ValueError(f"florea_weights: expected 'rational' or 'log', got {family!r}")
+
+
+_OPTIONS = {
+    "conjunctive": {"method"},
+    "dempster": {"method", "on_total_conflict"},
+    "disjunctive": {"method"},
+    "yager": {"method"},
+    "dubois_prade": {"method"},
+    "florea": {"method", "florea_weights", "florea_x"},
+    "pcr6": {"method"},
+    "mean": {"method", "weights"},
+}
+
+
+def _outer(focals: list[np.ndarray], masses: list[np.ndarray], need_union: bool, need_each: bool):
+    """Products of the sources' focal sets for rows (B, F_i) → terms (B, T)."""
+    s = len(focals)
+    rows = focals[0].shape[0]
+    inter = union = prod = None
+    each, each_focal = [], []
+    for i, (f, m) in enumerate(zip(focals, masses, strict=True)):
+        shape = [rows] + [1] * s
+        shape[1 + i] = f.shape[1]
+        fi, mi = f.reshape(shape), m.reshape(shape)
+        if inter is None:
+            inter, prod = fi, mi
+            union = fi if need_union else None
+        else:
+            inter = inter & fi
+            prod = prod * mi
+            if need_union:
+                union = union | fi
+        if need_each:
+            each.append(mi)
+            each_focal.append(fi)
+    full = (rows, *(f.shape[1] for f in focals))
+    inter = np.broadcast_to(inter, full).reshape(rows, -1)
+    prod = np.broadcast_to(prod, full).reshape(rows, -1)
+    if need_union:
+        union = np.broadcast_to(union, full).reshape(rows, -1)
+    each = [np.broadcast_to(e, full).reshape(rows, -1) for e in each]
+    each_focal = [np.broadcast_to(e, full).reshape(rows, -1) for e in each_focal]
+    return inter, union, prod, each, each_focal
+
+
+def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
+    """Combine one chunk of rows; returns merged (focal, mass) and the total-conflict rows."""
+    s = len(focals)
+    if rule == "mean":
+        w = opts["weights"]
+        focal = np.concatenate(focals, axis=1)
+        mass = np.concatenate([m * wi for m, wi in zip(masses, w, strict=True)], axis=1)
+        return (*_aggregate(focal, mass), None)
+    need_union = rule in ("disjunctive", "dubois_prade", "florea")
+    inter, union, prod, each, each_focal = _outer(focals, masses, need_union, rule == "pcr6")
+    if rule == "conjunctive":
+        return (*_aggregate(inter, prod), None)
+    if rule == "disjunctive":
+        return (*_aggregate(union, prod), None)
+    empty = inter == 0
+    if rule == "yager":
+        return (*_aggregate(np.where(empty, np.uint32(omega), inter), prod), None)
+    if rule == "dubois_prade":
+        return (*_aggregate(np.where(empty, union, inter), prod), None)
+    if rule == "dempster":
+        kept = np.where(empty, 0.0, prod)
+        total = kept.sum(axis=1)
+        bad = total <= 0.0
+        focal, mass = _aggregate(inter, kept)
+        mass /= np.where(bad, 1.0, total)[:, None]
+        if bad.any() and opts["on_total_conflict"] == "vacuous":
+            focal[bad] = 0
+            focal[bad, 0] = omega
+            mass[bad, 0] = 1.0
+        return focal, mass, bad
+    if rule == "florea":
+        k = np.where(empty, prod, 0.0).sum(axis=1)
+        np.clip(k, 0.0, 1.0, out=k)
+        alpha, beta = florea_weights(k, opts["florea_weights"], opts["florea_x"])
+        alpha, beta = np.asarray(alpha)[:, None], np.asarray(beta)[:, None]
+        focal = np.concatenate([inter, union], axis=1)
+        mass = np.concatenate([np.where(empty, 0.0, prod) * beta, prod * alpha], axis=1)
+        return (*_aggregate(focal, mass), None)
+    if rule == "pcr6":
+        # conflicting term (X_1..X_s), masses a_i, product p: X_i receives p·a_i / Σ_j a_j
+        denom = each[0].copy()
+        for e in each[1:]:
+            denom += e
+        share = np.where(empty, prod, 0.0) / np.where(denom > 0, denom, 1.0)
+        focal_parts = [np.where(empty, np.uint32(0), inter)]
+        mass_parts = [np.where(empty, 0.0, prod)]
+        for i in range(s):
+            focal_parts.append(each_focal[i])
+            mass_parts.append(share * each[i])
+        focal, mass = np.concatenate(focal_parts, axis=1), np.concatenate(mass_parts, axis=1)
+        return (*_aggregate(focal, mass), None)
+    raise AssertionError(rule)  # pragma: no cover
+
+
+def _combine_dense(rule: str, dense: list[np.ndarray], omega: int, opts: dict):
+    """Dense combination of rows (B, 2**n) → dense masses (B, 2**n), total-conflict rows."""
+    if rule == "mean":
+        return sum(d * w for d, w in zip(dense, opts["weights"], strict=True)), None
+    q = None
+    if rule != "disjunctive":
+        for d in dense:
+            qi = superset_sum(d)
+            q = qi if q is None else q * qi
+        conj = superset_mobius(q)
+    if rule in ("disjunctive", "florea"):
+        b = None
+        for d in dense:
+            bi = subset_sum(d)
+            b = bi if b is None else b * bi
+        disj = subset_mobius(b)
+    if rule == "conjunctive":
+        return conj, None
+    if rule == "disjunctive":
+        return disj, None
+    k = conj[:, 0].copy()
+    conj[:, 0] = 0.0
+    if rule == "yager":
+        conj[:, omega] += k
+        return conj, None
+    if rule == "florea":
+        alpha, beta = florea_weights(np.clip(k, 0, 1), opts["florea_weights"], opts["florea_x"])
+        return np.asarray(beta)[:, None] * conj + np.asarray(alpha)[:, None] * disj, None
+    # dempster
+    total = conj.sum(axis=1)
+    bad = total <= 1e-15
+    conj /= np.where(bad, 1.0, total)[:, None]
+    if opts["on_total_conflict"] == "vacuous":
+        conj[bad] = 0.0
+        conj[bad, omega] = 1.0
+    return conj, bad
+
+
+def _parse_options(rule: str, n_sources: int, options: dict) -> dict:
+    allowed = _OPTIONS[rule]
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise TypeError(
+            f"combine: unknown option(s) {unknown} for rule {rule!r}; "
+            f"allowed: {sorted(allowed) or 'none'}"
+        )
+    opts = {
+        "method": options.get("method", "sparse"),
+        "on_total_conflict": options.get("on_total_conflict", "raise"),
+        "florea_weights": options.get("florea_weights", "rational"),
+        "florea_x": options.get("florea_x", 0.9),
+    }
+    if opts["method"] not in ("sparse", "dense"):
+        raise ValueError(f"method: expected 'sparse' or 'dense', got {opts['method']!r}")
+    if opts["on_total_conflict"] not in ("raise", "vacuous"):
+        raise ValueError(
+            f"on_total_conflict: expected 'raise' or 'vacuous', got {opts['on_total_conflict']!r}"
+        )
+    if opts["florea_weights"] not in ("rational", "log"):
+        raise ValueError(
+            f"florea_weights: expected 'rational' or 'log', got {opts['florea_weights']!r}"
+        )
+    if rule == "florea" and opts["florea_weights"] == "log":
+        florea_weights(0.5, "log", opts["florea_x"])  # validates x
+    weights = options.get("weights")
+    if weights is None:
+        w = np.full(n_sources, 1.0 / n_sources)
+    else:
+        w = np.asarray(weights, dtype=np.float64)
+        if w.shape != (n_sources,):
+            raise ValueError(
+                f"weights: expected {n_sources} weights (one per source), got shape {w.shape}"
+            )
+        if not np.all(np.isfinite(w)) or (w < 0).any() or w.sum() <= 0:
+            raise ValueError(f"weights: expected finite non-negative weights, got {w.tolist()}")
+        w = w / w.sum()
+    opts["weights"] = w.tolist()
+    return opts
+
+
+def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -> MassFunction:
+    """Combine several sources (mass functions on one frame) with one rule.
+
+    All sources are combined at once (not pairwise), which matters for the
+    non-associative rules (Yager, Dubois–Prade, Florea, PCR6, mean). Batch shapes
+    broadcast: a source of batch shape ``()`` combines with every element of another.
+
+    With ``T`` the product of the sources' focal-set counts, the sparse method enumerates
+    the ``T`` products per row; for each product term (X_1, …, X_s) with masses a_i,
+    p = ∏ a_i, I = ∩ X_i, U = ∪ X_i:
+
+    ``conjunctive``
+        m(A) = Σ_{I=A} p (unnormalised, keeps m(∅) = k, the conflict) [Smets1990]_.
+    ``dempster``
+        m(A) = Σ_{I=A} p / (1 − k) for A ≠ ∅, m(∅) = 0 [Shafer1976]_ — the thesis's rule
+        (§3.3.1). Total conflict (k = 1) raises :class:`TotalConflictError` unless
+        ``on_total_conflict="vacuous"`` (DESIGN §4.9).
+    ``disjunctive``
+        m(A) = Σ_{U=A} p [Smets1990]_.
+    ``yager``
+        conjunctive, then k moved to Ω [Yager1987]_.
+    ``dubois_prade``
+        each term goes to I if I ≠ ∅, else to U [DuboisPrade1988]_. Exact Dubois–Prade
+        for 2 sources; for n sources this is the n-source form written in
+        [SmarandacheDezert2004]_ (vol. 1), which gives every totally conflicting term to
+        the union of all its focal sets. Our choice: the refinement that, for n ≥ 3, gives
+        a term to the union of the intersections of maximal consistent subsets of sources
+        is not implemented.
+    ``florea``
+        m(A) = β(k)·m∩(A) + α(k)·m∪(A) for A ≠ ∅ with k the conflict of all sources at
+        once [Florea2009]_ (DESIGN §4.8); weights from :func:`florea_weights`
+        (``florea_weights="rational"`` (default) or ``"log"`` with ``florea_x``). If the
+        inputs have m(∅) > 0, the disjunctive part keeps α·m∪(∅) on ∅, so Σm = 1 always.
+    ``pcr6``
+        conjunctive on non-empty intersections; each conflicting term's p is shared out
+        to its focal sets, X_i receiving p·a_i / Σ_j a_j [MartinOsswald2006]_.
+    ``mean``
+        Σ_i w_i m_i with ``weights`` (default equal; normalised to sum 1).
+
+    Parameters
+    ----------
+    masses : sequence of MassFunction
+        One or more sources on the same frame.
+    rule : str
+        One of :data:`RULES`.
+    **options
+        ``method`` ("sparse" (default) or "dense": commonality/implicability products and
+        Möbius inverses, for conjunctive, dempster, disjunctive, yager, florea, mean);
+        ``on_total_conflict`` (dempster); ``florea_weights``, ``florea_x`` (florea);
+        ``weights`` (mean).
+
+    Returns
+    -------
+    MassFunction
+        Batch shape = broadcast of the sources' batch shapes; canonical form (equal focal
+        sets merged, sorted by bitmask, zero masses dropped).
+
+    Raises
+    ------
+    TotalConflictError
+        dempster with k = 1 in some batch element (message names how many and the first).
+    ValueError, TypeError
+        unknown rule or option, frames differ, batch shapes do not broadcast.
+    """
+    if rule not in RULES:
+        raise ValueError(f"rule: expected one of {list(RULES)}, got {rule!r}")
+    sources, shape = _sources(masses)
+    opts = _parse_options(rule, len(sources), options)
+    frame = sources[0].frame
+    rows = math.prod(shape)
+    focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    parts = []
+    bad_rows = []
+    if opts["method"] == "dense":
+        if rule not in _DENSE_RULES:
+            raise ValueError(
+                f"method='dense' is available for {list(_DENSE_RULES)}, not for rule {rule!r}"
+            )
+        size = 1 << frame.n
+        step = _rows_per_chunk(size * (len(sources) + 2))
+        for a in range(0, rows, step):
+            dense = [
+                MassFunction(frame, f[a : a + step], m[a : a + step], validate=False).to_dense()
+                for f, m in zip(focals, mass_arrays, strict=True)
+            ]
+            d, bad = _combine_dense(rule, dense, frame.omega, opts)
+            d = np.where(np.abs(d) <= 1e-13, 0.0, d)
+            out = _from_dense_masses(frame, d, validate=False)
+            parts.append((out.focal, out.mass))
+            if bad is not None:
+                bad_rows.append(bad)
+    else:
+        terms = math.prod(s.n_focal for s in sources)
+        if rule == "mean":
+            terms = sum(s.n_focal for s in sources)
+        elif rule == "pcr6":
+            terms *= 1 + len(sources)
+        elif rule == "florea":
+            terms *= 2
+        step = _rows_per_chunk(terms)
+        for a in range(0, rows, step):
+            f, m, bad = _combine_chunk(
+                rule,
+                [x[a : a + step] for x in focals],
+                [x[a : a + step] for x in mass_arrays],
+                frame.omega,
+                opts,
+            )
+            parts.append((f, m))
+            if bad is not None:
+                bad_rows.append(bad)
+    if rows == 0:
+        parts = [(np.zeros((0, 1), np.uint32), np.zeros((0, 1)))]
+    if bad_rows and opts["on_total_conflict"] == "raise":
+        bad = np.concatenate(bad_rows).reshape(shape)
+        if bad.any():
+            raise TotalConflictError(
+                f"dempster: total conflict (k = 1) in {int(bad.sum())} of {rows} batch "
+                f"element(s), first at batch index {_first_index(bad)}; the sources share no "
+                "possible label there. Pass on_total_conflict='vacuous' to get the vacuous "
+                "mass instead, or use another rule (yager, dubois_prade, florea, pcr6)"
+            )
+    focal, mass = _pad_concat(parts)
+    width = focal.shape[1]
+    return MassFunction(
+        frame, focal.reshape((*shape, width)), mass.reshape((*shape, width)), validate=False
+    )
+
+
+def normalize(m: MassFunction, *, on_total_conflict: str = "raise") -> MassFunction:
+    """Dempster's normalisation of one batch: m(A)/(1 − m(∅)) for A ≠ ∅, m(∅) = 0.
+
+    Same as ``combine([m], rule="dempster")``; m(∅) = 1 raises TotalConflictError unless
+    ``on_total_conflict="vacuous"``.
+    """
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    return combine([m], rule="dempster", on_total_conflict=on_total_conflict)
+
+
+def conflict(masses: Sequence[MassFunction]) -> Any:
+    """Conflict k: the conjunctive mass of ∅ of all sources combined at once.
+
+    k = Σ_{X_1 ∩ … ∩ X_s = ∅} ∏ m_i(X_i). Shape = broadcast batch shape (a numpy scalar
+    for batch shape ()). One source gives its own m(∅).
+    """
+    sources, shape = _sources(masses)
+    rows = math.prod(shape)
+    focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    step = _rows_per_chunk(math.prod(s.n_focal for s in sources))
+    out = np.empty(rows)
+    for a in range(0, rows, step):
+        inter, _, prod, _, _ = _outer(
+            [x[a : a + step] for x in focals], [x[a : a + step] for x in mass_arrays], False, False
+        )
+        out[a : a + step] = np.where(inter == 0, prod, 0.0).sum(axis=1)
+    return _scalar_or_array(out.reshape(shape))
+
+
+# --------------------------------------------------------------------------------------
+# discounting
+# --------------------------------------------------------------------------------------
+
+
+def _check_reliability(reliability: Any, what: str = "reliability") -> np.ndarray:
+    try:
+        r = np.asarray(reliability, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"{what}: expected a number or an array of numbers in [0, 1], got {reliability!r}"
+        ) from None
+    if not np.all(np.isfinite(r)) or (r < 0).any() or (r > 1).any():
+        bad = r[~(np.isfinite(r) & (r >= 0) & (r <= 1))]
+        raise ValueError(f"{what}: expected values in [0, 1], got {float(bad.ravel()[0])!r}")
+    return r
+
+
+def discount(m: MassFunction | Sequence[MassFunction], reliability: Any) -> Any:
+    """Shafer discounting with reliability r [Shafer1976]_ (thesis §3.3.1, "Discounting
+    Factor and the Reliability of Sources").
+
+    m'(A) = r·m(A) for A ≠ Ω and m'(Ω) = r·m(Ω) + (1 − r). r = 1 leaves m unchanged,
+    r = 0 gives the vacuous mass.
+
+    Parameters
+    ----------
+    m : MassFunction, or sequence of MassFunction
+        One batch, or several sources (then a list is returned).
+    reliability : float or array_like in [0, 1]
+        For one batch: a scalar, or an array broadcast against the batch shape (one per
+        batch element, or e.g. shape (3,) for a batch whose last axis is 3 cameras); the
+        result has the broadcast batch shape. For a sequence of sources: a scalar or one
+        entry (scalar or array) per source.
+
+    Returns
+    -------
+    MassFunction or list of MassFunction
+    """
+    if isinstance(m, list | tuple):
+        sources, _ = _sources(m, "m")
+        r = reliability
+        if isinstance(r, list | tuple) or (isinstance(r, np.ndarray) and r.ndim > 0):
+            r = list(r)
+            if len(r) != len(sources):
+                raise ValueError(
+                    f"reliability: expected one entry per source ({len(sources)}), got {len(r)}"
+                )
+        else:
+            r = [r] * len(sources)
+        return [discount(s, ri) for s, ri in zip(sources, r, strict=True)]
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    r = _check_reliability(reliability)
+    try:
+        shape = np.broadcast_shapes(m.batch_shape, r.shape)
+    except ValueError:
+        raise ValueError(
+            f"reliability: shape {r.shape} does not broadcast with the batch shape {m.batch_shape}"
+        ) from None
+    omega = m.frame.omega
+    f = m.n_focal
+    focal = np.broadcast_to(m.focal, (*shape, f))
+    r = np.broadcast_to(r, shape)
+    mass = np.broadcast_to(m.mass, (*shape, f)) * r[..., None]
+    is_omega = focal == omega
+    first = is_omega & (np.cumsum(is_omega, axis=-1) == 1)
+    has = is_omega.any(axis=-1)
+    rest = 1.0 - r
+    mass = mass + first * rest[..., None]
+    missing = ~has & (rest > 0)
+    if missing.any():
+        extra_f = np.where(missing, np.uint32(omega), np.uint32(0))[..., None]
+        extra_m = np.where(missing, rest, 0.0)[..., None]
+        focal = np.concatenate([focal, extra_f.astype(np.uint32)], axis=-1)
+        mass = np.concatenate([mass, extra_m], axis=-1)
+    else:
+        focal = focal.copy()
+    return MassFunction(m.frame, focal, mass, validate=False)
+
+
+# --------------------------------------------------------------------------------------
+# pignistic transform and decisions
+# --------------------------------------------------------------------------------------
+
+
+def _pignistic(m: MassFunction, if_empty: str) -> np.ndarray:
+    if if_empty not in ("raise", "uniform", "nan"):
+        raise ValueError(f"if_empty: expected 'raise', 'uniform' or 'nan', got {if_empty!r}")
+    n = m.frame.n
+    card = _popcount(m.focal)
+    w = m.mass / np.maximum(card, 1)
+    w = np.where(card > 0, w, 0.0)
+    p = np.empty((*m.batch_shape, n))
+    for i in range(n):  # one vectorised pass per label (n ≤ 20), not per mass function
+        p[..., i] = np.sum(w * ((m.focal >> np.uint32(i)) & np.uint32(1)), axis=-1)
+    denom = np.sum(np.where(card > 0, m.mass, 0.0), axis=-1)
+    empty = denom <= 0.0
+    if empty.any():
+        if if_empty == "raise":
+            raise ValueError(
+                f"pignistic: m(∅) = 1 at batch index {_first_index(empty)} "
+                f"({int(empty.sum())} element(s)); BetP is undefined there. Pass "
+                "if_empty='uniform' or 'nan', or combine with Dempster's rule first"
+            )
+    p /= np.where(empty, 1.0, denom)[..., None]
+    if empty.any():
+        p[empty] = np.nan if if_empty == "nan" else 1.0 / n
+    return p
+
+
+_CRITERIA = ("pignistic", "belief", "plausibility")
+
+
+def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None = None) -> Any:
+    """Index of the chosen label for every mass function of a batch.
+
+    Parameters
+    ----------
+    m : MassFunction
+    criterion : {"pignistic", "belief", "plausibility"}
+        Maximise BetP (the thesis's decision, §3.3.1 and §4.2.5), bel({ω}) = m({ω}), or
+        pl({ω}) over the singletons.
+    reject : float or None
+        Rejection threshold: where the maximal score is below ``reject`` the decision is
+        -1 ("no decision"). None: never reject (except below).
+
+    Returns
+    -------
+    ndarray of int64, shape = batch shape (a numpy integer for batch shape ())
+        Index into ``m.frame.labels``, or -1. Ties go to the first label in frame order.
+        Where m(∅) = 1 (no mass on any label) the decision is -1 for every criterion.
+    """
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    if criterion not in _CRITERIA:
+        raise ValueError(f"criterion: expected one of {list(_CRITERIA)}, got {criterion!r}")
+    if reject is not None:
+        if isinstance(reject, bool) or not isinstance(reject, int | float | np.number):
+            raise TypeError(f"reject: expected a number in [0, 1] or None, got {reject!r}")
+        if not 0.0 <= float(reject) <= 1.0:
+            raise ValueError(f"reject: expected a threshold in [0, 1], got {reject!r}")
+    n = m.frame.n
+    bits = m.frame.singletons()
+    if criterion == "pignistic":
+        scores = _pignistic(m, "uniform")
+    elif criterion == "belief":
+        scores = np.stack([np.sum(m.mass * (m.focal == b), axis=-1) for b in bits], axis=-1)
+    else:
+        scores = np.stack([np.sum(m.mass * ((m.focal & b) != 0), axis=-1) for b in bits], axis=-1)
+    scores = scores.reshape((*m.batch_shape, n))
+    choice = np.argmax(scores, axis=-1).astype(np.int64)
+    best = np.max(scores, axis=-1)
+    nothing = np.sum(np.where(m.focal != 0, m.mass, 0.0), axis=-1) <= 0.0
+    reject_mask = nothing
+    if reject is not None:
+        reject_mask = reject_mask | (best < float(reject))
+    choice = np.where(reject_mask, -1, choice)
+    return _scalar_or_array(np.asarray(choice))
