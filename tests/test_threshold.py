@@ -1,0 +1,165 @@
+"""Tests of nao_fusion.threshold: the ε decision, the rates and their bootstrap CIs."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from nao_fusion import colours, threshold
+from nao_fusion.threshold import NO_COLOUR, decide, detection_rates, outcomes, risk_coverage
+
+BLUE, PURPLE, PINK, RED, BROWN, ORANGE = 0, 1, 2, 3, 4, 5
+CYAN = 8
+
+
+def test_certain_and_hesitation_zones():
+    lo, up, ok = decide([4.0, 4.2, 4.3, 4.5, 3.8, 1.0], 0.25)
+    assert ok.tolist() == [True, True, False, False, True, True]
+    assert lo.tolist() == [RED, RED, RED, RED, RED, BLUE]
+    assert up.tolist() == [RED, RED, BROWN, BROWN, RED, BLUE]
+    lo, up, ok = decide(3.6, 0.25)  # between pink (3) and red (4)
+    assert (int(lo), int(up), bool(ok)) == (PINK, RED, False)
+
+
+def test_cyan_blue_seam_hesitation():
+    lo, up, ok = decide([9.4, 0.6, 9.5, 0.5, 9.1], 0.2)
+    assert lo.tolist() == [CYAN, CYAN, CYAN, CYAN, CYAN]
+    assert up.tolist() == [BLUE, BLUE, BLUE, BLUE, CYAN]
+    assert ok.tolist() == [False, False, False, False, True]
+
+
+def test_nan_is_no_colour_and_shape_kept():
+    y = np.array([[np.nan, 2.0], [7.0, np.nan]])
+    lo, up, ok = decide(y, 0.3)
+    assert lo.shape == y.shape
+    assert lo[0, 0] == up[0, 0] == NO_COLOUR and not ok[0, 0]
+    assert lo[0, 1] == PURPLE and ok[1, 0]
+
+
+def test_eps_limits():
+    y = np.linspace(0.5, 9.49, 200)
+    assert decide(y, 0.5)[2].all()
+    ok0 = decide(y, 0.0)[2]
+    assert ok0.sum() == np.isin(y, np.arange(1, 10)).sum()
+
+
+@pytest.mark.parametrize(
+    ("eps", "exc", "match"),
+    [
+        (0.6, ValueError, r"eps: expected a number in \[0, 0.5\], got 0.6"),
+        (-0.1, ValueError, "eps"),
+        ("0.2", TypeError, "eps"),
+        (True, TypeError, "eps"),
+    ],
+)
+def test_bad_eps(eps, exc, match):
+    with pytest.raises(exc, match=match):
+        decide([4.0], eps)
+
+
+def test_bad_y():
+    with pytest.raises(ValueError, match="infinite"):
+        decide([np.inf], 0.2)
+    with pytest.raises(TypeError, match="numeric"):
+        decide(["a"], 0.2)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(0.5, 9.499), st.floats(0, 0.5))
+def test_property_decision_brackets_y(y, eps):
+    lo, up, ok = decide(y, eps)
+    c = np.array([colours.SCALE[k] for k in colours.COLOURS], float)
+    d_lo = colours.circular_scale_distance(y, c[lo])
+    d_up = colours.circular_scale_distance(y, c[up])
+    if ok:
+        assert lo == up and d_lo <= eps + 1e-12
+    else:
+        assert lo != up and d_lo + d_up == pytest.approx(1.0)  # the two constants around y
+        assert min(d_lo, d_up) > eps
+
+
+def test_outcomes_by_hand():
+    y = np.array([4.0, 4.4, 5.0, np.nan, 3.6])
+    truth = np.array([RED, BROWN, RED, RED, RED])
+    o = outcomes(y, truth, 0.25)
+    assert o["reliable"].tolist() == [1, 0, 0, 0, 0]
+    assert o["gross"].tolist() == [1, 1, 0, 0, 1]
+    assert o["error"].tolist() == [0, 0, 1, 0, 0]
+    assert o["coverage"].tolist() == [1, 0, 1, 0, 0]
+    assert o["hesitation"].tolist() == [0, 1, 0, 0, 1]
+    assert o["no_colour"].tolist() == [0, 0, 0, 1, 0]
+    np.testing.assert_array_equal(o["selective_risk"], [0, np.nan, 1, np.nan, np.nan])
+
+
+def test_detection_rates_table():
+    rng = np.random.default_rng(0)
+    truth = rng.integers(0, 9, 400)
+    y = np.mod(truth + 1 + rng.normal(0, 0.25, 400) - 0.5, 9) + 0.5
+    df = detection_rates(y, truth, [0.1, 0.3], n_boot=200, seed=1)
+    assert set(df.columns) == {"eps", "colour", "metric", "value", "ci_low", "ci_high", "n"}
+    assert set(df["colour"]) == {"all", *colours.COLOURS}
+    overall = df[(df.colour == "all") & (df.eps == 0.3)].set_index("metric")["value"]
+    o = outcomes(y, truth, 0.3)
+    assert overall["reliable"] == pytest.approx(o["reliable"].mean())
+    assert overall["gross"] >= overall["reliable"]
+    assert overall["coverage"] == pytest.approx(overall["reliable"] + overall["error"])
+    row = df[(df.colour == "all") & (df.eps == 0.3) & (df.metric == "reliable")].iloc[0]
+    assert row.ci_low <= row.value <= row.ci_high and row.ci_high - row.ci_low < 0.15
+    # larger eps: more coverage, same or more error
+    a = df[(df.colour == "all") & (df.metric == "coverage")].set_index("eps")["value"]
+    assert a[0.3] >= a[0.1]
+    # seeded
+    again = detection_rates(y, truth, [0.1, 0.3], n_boot=200, seed=1)
+    pd.testing.assert_frame_equal(df, again)
+
+
+def test_detection_rates_names_and_groups():
+    y = np.array([1.0, 2.0, 4.0, 4.0, np.nan, 9.0])
+    truth = ["blue", "purple", "red", "red", "red", "cyan"]
+    df = detection_rates(y, truth, 0.2, by=["a", "a", "a", "b", "b", "b"], n_boot=0)
+    assert "group" in df.columns and set(df["group"]) == {"a", "b"}
+    rb = df[(df.group == "b") & (df.colour == "red") & (df.metric == "reliable")].iloc[0]
+    assert rb.value == 0.5 and rb.n == 2 and np.isnan(rb.ci_low)
+
+
+def test_bootstrap_ci_covers_binomial_truth():
+    rng = np.random.default_rng(5)
+    truth = np.full(300, RED)
+    y = np.where(rng.random(300) < 0.7, 4.0, 6.0)
+    df = detection_rates(y, truth, 0.2, n_boot=500, seed=2)
+    r = df[(df.colour == "all") & (df.metric == "reliable")].iloc[0]
+    se = np.sqrt(r.value * (1 - r.value) / 300)
+    assert r.ci_low == pytest.approx(r.value - 1.96 * se, abs=0.015)
+    assert r.ci_high == pytest.approx(r.value + 1.96 * se, abs=0.015)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"truth": [0, 1]}, r"truth: expected shape \(3,\)"),
+        ({"truth": [0, 1, 9]}, "indices must lie"),
+        ({"truth": ["red", "red", "teal"]}, "expected one of"),
+        ({"eps": []}, "at least one"),
+        ({"n_boot": -1}, "n_boot"),
+        ({"by": [1, 2]}, "by: expected shape"),
+    ],
+)
+def test_detection_rates_errors(kwargs, match):
+    args = {"y": [1.0, 2.0, 3.0], "truth": [0, 1, 2], "eps": 0.2} | kwargs
+    with pytest.raises(ValueError, match=match):
+        detection_rates(**args)
+
+
+def test_risk_coverage_monotone():
+    rng = np.random.default_rng(3)
+    truth = rng.integers(0, 9, 300)
+    y = np.mod(truth + 1 + rng.normal(0, 0.3, 300) - 0.5, 9) + 0.5
+    rc = risk_coverage(y, truth)
+    assert rc.shape[0] == 51 and rc["eps"].iloc[-1] == 0.5
+    assert np.all(np.diff(rc["coverage"]) >= 0)
+    assert rc["coverage"].iloc[-1] == 1.0
+    assert np.all(np.diff(rc["gross"]) <= 1e-12)  # hesitating pairs contain the truth more often
+    with pytest.raises(ValueError, match="eps"):
+        risk_coverage(y, truth, [0.7])
+    assert threshold.METRICS[0] == "gross"
