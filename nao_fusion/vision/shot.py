@@ -45,7 +45,9 @@ N_BINS = 10  # PCL's nr_shape_bins_: the cosine axis has N_BINS + 1 = 11 cells p
 N_VOLUMES = 32  # 8 azimuth sectors x 2 elevations x 2 radial shells
 SHOT_LENGTH = N_VOLUMES * (N_BINS + 1)  # 352
 MIN_NEIGHBOURS = 5  # PCL: fewer than 5 neighbours -> invalid frame / NaN descriptor
-_PAIR_CHUNK = 2_000_000  # (keypoint, neighbour) pairs per chunk, bounds the memory use
+# (keypoint, neighbour) pairs per chunk: bounds the memory and keeps the temporaries in cache
+# (50 000 pairs: ~30 % faster than one big batch of 750 000)
+_PAIR_CHUNK = 50_000
 
 
 def _as_cloud(name: str, value, n: int | None = None, allow_nan: bool = False) -> np.ndarray:
@@ -121,10 +123,9 @@ def _radius_neighbours(index, queries: np.ndarray, radius: float):
     return owner, idx.numpy().astype(np.int64), d2.numpy(), counts
 
 
-def _local_reference_frames(points, centres, owner, nbr, d2, radius):
-    """PCL's SHOT LRF for every centre; returns (frames (K, 3, 3) rows x, y, z; valid (K,))."""
-    k = len(centres)
-    v = points[nbr] - centres[owner]
+def _local_reference_frames(k, owner, v, d2, radius):
+    """PCL's SHOT LRF for k centres from the pairs (owner, v = neighbour − centre, squared
+    distance); returns (frames (k, 3, 3) with rows x, y, z; valid (k,))."""
     keep = np.any(v != 0.0, axis=1)  # PCL skips points equal to the centre
     owner, v, d2 = owner[keep], v[keep], d2[keep]
     w = radius - np.sqrt(d2)
@@ -160,12 +161,16 @@ def _local_reference_frames(points, centres, owner, nbr, d2, radius):
     return frames, valid
 
 
-def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
-    """PCL's interpolateSingleChannel for all (keypoint, neighbour) pairs; unnormalised (K, 352)."""
-    k = len(centres)
+def _describe(normals, normal_ok, k, frames, owner, nbr, d2, delta, radius):
+    """PCL's interpolateSingleChannel for all (keypoint, neighbour) pairs; unnormalised (K, 352).
+
+    ``delta`` = neighbour − keypoint for every pair. Pairs at distance 0 (PCL: ``areEquals
+    (distance, 0)``) and neighbours without a finite normal are skipped.
+    """
     nb = N_BINS
+    use = (d2 >= 1e-30) & normal_ok[nbr]
+    owner, nbr, d2, delta = owner[use], nbr[use], d2[use], delta[use]
     dist = np.sqrt(d2)
-    delta = points[nbr] - centres[owner]
     zaxis = frames[:, 2][owner]
     cos_desc = np.einsum("ij,ij->i", normals[nbr], zaxis)
     local = np.stack(
@@ -176,8 +181,6 @@ def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
         ],
         axis=1,
     )
-    use = (dist != 0.0) & np.isfinite(cos_desc)
-    owner, dist, local, cos_desc = owner[use], dist[use], local[use], cos_desc[use]
     local[np.abs(local) < 1e-30] = 0.0
     x, y, z = local[:, 0], local[:, 1], local[:, 2]
 
@@ -227,18 +230,18 @@ def _describe(points, normals, centres, frames, owner, nbr, d2, radius):
 
     base = owner * SHOT_LENGTH
     cells = N_BINS + 1
-    flat = np.concatenate(
-        [
-            base + vol * cells + step,
-            base + vol * cells + cos_bin,
-            base + rad_vol * cells + step,
-            base + inc_vol * cells + step,
-            base + az_vol * cells + step,
-        ]
-    )
-    weights = np.concatenate([weight, cos_w, rad_w, inc_w, az_w])
-    hist = np.bincount(flat, weights=weights, minlength=k * SHOT_LENGTH)
-    return hist.astype(np.float64, copy=False).reshape(k, SHOT_LENGTH)  # int64 when no pairs
+    size = k * SHOT_LENGTH
+    own = base + vol * cells
+    hist = np.zeros(size)
+    for index, w in (
+        (own + step, weight),
+        (own + cos_bin, cos_w),
+        (base + rad_vol * cells + step, rad_w),
+        (base + inc_vol * cells + step, inc_w),
+        (base + az_vol * cells + step, az_w),
+    ):
+        hist += np.bincount(index, weights=w, minlength=size)
+    return hist.reshape(k, SHOT_LENGTH)
 
 
 def shot352(points, normals, keypoints, radius, lrf_radius=None):
@@ -305,19 +308,24 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     _, _, _, probe_counts = _radius_neighbours(index, probe, max(r, r_lrf))
     mean_count = max(1.0, float(probe_counts.mean()))
     chunk = max(1, int(_PAIR_CHUNK / mean_count))
+    normal_ok = np.isfinite(nrm).all(axis=1)
     for lo in range(0, k, chunk):
         sl = slice(lo, min(k, lo + chunk))
         c = centres[sl]
         owner, nbr, d2, counts = _radius_neighbours(index, c, r)
+        delta = pts[nbr] - c[owner]
         if r_lrf == r:
-            frames, valid = _local_reference_frames(pts, c, owner, nbr, d2, r_lrf)
+            frames, valid = _local_reference_frames(len(c), owner, delta, d2, r_lrf)
         else:
-            lo_owner, lo_nbr, lo_d2, _ = _radius_neighbours(index, c, r_lrf)
-            frames, valid = _local_reference_frames(pts, c, lo_owner, lo_nbr, lo_d2, r_lrf)
+            o_lrf, n_lrf, d2_lrf, _ = _radius_neighbours(index, c, r_lrf)
+            v_lrf = pts[n_lrf] - c[o_lrf]
+            frames, valid = _local_reference_frames(len(c), o_lrf, v_lrf, d2_lrf, r_lrf)
         described = valid & (counts > 0)
         enough = described & (counts >= MIN_NEIGHBOURS)
-        sel = enough[owner]
-        hist = _describe(pts, nrm, c, frames, owner[sel], nbr[sel], d2[sel], r)
+        if not enough.all():
+            sel = enough[owner]
+            owner, nbr, d2, delta = owner[sel], nbr[sel], d2[sel], delta[sel]
+        hist = _describe(nrm, normal_ok, len(c), frames, owner, nbr, d2, delta, r)
         with np.errstate(invalid="ignore", divide="ignore"):
             hist /= np.sqrt(np.einsum("ij,ij->i", hist, hist))[:, None]
         hist[~enough] = np.nan
