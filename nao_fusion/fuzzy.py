@@ -500,9 +500,19 @@ class SugenoSystem:
             y in [0.5, 9.5) on the colour scale (Blue 1 … Cyan 9); NaN where no rule fires
             ("no colour"; :func:`nao_fusion.threshold.decide` maps it to the no-colour code).
         """
-        return self._aggregate(self._firing(self._prepare(x)))
+        arr = self._prepare(x)
+        flat = arr.reshape(-1, self.n_inputs)
+        out = np.empty(flat.shape[0], dtype=np.float64)
+        step = self._BLOCK
+        for start in range(0, flat.shape[0], step):  # blocks keep the (n, R) temporaries in cache
+            part = flat[start : start + step]
+            out[start : start + step] = self._aggregate(self._firing(part))
+        return out.reshape(arr.shape[:-1])
 
     __call__ = evaluate
+
+    #: rows per block in :meth:`evaluate` (memory traffic, not semantics)
+    _BLOCK = 4096
 
     def explain(self, sample) -> pd.DataFrame:
         """The rules that fired for one input vector, strongest first.
