@@ -12,7 +12,13 @@ import os
 import numpy as np
 import pytest
 
-from nao_fusion.vision.shot import SHOT_LENGTH, find_pcl_reference, pcl_shot352, shot352
+from nao_fusion.vision.shot import (
+    PCL_SHOT_ENV,
+    SHOT_LENGTH,
+    find_pcl_reference,
+    pcl_shot352,
+    shot352,
+)
 
 RADIUS = 0.25
 
@@ -383,3 +389,18 @@ def test_matches_pcl(pcl_binary, lrf_factor):
     assert cosine(desc[ok], ref[ok]).mean() >= 0.999
     okf = np.isfinite(ref_lrfs).all((1, 2))
     np.testing.assert_allclose(lrfs[okf], ref_lrfs[okf], atol=1e-4)
+
+
+def test_pcl_reference_lookup(monkeypatch, tmp_path):
+    fake = tmp_path / "shot_reference"
+    fake.write_text("#!/bin/sh\nexit 3\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv(PCL_SHOT_ENV, str(fake))
+    assert find_pcl_reference() == fake
+    pts = np.random.default_rng(0).random((10, 3))
+    with pytest.raises(RuntimeError, match=r"failed \(3\)"):
+        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5)
+    with pytest.raises(FileNotFoundError, match=r"PCL shot_reference binary not found"):
+        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, binary=tmp_path / "missing")
+    with pytest.raises(ValueError, match=r"threads must be an integer >= 0, got -1"):
+        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, threads=-1)

@@ -29,8 +29,11 @@ search, the accumulation from :func:`numpy.bincount`):
    within ``R`` → descriptor and frame NaN; fewer than 5 points within ``R`` (the keypoint and
    neighbours with non-finite normals included) → descriptor NaN, frame kept.
 
-Checked against PCL 1.13's ``SHOTEstimationOMP`` (``tools/pcl_shot_reference``): see
-``tests/test_shot.py`` and ``benchmarks/bench_shot.py``.
+Checked against PCL 1.13's ``SHOTEstimationOMP`` (Debian 12's ``libpcl-features1.13``, which
+includes the interpolation fix of PCL PR #1859, 2017, merged before PCL 1.8.1; we follow the
+1.13 source and agree with its output to ~1e-6 per bin, NaN rows identical), built by
+``tools/pcl_shot_reference/build.sh``: see ``tests/test_shot.py`` and
+``benchmarks/bench_shot.py``.
 """
 
 from __future__ import annotations
