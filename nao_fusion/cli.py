@@ -58,6 +58,11 @@ def _reproduce(args: argparse.Namespace) -> int:
             progress_bar=False,
             kernel_name="python3",
         )
+    from nao_fusion import reporting
+
+    if not args.only:
+        reporting.merge_claims(figures)
+        reporting.write_gallery(figures)
     print(f"reproduce: outputs in {figures}")
     return 0
 
