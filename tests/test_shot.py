@@ -227,9 +227,12 @@ def test_points_with_nan_rejected():
 
 def _pcl_scalar(points, normals, centre, radius):
     """One keypoint, neighbour by neighbour, as in PCL's shot_lrf.hpp and shot.hpp."""
-    d = np.linalg.norm(points - centre, axis=1)
-    order = np.argsort(d, kind="stable")
-    order = order[d[order] <= radius]
+    # FLANN's test: float32 squared distance strictly below float32(radius²); sorted by it
+    d32 = (points - centre).astype(np.float32)
+    d2 = d32[:, 0] * d32[:, 0] + d32[:, 1] * d32[:, 1] + d32[:, 2] * d32[:, 2]
+    d = np.sqrt(d2.astype(np.float64))
+    order = np.lexsort((np.arange(len(points)), d2))
+    order = order[d2[order] < np.float32(radius * radius)]
     # --- frame
     vij, cov, wsum = [], np.zeros((3, 3)), 0.0
     for i in order:
@@ -330,8 +333,10 @@ def test_matches_scalar_transliteration_of_pcl(result, cloud):
     desc, lrfs = result
     for j in range(0, 80, 8):
         ref, frame = _pcl_scalar(points, normals, points[keypoints[j]], RADIUS)
-        np.testing.assert_allclose(lrfs[j], frame, atol=1e-10)
-        np.testing.assert_allclose(desc[j], ref, atol=1e-10)
+        # the oracle is float64 throughout; shot352 rounds differences and local coordinates
+        # to float32 like PCL, hence the 1e-6 tolerance
+        np.testing.assert_allclose(lrfs[j], frame, atol=1e-6)
+        np.testing.assert_allclose(desc[j], ref, atol=1e-6)
 
 
 # --------------------------------------------------------------------------- PCL itself
@@ -404,3 +409,33 @@ def test_pcl_reference_lookup(monkeypatch, tmp_path):
         pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, binary=tmp_path / "missing")
     with pytest.raises(ValueError, match=r"threads must be an integer >= 0, got -1"):
         pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, threads=-1)
+
+
+def test_matches_pcl_on_a_depth_image(pcl_binary):
+    # the real use: a single view from a depth camera (pixel-grid structure, borders, holes)
+    from nao_fusion.vision import pointcloud as pc
+
+    # 120 x 160 view of a table at 1.2 m and a ball of radius 0.12 m resting on it
+    v, u = np.mgrid[0:120, 0:160].astype(np.float64)
+    rays = np.stack([(u - 79.5) / 150.0, (v - 59.5) / 150.0, np.ones_like(u)], axis=-1)
+    centre, r = np.array([0.0, 0.0, 1.08]), 0.12
+    b = -2 * rays @ centre
+    a = (rays**2).sum(-1)
+    disc = b**2 - 4 * a * (centre @ centre - r**2)
+    depth = np.full(u.shape, 1.2)
+    hit = disc >= 0
+    depth[hit] = np.minimum(1.2, (-b[hit] - np.sqrt(disc[hit])) / (2 * a[hit]))
+    rng = np.random.default_rng(0)
+    depth += rng.normal(0, 0.0005, depth.shape)
+    depth[rng.random(depth.shape) < 0.03] = 0.0
+    pts = pc.depth_to_points(depth, 150.0, 150.0, 79.5, 59.5)
+    pts = pts.astype(np.float32).astype(np.float64)
+    nrm = pc.estimate_normals(pts, 0.03).astype(np.float32).astype(np.float64)
+    kp = pc.uniform_keypoints(pts, 0.03)
+    desc, lrfs = shot352(pts, nrm, kp, 0.06)
+    ref, ref_lrfs, _ = pcl_shot352(pts, nrm, kp, 0.06, binary=pcl_binary)
+    np.testing.assert_array_equal(np.isnan(desc), np.isnan(ref))
+    np.testing.assert_array_equal(np.isnan(lrfs), np.isnan(ref_lrfs))
+    ok = np.isfinite(ref).all(1)
+    assert ok.sum() > 50
+    assert cosine(desc[ok], ref[ok]).mean() >= 0.999

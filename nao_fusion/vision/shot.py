@@ -29,6 +29,14 @@ search, the accumulation from :func:`numpy.bincount`):
    within ``R`` → descriptor and frame NaN; fewer than 5 points within ``R`` (the keypoint and
    neighbours with non-finite normals included) → descriptor NaN, frame kept.
 
+Numerics follow PCL where it matters for agreement: neighbourhoods use FLANN's test (float32
+squared distance strictly below float32(R²)), differences and local coordinates are float32 as
+in PCL, sign ties are broken in FLANN's (distance, index) order. What cannot be reproduced is
+the last bit of the eigenvectors (LAPACK here, Eigen in PCL): on exactly symmetric samplings
+(a perfect lattice) a sign vote or a bin boundary can then go the other way; on a 40 × 40
+lattice we measured mean cosine 0.995 with 4 of 229 keypoints below 0.99, on sampled meshes
+and depth images ≥ 0.9999999.
+
 Checked against PCL 1.13's ``SHOTEstimationOMP`` (Debian 12's ``libpcl-features1.13``, which
 includes the interpolation fix of PCL PR #1859, 2017, merged before PCL 1.8.1; we follow the
 1.13 source and agree with its output to ~1e-6 per bin, NaN rows identical), built by
@@ -113,51 +121,85 @@ def _keypoint_coords(points: np.ndarray, keypoints) -> np.ndarray:
     )
 
 
-def _radius_neighbours(index, queries: np.ndarray, radius: float):
-    """Flat neighbour lists: (owner, neighbour index, squared distance), sorted by distance."""
+# Open3D searches a little beyond the radius; the float32 test below then decides, as FLANN does
+_SEARCH_PAD = 1 + 1e-5
+
+
+def _radius_neighbours(index, points: np.ndarray, queries: np.ndarray, radius: float):
+    """PCL's radius search for every query, as flat pair arrays grouped by query.
+
+    PCL's KD-tree (FLANN, ``L2_Simple<float>``) keeps a neighbour when its float32 squared
+    distance ``((dx² + dy²) + dz²)`` is strictly below ``float32(radius²)``, and hands that
+    float32 value on as the squared distance. We search with Open3D a little beyond the radius
+    and apply the same float32 test, so that neighbourhoods (and boundary points) agree with PCL
+    for float32-representable inputs.
+
+    Returns
+    -------
+    owner, nbr : int64 (P,)
+        Query index and neighbour index of every pair (grouped by owner, in no particular order).
+    delta : float32 (P, 3)
+        ``points[nbr] − queries[owner]`` rounded to float32, as PCL subtracts its float points.
+    d2 : float64 (P,)
+        PCL's float32 squared distance.
+    counts : int64 (Q,)
+        Neighbours per query.
+    """
     import open3d as o3d
 
-    idx, d2, splits = index.fixed_radius_search(
-        o3d.core.Tensor(np.ascontiguousarray(queries)), radius, sort=True
+    idx, _, splits = index.fixed_radius_search(
+        o3d.core.Tensor(np.ascontiguousarray(queries)), radius * _SEARCH_PAD, sort=False
     )
-    splits = splits.numpy().astype(np.int64)
-    counts = np.diff(splits)
-    owner = np.repeat(np.arange(len(queries)), counts)
-    return owner, idx.numpy().astype(np.int64), d2.numpy(), counts
+    nbr = idx.numpy().astype(np.int64)
+    owner = np.repeat(np.arange(len(queries)), np.diff(splits.numpy()))
+    delta = (points[nbr] - queries[owner]).astype(np.float32)
+    d2 = delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1] + delta[:, 2] * delta[:, 2]
+    inside = d2 < np.float32(radius * radius)
+    if not inside.all():
+        owner, nbr, delta, d2 = owner[inside], nbr[inside], delta[inside], d2[inside]
+    counts = np.bincount(owner, minlength=len(queries))
+    return owner, nbr, delta, d2.astype(np.float64), counts
 
 
-def _local_reference_frames(k, owner, v, d2, radius):
-    """PCL's SHOT LRF for k centres from the pairs (owner, v = neighbour − centre, squared
-    distance); returns (frames (k, 3, 3) with rows x, y, z; valid (k,))."""
+def _local_reference_frames(k, owner, nbr, v, d2, radius):
+    """PCL's SHOT LRF for k centres from the pairs (owner, neighbour index, v = neighbour −
+    centre, squared distance) grouped by owner; returns (frames (k, 3, 3) with rows x, y, z;
+    valid (k,))."""
     keep = np.any(v != 0.0, axis=1)  # PCL skips points equal to the centre
-    owner, v, d2 = owner[keep], v[keep], d2[keep]
+    if not keep.all():
+        owner, nbr, v, d2 = owner[keep], nbr[keep], v[keep], d2[keep]
+    v = v.astype(np.float64)  # PCL: float difference, then double
     w = radius - np.sqrt(d2)
     count = np.bincount(owner, minlength=k)
     wsum = np.bincount(owner, weights=w, minlength=k)
     cov = np.empty((k, 3, 3))
     for a, b in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)):
-        cov[:, a, b] = cov[:, b, a] = np.bincount(owner, weights=w * v[:, a] * v[:, b], minlength=k)
+        cov[:, a, b] = cov[:, b, a] = np.bincount(
+            owner, weights=w * (v[:, a] * v[:, b]), minlength=k
+        )
     valid = (count >= MIN_NEIGHBOURS) & (wsum > 0)
     cov[valid] /= wsum[valid, None, None]
     cov[~valid] = np.eye(3)
     _, vecs = np.linalg.eigh(cov)  # ascending eigenvalues, like Eigen's SelfAdjointEigenSolver
-    x = vecs[:, :, 2]
-    z = vecs[:, :, 0]
-
-    # rank of each kept pair within its keypoint (pairs are sorted by distance per keypoint)
     start = np.concatenate(([0], np.cumsum(count)[:-1]))
-    rank = np.arange(len(owner)) - start[owner]
-    median_window = np.abs(rank - (count // 2)[owner]) <= 2
 
     def disambiguate(axis):
-        dots = np.einsum("ij,ij->i", v, axis[owner])
+        ax = axis[owner]
+        dots = (v[:, 0] * ax[:, 0] + v[:, 1] * ax[:, 1]) + v[:, 2] * ax[:, 2]  # Eigen's order
         plus = 2 * np.bincount(owner, weights=dots >= 0, minlength=k) - count
-        near = np.bincount(owner, weights=median_window & (dots > 0), minlength=k)
-        flip = (plus < 0) | ((plus == 0) & (near < 3))
+        flip = plus < 0
+        # an exact tie (rare: symmetric samplings such as lattices): PCL looks at the 5
+        # neighbours around the median of its distance-sorted list (FLANN sorts by float32
+        # squared distance, then by index) and keeps the sign if at least 3 agree strictly
+        for t in np.flatnonzero((plus == 0) & valid):
+            seg = slice(start[t], start[t] + count[t])
+            order = np.lexsort((nbr[seg], d2[seg]))
+            mid = count[t] // 2
+            flip[t] = (dots[seg][order[mid - 2 : mid + 3]] > 0).sum() < 3
         return np.where(flip[:, None], -axis, axis)
 
-    x = disambiguate(x)
-    z = disambiguate(z)
+    x = disambiguate(vecs[:, :, 2])
+    z = disambiguate(vecs[:, :, 0])
     y = np.cross(z, x)
     frames = np.stack([x, y, z], axis=1)
     frames[~valid] = np.nan
@@ -167,25 +209,26 @@ def _local_reference_frames(k, owner, v, d2, radius):
 def _describe(normals, normal_ok, k, frames, owner, nbr, d2, delta, radius):
     """PCL's interpolateSingleChannel for all (keypoint, neighbour) pairs; unnormalised (K, 352).
 
-    ``delta`` = neighbour − keypoint for every pair. Pairs at distance 0 (PCL: ``areEquals
-    (distance, 0)``) and neighbours without a finite normal are skipped.
+    ``delta`` (float32) = neighbour − keypoint for every pair; ``frames`` are PCL's float32
+    frames. Pairs at distance 0 (PCL: ``areEquals(distance, 0)``) and neighbours without a
+    finite normal are skipped. The local coordinates and cos θ are float32 dot products in
+    Eigen's SSE order ``(a0 b0 + a2 b2) + a1 b1``, as PCL computes them; the rest is float64.
     """
     nb = N_BINS
     use = (d2 >= 1e-30) & normal_ok[nbr]
     owner, nbr, d2, delta = owner[use], nbr[use], d2[use], delta[use]
     dist = np.sqrt(d2)
+
+    def dot(a, b):
+        return ((a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]) + a[:, 1] * b[:, 1]).astype(np.float64)
+
     zaxis = frames[:, 2][owner]
-    cos_desc = np.einsum("ij,ij->i", normals[nbr], zaxis)
-    local = np.stack(
-        [
-            np.einsum("ij,ij->i", delta, frames[:, 0][owner]),
-            np.einsum("ij,ij->i", delta, frames[:, 1][owner]),
-            np.einsum("ij,ij->i", delta, zaxis),
-        ],
-        axis=1,
-    )
-    local[np.abs(local) < 1e-30] = 0.0
-    x, y, z = local[:, 0], local[:, 1], local[:, 2]
+    cos_desc = dot(normals[nbr], zaxis)
+    x = dot(delta, frames[:, 0][owner])
+    y = dot(delta, frames[:, 1][owner])
+    z = dot(delta, zaxis)
+    for coord in (x, y, z):
+        coord[np.abs(coord) < 1e-30] = 0.0
 
     # volume index: 8 azimuth sectors (bits 4, 3, 2) x 2 radial (bit 1) x 2 elevation (bit 0)
     bit4 = (y > 0) | ((y == 0) & (x < 0))
@@ -304,31 +347,33 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     import open3d as o3d
 
     index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(pts))
-    index.fixed_radius_index(max(r, r_lrf))
+    index.fixed_radius_index(max(r, r_lrf) * _SEARCH_PAD)
 
     # chunks of keypoints, sized from a first estimate of the neighbourhood size
     probe = centres[np.linspace(0, k - 1, min(k, 64)).astype(int)]
-    _, _, _, probe_counts = _radius_neighbours(index, probe, max(r, r_lrf))
+    probe_counts = _radius_neighbours(index, pts, probe, max(r, r_lrf))[-1]
     mean_count = max(1.0, float(probe_counts.mean()))
     chunk = max(1, int(_PAIR_CHUNK / mean_count))
     normal_ok = np.isfinite(nrm).all(axis=1)
+    nrm32 = nrm.astype(np.float32)
     for lo in range(0, k, chunk):
         sl = slice(lo, min(k, lo + chunk))
         c = centres[sl]
-        owner, nbr, d2, counts = _radius_neighbours(index, c, r)
-        delta = pts[nbr] - c[owner]
+        owner, nbr, delta, d2, counts = _radius_neighbours(index, pts, c, r)
         if r_lrf == r:
-            frames, valid = _local_reference_frames(len(c), owner, delta, d2, r_lrf)
+            frames, valid = _local_reference_frames(len(c), owner, nbr, delta, d2, r_lrf)
         else:
-            o_lrf, n_lrf, d2_lrf, _ = _radius_neighbours(index, c, r_lrf)
-            v_lrf = pts[n_lrf] - c[o_lrf]
-            frames, valid = _local_reference_frames(len(c), o_lrf, v_lrf, d2_lrf, r_lrf)
+            lrf_pairs = _radius_neighbours(index, pts, c, r_lrf)[:4]
+            frames, valid = _local_reference_frames(len(c), *lrf_pairs, r_lrf)
         described = valid & (counts > 0)
         enough = described & (counts >= MIN_NEIGHBOURS)
         if not enough.all():
             sel = enough[owner]
             owner, nbr, d2, delta = owner[sel], nbr[sel], d2[sel], delta[sel]
-        hist = _describe(nrm, normal_ok, len(c), frames, owner, nbr, d2, delta, r)
+        # PCL stores the frame as float (y = z × x in float) and describes with it
+        x32, z32 = frames[:, 0].astype(np.float32), frames[:, 2].astype(np.float32)
+        frames32 = np.stack([x32, np.cross(z32, x32), z32], axis=1)
+        hist = _describe(nrm32, normal_ok, len(c), frames32, owner, nbr, d2, delta, r)
         with np.errstate(invalid="ignore", divide="ignore"):
             hist /= np.sqrt(np.einsum("ij,ij->i", hist, hist))[:, None]
         hist[~enough] = np.nan
