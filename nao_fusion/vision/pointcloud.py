@@ -353,7 +353,7 @@ def iss_keypoints(
     -------
     indices : ndarray of int64, shape (M,), sorted ascending
         Open3D returns keypoint coordinates; they are mapped back to the input points (exact
-        matches, found with Open3D's KD-tree).
+        matches, found with Open3D's batched nearest-neighbour search).
     """
     import open3d as o3d
 
@@ -371,9 +371,10 @@ def iss_keypoints(
     kp = np.asarray(kp.points)
     if len(kp) == 0:
         return np.zeros(0, dtype=np.int64)
-    tree = o3d.geometry.KDTreeFlann(pcd)
-    idx = np.array([tree.search_knn_vector_3d(q, 1)[1][0] for q in kp], dtype=np.int64)
-    return np.unique(idx)
+    nns = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(pts))
+    nns.knn_index()
+    idx, _ = nns.knn_search(o3d.core.Tensor(np.ascontiguousarray(kp)), 1)
+    return np.unique(idx.numpy().astype(np.int64).ravel())
 
 
 # ------------------------------------------------------------------------------ FPFH
