@@ -307,8 +307,9 @@ def estimate_normals(points, radius, max_nn: int = 30, camera_location=(0.0, 0.0
 def uniform_keypoints(points, voxel_size):
     """Indices of one point per occupied voxel: the point closest to the voxel centre.
 
-    PCL's ``UniformSampling`` rule (the classic keypoint choice before SHOT in PCL's
-    correspondence-grouping tutorial); unlike :func:`voxel_down_sample` it returns points of
+    PCL's ``UniformSampling`` rule (the keypoint choice before SHOT in PCL's
+    correspondence-grouping tutorial: 0.01 m on the model, 0.03 m on the scene; thesis: not
+    available, thesis_facts.md infers that the thesis followed that tutorial); unlike :func:`voxel_down_sample` it returns points of
     the cloud itself, so they can be passed as indices to :func:`~nao_fusion.vision.shot.shot352`.
 
     Returns

@@ -3,9 +3,12 @@
 Tombari, Salti & Di Stefano, "Unique signatures of histograms for local surface description",
 ECCV 2010, as implemented in the Point Cloud Library 1.13 (``features/impl/shot.hpp`` and
 ``features/impl/shot_lrf.hpp``); thesis §4 uses SHOT on the ASUS Xtion clouds (DESIGN.md §4.12).
-The thesis does not give its SHOT parameters (thesis: not available; our choice: PCL's defaults —
-local reference frame radius = support radius, 11 cosine bins, 32 volumes — because the thesis
-used PCL's implementation).
+The thesis does not give its SHOT parameters (thesis: not available; our choice: PCL's
+defaults — local reference frame radius = support radius, 11 cosine bins, 32 volumes — because
+the thesis's 3D pipeline probably followed PCL's correspondence-grouping tutorial, which uses
+SHOT352 with only a descriptor radius of 0.02 m; thesis_facts.md marks this as inferred, not
+stated. The tutorial's ``rf_rad`` of 0.015 m is for the BOARD frames of its Hough grouping, not
+for SHOT).
 
 What is computed, per keypoint ``p`` with support radius ``R`` (all pairs (keypoint, neighbour)
 are processed at once as flat arrays; the neighbourhoods come from Open3D's batched fixed-radius
@@ -38,8 +41,7 @@ lattice we measured mean cosine 0.995 with 4 of 229 keypoints below 0.99, on sam
 and depth images ≥ 0.9999999.
 
 Checked against PCL 1.13's ``SHOTEstimationOMP`` (Debian 12's ``libpcl-features1.13``, which
-includes the interpolation fix of PCL PR #1859, 2017, merged before PCL 1.8.1; we follow the
-1.13 source and agree with its output to ~1e-6 per bin, NaN rows identical), built by
+includes the interpolation fix of PCL PR #1859, merged in 2017; we follow the 1.13 source and agree with its output to ~1e-6 per bin, NaN rows identical), built by
 ``tools/pcl_shot_reference/build.sh``: see ``tests/test_shot.py`` and
 ``benchmarks/bench_shot.py``.
 """
