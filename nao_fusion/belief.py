@@ -91,8 +91,9 @@ RULES = (
 )
 """Combination rules understood by :func:`combine`."""
 
-_INVALID = np.uint32(0xFFFFFFFF)  # sort key of zero-mass terms (above every mask of ≤ 20 bits)
+_SENTINEL = 1 << 20  # sort key of zero-mass terms: above every mask of ≤ 20 bits
 _CHUNK_TERMS = 1 << 17  # rows × terms processed at once (bounds the temporary memory)
+_FOLD_ABOVE = 64  # associative rules fold source by source above this many terms per row
 _DENSE_LIMIT = 1 << 27  # largest number of dense entries to_dense() will allocate
 _DENSE_RULES = ("conjunctive", "dempster", "disjunctive", "yager", "florea", "mean")
 _KINDS = ("mass", "belief", "plausibility", "commonality", "implicability")
@@ -172,32 +173,32 @@ def _aggregate(focal: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndar
     ``np.bincount``; no Python loop over rows.
     """
     n_rows, n_terms = focal.shape
-    key = np.where(mass != 0, focal, _INVALID)
+    sentinel = np.uint32(_SENTINEL)  # above every bitmask: zero-mass terms sort last
+    key = np.where(mass != 0, focal, sentinel)
     if n_terms == 1:
-        return np.where(key == _INVALID, 0, key).astype(np.uint32), mass.copy()
-    if n_terms <= 256:
-        shift = np.uint64(8)
-        packed = key.astype(np.uint64)
-        packed <<= shift
-        packed |= np.arange(n_terms, dtype=np.uint64)
+        return np.where(key == sentinel, 0, key).astype(np.uint32), mass.copy()
+    idx = np.int32 if n_rows * n_terms < 2**31 - 1 else np.intp
+    if n_terms <= 256:  # (mask << 8 | t) < 2**29 fits in uint32
+        packed = key << np.uint32(8)
+        packed |= np.arange(n_terms, dtype=np.uint32)
         packed.sort(axis=1)
-        order = (packed & np.uint64(0xFF)).astype(np.intp)
-        packed >>= shift
-        key = packed.astype(np.uint32)
+        order = (packed & np.uint32(0xFF)).astype(idx)
+        packed >>= np.uint32(8)
+        key = packed
     else:
-        order = np.argsort(key, axis=1)
+        order = np.argsort(key, axis=1).astype(idx)
         key = np.take_along_axis(key, order, axis=1)
-    order += (np.arange(n_rows, dtype=np.intp) * n_terms)[:, None]
+    order += (np.arange(n_rows, dtype=idx) * n_terms)[:, None]
     mass = mass.ravel()[order]
     start = np.empty(key.shape, dtype=bool)
     start[:, 0] = True
     np.not_equal(key[:, 1:], key[:, :-1], out=start[:, 1:])
-    seg = np.cumsum(start.ravel()).reshape(n_rows, n_terms)
+    seg = np.cumsum(start.ravel(), dtype=idx).reshape(n_rows, n_terms)
     seg -= seg[:, :1].copy()
-    valid = key != _INVALID
+    valid = key != sentinel
     width = int(np.max(seg, where=valid, initial=0)) + 1
     np.minimum(seg, width - 1, out=seg)  # zero-mass tail of a row stays inside the row
-    seg += (np.arange(n_rows, dtype=seg.dtype) * width)[:, None]
+    seg += (np.arange(n_rows, dtype=idx) * width)[:, None]
     out_mass = np.bincount(seg.ravel(), weights=mass.ravel(), minlength=n_rows * width)
     start &= valid
     out_focal = np.zeros(n_rows * width, dtype=np.uint32)
@@ -1013,6 +1014,44 @@ def _outer(focals: list[np.ndarray], masses: list[np.ndarray], need_union: bool,
     return inter, union, prod, each, each_focal
 
 
+def _fold_terms(focals: list[np.ndarray], masses: list[np.ndarray], op) -> tuple:
+    """Terms of the last step of folding ``op`` (bitwise AND / OR) over the sources.
+
+    The conjunctive and disjunctive rules are associative. Up to ``_FOLD_ABOVE`` products
+    per row (the thesis workload: 2–3 cameras × 2–3 focal sets) all products are formed at
+    once; beyond, the sources are combined one after the other with equal focal sets merged
+    after each step, so the terms per row stay bounded by (distinct sets so far) × F_i
+    instead of ∏ F_i. The last step is returned unmerged, (focal, mass) of shape
+    (B, T_last), for the caller to adjust.
+    """
+    if math.prod(f.shape[1] for f in focals) <= _FOLD_ABOVE:  # few terms: all at once
+        inter, union, prod, _, _ = _outer(focals, masses, op is np.bitwise_or, False)
+        return (union if op is np.bitwise_or else inter), prod
+    f, m = focals[0], masses[0]
+    rows = f.shape[0]
+    for i in range(1, len(focals)):
+        g, w = focals[i], masses[i]
+        tf = op(f[:, :, None], g[:, None, :]).reshape(rows, -1)
+        tm = (m[:, :, None] * w[:, None, :]).reshape(rows, -1)
+        f, m = _aggregate(tf, tm) if i < len(focals) - 1 else (tf, tm)
+    return f, m
+
+
+def _terms_per_row(rule: str, widths: list[int], n_labels: int) -> int:
+    """Upper bound of the terms per row one chunk holds (sets the chunk size)."""
+    if rule == "mean":
+        return sum(widths)
+    if rule in ("dubois_prade", "pcr6"):
+        return math.prod(widths) * (1 + len(widths) if rule == "pcr6" else 1)
+    if math.prod(widths) <= _FOLD_ABOVE:
+        return math.prod(widths) * (2 if rule == "florea" else 1)
+    distinct, most = widths[0], widths[0]
+    for w in widths[1:]:
+        most = max(most, distinct * w)
+        distinct = min(distinct * w, 1 << n_labels)
+    return most * (2 if rule == "florea" else 1)
+
+
 def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
     """Combine one chunk of rows; returns merged (focal, mass) and the total-conflict rows."""
     s = len(focals)
@@ -1021,12 +1060,17 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
         focal = np.concatenate(focals, axis=1)
         mass = np.concatenate([m * wi for m, wi in zip(masses, w, strict=True)], axis=1)
         return (*_aggregate(focal, mass), None)
-    need_union = rule in ("disjunctive", "dubois_prade", "florea")
-    inter, union, prod, each, each_focal = _outer(focals, masses, need_union, rule == "pcr6")
+    if rule == "disjunctive":
+        return (*_aggregate(*_fold_terms(focals, masses, np.bitwise_or)), None)
+    if rule in ("conjunctive", "yager", "dempster", "florea"):
+        # associative parts: fold source by source, merging equal sets in between
+        inter, prod = _fold_terms(focals, masses, np.bitwise_and)
+    else:  # dubois_prade, pcr6: every product of focal sets of all the sources at once
+        inter, union, prod, each, each_focal = _outer(
+            focals, masses, rule == "dubois_prade", rule == "pcr6"
+        )
     if rule == "conjunctive":
         return (*_aggregate(inter, prod), None)
-    if rule == "disjunctive":
-        return (*_aggregate(union, prod), None)
     empty = inter == 0
     if rule == "yager":
         return (*_aggregate(np.where(empty, np.uint32(omega), inter), prod), None)
@@ -1048,8 +1092,9 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
         np.clip(k, 0.0, 1.0, out=k)
         alpha, beta = florea_weights(k, opts["florea_weights"], opts["florea_x"])
         alpha, beta = np.asarray(alpha)[:, None], np.asarray(beta)[:, None]
+        union, union_mass = _fold_terms(focals, masses, np.bitwise_or)
         focal = np.concatenate([inter, union], axis=1)
-        mass = np.concatenate([np.where(empty, 0.0, prod) * beta, prod * alpha], axis=1)
+        mass = np.concatenate([np.where(empty, 0.0, prod) * beta, union_mass * alpha], axis=1)
         return (*_aggregate(focal, mass), None)
     if rule == "pcr6":
         # conflicting term (X_1..X_s), masses a_i, product p: X_i receives p·a_i / Σ_j a_j
@@ -1240,13 +1285,7 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
             if bad is not None:
                 bad_rows.append(bad)
     else:
-        terms = math.prod(s.n_focal for s in sources)
-        if rule == "mean":
-            terms = sum(s.n_focal for s in sources)
-        elif rule == "pcr6":
-            terms *= 1 + len(sources)
-        elif rule == "florea":
-            terms *= 2
+        terms = _terms_per_row(rule, [s.n_focal for s in sources], frame.n)
         step = _rows_per_chunk(terms)
         for a in range(0, rows, step):
             f, m, bad = _combine_chunk(

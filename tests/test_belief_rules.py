@@ -490,3 +490,36 @@ def test_massfunction_methods_delegate(two_cameras):
     assert m1.discount(0.3).allclose(discount(m1, 0.3))
     assert m1.decide() == decide(m1)
     assert isinstance(m1.combine(m2), MassFunction)
+
+
+@pytest.mark.parametrize("rule", ["conjunctive", "dempster", "disjunctive", "yager", "florea"])
+def test_many_sources_fold_matches_brute_force(rule):
+    # 5 sources × 3 focal sets = 243 products per row > _FOLD_ABOVE: the associative parts
+    # are folded source by source (merging in between) and must equal the all-at-once sum
+    frame, dicts, masses = _random_sources(91, 5, 4, 3, batch=4)
+    out = (
+        combine(masses, rule=rule, on_total_conflict="vacuous")
+        if rule == "dempster"
+        else (combine(masses, rule=rule))
+    )
+    for i in range(4):
+        sources = [d[i] for d in dicts]
+        if rule == "dempster" and ref.conjunctive(sources).get(frozenset(), 0) > 1 - 1e-12:
+            continue
+        assert ref.close(out[i].to_dict(), ref.combine(sources, rule, frame))
+
+
+def test_fold_threshold_does_not_change_results(monkeypatch):
+    import nao_fusion.belief as belief
+
+    _, _, masses = _random_sources(93, 3, 4, 3, batch=6)
+    before = {
+        r: combine(masses, rule=r, on_total_conflict="vacuous")
+        if r == "dempster"
+        else combine(masses, rule=r)
+        for r in RULES
+    }
+    monkeypatch.setattr(belief, "_FOLD_ABOVE", 1)
+    for r in RULES:
+        opts = {"on_total_conflict": "vacuous"} if r == "dempster" else {}
+        assert combine(masses, rule=r, **opts).allclose(before[r], atol=1e-12)
