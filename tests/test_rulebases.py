@@ -268,9 +268,19 @@ def test_consequents_reproduce_from_calibration_except_overrides(fis):
         min_support=support,
     )
     shipped = [str(r) for r in fis.rules]
+    filled = [line.split('"')[1] for line in _after_comment(text, "# filled")]
+    shipped = [r for r in shipped if r not in filled]
+    assert len(filled) == text.count("# filled")
     assert len(lines) == len(shipped)
     differ = [(a, b) for a, b in zip(lines, shipped, strict=True) if a != b]
     assert len(differ) == n_override
+    assert all(a.split(" -> ")[0] == b.split(" -> ")[0] for a, b in differ)
+
+
+def _after_comment(text, marker):
+    """The line following each comment line that starts with ``marker``."""
+    raw = text.splitlines()
+    return [raw[i + 1] for i, line in enumerate(raw) if line.strip().startswith(marker)]
 
 
 def test_fit_consequents_errors():

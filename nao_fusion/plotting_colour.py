@@ -1,0 +1,185 @@
+"""Plot helpers for the colour notebooks (01 colour spaces, 02 Sugeno colour detection).
+
+Every function draws on a matplotlib Axes (created when not given) and returns it, or a
+Figure for multi-panel plots; data come from :mod:`nao_fusion.fuzzy`,
+:mod:`nao_fusion.threshold` and :mod:`nao_fusion.naming`.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from nao_fusion import colours, threshold
+from nao_fusion.fuzzy import LinguisticVariable, SugenoSystem
+
+__all__ = [
+    "decision_rgb",
+    "plot_ab_plane",
+    "plot_decision_surface",
+    "plot_hue_circle",
+    "plot_memberships",
+    "plot_risk_coverage",
+    "plot_system_memberships",
+    "scale_legend",
+]
+
+NO_COLOUR_RGB = (0.85, 0.85, 0.85)
+
+
+def _ax(ax, **kw):
+    if ax is None:
+        _, ax = plt.subplots(**kw)
+    return ax
+
+
+def plot_memberships(variable: LinguisticVariable, ax=None, n: int = 721):
+    """Membership functions of one input variable (like thesis Figs 2.13 and 2.14)."""
+    ax = _ax(ax)
+    lo, hi = variable.range
+    x = np.linspace(lo, hi, n)
+    mu = variable.memberships(x)
+    for k, label in enumerate(variable.labels):
+        colour = colours.DISPLAY_RGB.get(label, None)
+        if label == "magenta":
+            colour = (0.85, 0.2, 0.75)
+        ax.plot(x, mu[:, k], label=label, color=colour, lw=2)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(-0.02, 1.05)
+    unit = f" ({variable.unit})" if variable.unit and variable.unit != "1" else ""
+    ax.set_xlabel(f"{variable.name}{unit}")
+    ax.set_ylabel("membership μ")
+    ax.legend(
+        fontsize=8,
+        ncol=min(4, len(variable.labels)),
+        loc="upper center",
+        bbox_to_anchor=(0.5, 1.22),
+        frameon=False,
+    )
+    return ax
+
+
+def plot_system_memberships(system: SugenoSystem, *, title: str | None = None):
+    """One panel per input variable of a Sugeno system; returns the Figure."""
+    n = system.n_inputs
+    fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), constrained_layout=True)
+    for ax, var in zip(np.atleast_1d(axes), system.variables, strict=True):
+        plot_memberships(var, ax)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def decision_rgb(lower, upper, certain) -> np.ndarray:
+    """Display colour of ε decisions: the colour if certain, a pale mix of the pair if
+    hesitating, light grey for no colour. Shape (..., 3) float in [0, 1]."""
+    lower = np.asarray(lower)
+    upper = np.asarray(upper)
+    palette = np.array([colours.DISPLAY_RGB[c] for c in colours.COLOURS])
+    lo = palette[np.clip(lower, 0, None)]
+    up = palette[np.clip(upper, 0, None)]
+    mix = 0.5 * (lo + up) * 0.55 + 0.45  # paler: hesitation
+    out = np.where(np.asarray(certain)[..., None], lo, mix)
+    return np.where((lower == threshold.NO_COLOUR)[..., None], NO_COLOUR_RGB, out)
+
+
+def scale_legend(ax, *, hesitation: bool = True, loc: str = "upper left", **kw):
+    """Legend patches for the nine colours (and hesitation / no colour)."""
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(color=colours.DISPLAY_RGB[c], label=f"{colours.SCALE[c]} {c}")
+        for c in colours.COLOURS
+    ]
+    if hesitation:
+        handles.append(Patch(color=(0.75, 0.75, 0.7), label="hesitation (pale mix)"))
+    handles.append(Patch(color=NO_COLOUR_RGB, label="no colour"))
+    ax.legend(handles=handles, loc=loc, fontsize=7, **kw)
+    return ax
+
+
+def plot_decision_surface(
+    system: SugenoSystem, *, s: float = 0.9, eps: float = 0.25, ax=None, n: int = 361
+):
+    """Decided colour over hue × value at fixed saturation (HSV rule base).
+
+    Parameters
+    ----------
+    system : SugenoSystem with inputs (H, S, V)
+    s : float
+        Saturation of the slice.
+    eps : float
+        ε of the decision (certain colours solid, hesitation pale, no colour grey).
+    """
+    if system.input_names != ("H", "S", "V"):
+        raise ValueError(f"system: expected inputs (H, S, V), got {system.input_names}")
+    ax = _ax(ax)
+    h = np.linspace(0, 360, n)
+    v = np.linspace(0, 1, 201)
+    hh, vv = np.meshgrid(h, v)
+    x = np.stack([np.mod(hh, 360), np.full_like(hh, s), vv], axis=-1)
+    y = system.evaluate(x)
+    img = decision_rgb(*threshold.decide(y, eps))
+    ax.imshow(img, origin="lower", extent=(0, 360, 0, 1), aspect="auto", interpolation="nearest")
+    ax.set_xlabel("H (degree)")
+    ax.set_ylabel("V")
+    ax.set_title(f"S = {s:g}, ε = {eps:g}")
+    ax.grid(False)
+    return ax
+
+
+def plot_hue_circle(h_deg, s, rgb, ax=None, *, size: float = 14, title: str | None = None):
+    """Points on the HSV hue circle: angle = H, radius = S, drawn in their own colour."""
+    if ax is None:
+        _, ax = plt.subplots(subplot_kw={"projection": "polar"})
+    ax.scatter(
+        np.deg2rad(np.asarray(h_deg)),
+        np.asarray(s),
+        c=np.asarray(rgb),
+        s=size,
+        edgecolors="0.3",
+        linewidths=0.2,
+    )
+    ax.set_ylim(0, 1.02)
+    ax.set_xticks(np.deg2rad(np.arange(0, 360, 30)))
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_ab_plane(a, b, rgb, ax=None, *, size: float = 14, title: str | None = None):
+    """Points in the CIE a*b* plane, drawn in their own colour."""
+    ax = _ax(ax)
+    ax.scatter(
+        np.asarray(a), np.asarray(b), c=np.asarray(rgb), s=size, edgecolors="0.3", linewidths=0.2
+    )
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.axvline(0, color="0.5", lw=0.6)
+    ax.set_xlabel("a* (green − / red +)")
+    ax.set_ylabel("b* (blue − / yellow +)")
+    ax.set_aspect("equal")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_risk_coverage(curves: dict[str, pd.DataFrame], ax=None):
+    """Selective risk against coverage (one curve per system), ε marked along each curve."""
+    ax = _ax(ax)
+    for name, df in curves.items():
+        (line,) = ax.plot(df["coverage"], df["selective_risk"], marker=".", label=name)
+        for e in (0.1, 0.2, 0.3, 0.4, 0.5):
+            row = df.iloc[int(np.argmin(np.abs(df["eps"].to_numpy() - e)))]
+            ax.annotate(
+                f"ε={e:g}",
+                (row["coverage"], row["selective_risk"]),
+                fontsize=7,
+                color=line.get_color(),
+                xytext=(3, -9),
+                textcoords="offset points",
+            )
+    ax.set_xlabel("coverage = P(certain decision)")
+    ax.set_ylabel("selective risk = P(wrong | certain)")
+    ax.legend()
+    return ax
