@@ -104,6 +104,9 @@ class TotalConflictError(ValueError):
 
     Dempster's normalisation divides by ``1 - k``; with ``k = 1`` it is undefined. Pass
     ``on_total_conflict="vacuous"`` to :func:`combine` to get the vacuous mass instead.
+    Thesis: not available (total conflict is not discussed); our choice (DESIGN §4.9): a
+    typed error, because the peer libraries fail silently there (empty result, NaN or
+    division by zero; peers.md §1.3).
     """
 
 
@@ -1479,6 +1482,7 @@ def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None =
     ndarray of int64, shape = batch shape (a numpy integer for batch shape ())
         Index into ``m.frame.labels``, or -1. Ties go to the first label in frame order.
         Where m(∅) = 1 (no mass on any label) the decision is -1 for every criterion.
+        Thesis: not available for ties, rejection and m(∅) = 1; these are our choices.
     """
     if not isinstance(m, MassFunction):
         raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
