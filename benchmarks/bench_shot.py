@@ -3,8 +3,9 @@
 Cloud: Poisson-disk samples of pybullet_data's Stanford bunny (30 000 points; quick: 5 000), the
 mesh's interpolated vertex normals, 2 000 random keypoints (quick: 300) taken from the cloud,
 support radius = 10 × the sampling resolution sqrt(area / N) (≈ 300 neighbours a keypoint).
-Times are the best of a few runs after a warm-up; PCL's is the wall time of ``compute()`` as
-the wrapper reports it (KD-tree build + frames + descriptors, file I/O excluded). The PCL rows
+Times are the best of a few interleaved runs after a warm-up, wall clock and process CPU time
+(the CPU ratio is the robust one on a shared machine); PCL's are those of ``compute()`` as the
+wrapper reports them (KD-tree build + frames + descriptors, file I/O excluded). The PCL rows
 need ``tools/pcl_shot_reference/build.sh`` (or NAO_FUSION_PCL_SHOT); without the binary they
 say "PCL binary absent". Issue 6's target: ours ≤ 3 × PCL single-thread, mean cosine ≥ 0.99.
 """
@@ -65,31 +66,36 @@ def main(quick: bool = False) -> pd.DataFrame:
     def fp():
         return fpfh(pts, nrm, radius, max_nn=100, indices=kp)
 
-    times = {"ours": [], "pcl1": [], "pcl0": [], "fpfh": []}
+    wall = {"ours": [], "pcl1": [], "pcl0": [], "fpfh": []}
+    cpu = {key: [] for key in wall}
+
+    def timed(key, fn):
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        wall[key].append(time.perf_counter() - w0)
+        cpu[key].append(time.process_time() - c0)
+        return out
+
     ours(), fp()
     ref = None
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        desc, _ = ours()
-        times["ours"].append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        fp()
-        times["fpfh"].append(time.perf_counter() - t0)
+        desc, _ = timed("ours", ours)
+        timed("fpfh", fp)
         if binary is not None:
-            ref, _, s1 = pcl(1)
-            _, _, s0 = pcl(0)
-            times["pcl1"].append(s1)
-            times["pcl0"].append(s0)
-    best = {key: min(v) if v else np.nan for key, v in times.items()}
-    pcl_1 = best["pcl1"]
+            for key, threads in (("pcl1", 1), ("pcl0", 0)):
+                ref, _, timing = pcl(threads)
+                wall[key].append(timing["wall_s"])
+                cpu[key].append(timing["cpu_s"])
+    best = {key: min(v) if v else np.nan for key, v in wall.items()}
+    best_cpu = {key: min(v) if v else np.nan for key, v in cpu.items()}
 
-    def row(
-        name, descriptor, seconds, cos=np.nan, agree=np.nan, cos_min=np.nan, diff=np.nan, note=""
-    ):
-        return {"implementation": name, "descriptor": descriptor, **base, "seconds": seconds,
-                "ratio_to_pcl_1_thread": seconds / pcl_1, "mean_cosine_vs_pcl": cos,
-                "min_cosine_vs_pcl": cos_min, "max_abs_diff_vs_pcl": diff,
-                "nan_rows_agree": agree, "note": note}  # fmt: skip
+    def row(name, descriptor, key, cos=np.nan, agree=np.nan, cos_min=np.nan, diff=np.nan, note=""):
+        return {"implementation": name, "descriptor": descriptor, **base,
+                "seconds": best[key], "ratio_to_pcl_1_thread": best[key] / best["pcl1"],
+                "cpu_seconds": best_cpu[key],
+                "cpu_ratio_to_pcl_1_thread": best_cpu[key] / best_cpu["pcl1"],
+                "mean_cosine_vs_pcl": cos, "min_cosine_vs_pcl": cos_min,
+                "max_abs_diff_vs_pcl": diff, "nan_rows_agree": agree, "note": note}  # fmt: skip
 
     nan_rows = int(np.isnan(desc).all(1).sum())
     if binary is None:
@@ -99,16 +105,16 @@ def main(quick: bool = False) -> pd.DataFrame:
         both = np.isfinite(desc).all(1) & np.isfinite(ref).all(1)
         diff = float(np.abs(desc[both] - ref[both]).max()) if both.any() else np.nan
         agree = bool((np.isnan(desc).all(1) == np.isnan(ref).all(1)).all())
-    rows = [row("nao_fusion shot352 (numpy + Open3D search)", "SHOT352", best["ours"], cos, agree,
+    rows = [row("nao_fusion shot352 (numpy + Open3D search)", "SHOT352", "ours", cos, agree,
                 cos_min, diff, f"numpy single-threaded; {nan_rows} NaN rows")]  # fmt: skip
     for key, label in (("pcl1", "1 thread"), ("pcl0", "all cores")):
         note = "PCL binary absent (tools/pcl_shot_reference/build.sh)" if binary is None else (
-            f"compute() wall time of {binary.name}")  # fmt: skip
+            f"compute() of {binary.name}")  # fmt: skip
         one = np.nan if binary is None else 1.0
         zero = np.nan if binary is None else 0.0
-        rows.append(row(f"PCL 1.13 SHOTEstimationOMP, {label}", "SHOT352", best[key], one,
+        rows.append(row(f"PCL 1.13 SHOTEstimationOMP, {label}", "SHOT352", key, one,
                         one if binary is None else True, one, zero, note))  # fmt: skip
-    rows.append(row("Open3D FPFH at the keypoints (reference)", "FPFH33", best["fpfh"],
+    rows.append(row("Open3D FPFH at the keypoints (reference)", "FPFH33", "fpfh",
                     note="o3d.t compute_fpfh_feature, same radius, max_nn=100"))  # fmt: skip
     return pd.DataFrame(rows)
 

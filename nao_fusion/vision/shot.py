@@ -429,9 +429,10 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
 
     Returns
     -------
-    descriptors : ndarray (K, 352); lrfs : ndarray (K, 3, 3); seconds : float
-        PCL's output (NaN where PCL aborts) and the wall time of ``compute()`` (KD-tree build,
-        frames and descriptors; file input/output excluded).
+    descriptors : ndarray (K, 352); lrfs : ndarray (K, 3, 3); timing : dict
+        PCL's output (NaN where PCL aborts) and ``{"wall_s": ..., "cpu_s": ...}``, the wall
+        and process CPU time of ``compute()`` (KD-tree build, frames and descriptors; file
+        input/output excluded).
 
     Raises
     ------
@@ -457,7 +458,7 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
             "tools/pcl_shot_reference/build.sh as root)"
         )
     if len(centres) == 0:
-        return np.zeros((0, SHOT_LENGTH)), np.zeros((0, 3, 3)), 0.0
+        return np.zeros((0, SHOT_LENGTH)), np.zeros((0, 3, 3)), {"wall_s": 0.0, "cpu_s": 0.0}
     with tempfile.TemporaryDirectory(prefix="pcl_shot_") as tmp:
         tmp = Path(tmp)
         np.savetxt(tmp / "cloud.xyz", np.hstack([pts, nrm]), fmt="%.9g")
@@ -469,6 +470,9 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
         run = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if run.returncode != 0:
             raise RuntimeError(f"{binary} failed ({run.returncode}): {run.stderr.strip()[-2000:]}")
-        seconds = float(run.stderr.rsplit("compute_seconds=", 1)[1].split()[0])
+        timing = {
+            key: float(run.stderr.rsplit(f"{tag}=", 1)[1].split()[0])
+            for key, tag in (("wall_s", "compute_seconds"), ("cpu_s", "compute_cpu_seconds"))
+        }
         out = np.loadtxt(tmp / "out.csv", delimiter=",", ndmin=2)
-    return out[:, 9:], out[:, :9].reshape(-1, 3, 3), seconds
+    return out[:, 9:], out[:, :9].reshape(-1, 3, 3), timing

@@ -13,12 +13,14 @@
 //   OUT.csv  one row per keypoint: 9 local-reference-frame values (x axis, y axis, z axis),
 //            then 352 descriptor values; NaN where PCL aborts the description.
 //   stderr   "compute_seconds=S" (wall time of SHOTEstimationOMP::compute, which includes the
-//            KD-tree build and the LRF estimation; reading and writing files are excluded).
+//            KD-tree build and the LRF estimation; reading and writing files are excluded) and
+//            "compute_cpu_seconds=C" (process CPU time of the same call, all threads).
 #include <pcl/point_types.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/features/shot_omp.h>
 #include <pcl/search/kdtree.h>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -80,7 +82,9 @@ int main(int argc, char** argv) {
   if (lrf_radius > 0) shot.setLRFRadius(lrf_radius);
   pcl::PointCloud<pcl::SHOT352> desc;
   auto t0 = std::chrono::steady_clock::now();
+  std::clock_t c0 = std::clock();
   shot.compute(desc);
+  double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   FILE* f = std::fopen(pos[1].c_str(), "w");
   if (!f) { std::fprintf(stderr, "cannot write %s\n", pos[1].c_str()); return 1; }
@@ -89,7 +93,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 352; ++k) std::fprintf(f, k < 351 ? "%.9g," : "%.9g\n", d.descriptor[k]);
   }
   std::fclose(f);
-  std::fprintf(stderr, "wrote %zu descriptors (normals %s)\ncompute_seconds=%.6f\n", desc.size(),
-               have_n ? "given" : "estimated", secs);
+  std::fprintf(stderr, "wrote %zu descriptors (normals %s)\ncompute_seconds=%.6f\n"
+               "compute_cpu_seconds=%.6f\n", desc.size(), have_n ? "given" : "estimated", secs, cpu);
   return 0;
 }
