@@ -37,9 +37,12 @@ __all__ = [
     "camera_reliability",
     "condition_table",
     "fuse",
+    "load_observations",
+    "observations_from_balls",
     "paired_difference",
     "pignistic_decision",
     "single_camera_rates",
+    "worked_example",
 ]
 
 #: The colour-space columns of an observations table.
@@ -56,6 +59,54 @@ OBSERVATION_COLUMNS: tuple[str, ...] = (
 )
 
 SPLITS = ("calibration", "test")
+
+
+#: Columns of a ``balls`` dataset table (``nao_fusion.datasets``) → observation columns.
+_BALLS_COLOUR_COLUMNS = {
+    "h": "hsv_h",
+    "s": "hsv_s",
+    "v": "hsv_v",
+    "L": "lab_l",
+    "a": "lab_a",
+    "b": "lab_b",
+}
+_BALLS_CONDITIONS = ("lighting", "temperature_k", "strength", "distance_m", "true_distance_m")
+
+
+def observations_from_balls(table: pd.DataFrame) -> pd.DataFrame:
+    """Observations table from a ``balls`` dataset table (one row per camera × scene × ball).
+
+    A trial is one ball of one scene (``"<scene_id>:<ball>"``); the mean colour is kept only
+    where the camera's Hough detection found the ball (``found``), NaN otherwise, so that a
+    missed ball is a camera that saw nothing, not a colour.
+    """
+    needed = ["scene_id", "ball", "camera", "split", "colour", "found"]
+    needed += list(_BALLS_COLOUR_COLUMNS.values())
+    missing = [c for c in needed if c not in table.columns]
+    if missing:
+        raise ValueError(f"table: not a balls dataset table, missing column(s) {missing}")
+    found = table["found"].astype(bool).to_numpy()
+    obs = pd.DataFrame(
+        {
+            "trial": table["scene_id"].astype(str) + ":" + table["ball"].astype(str),
+            "camera": table["camera"].astype(str),
+            "split": table["split"].astype(str),
+            "truth": table["colour"].astype(str),
+        }
+    )
+    for ours, theirs in _BALLS_COLOUR_COLUMNS.items():
+        obs[ours] = np.where(found, table[theirs].to_numpy(dtype=float), np.nan)
+    for c in _BALLS_CONDITIONS:
+        if c in table.columns:
+            obs[c] = table[c].to_numpy()
+    return obs
+
+
+def load_observations(name: str = "balls", spaces: Sequence[str] = ("hsv", "lab")) -> pd.DataFrame:
+    """Observations of a built (or, if missing, freshly built) balls dataset, with y columns."""
+    from nao_fusion import datasets
+
+    return add_fuzzy_outputs(observations_from_balls(datasets.load_table(name)), spaces)
 
 
 def _check_observations(obs: pd.DataFrame, need_y: str | None = None) -> None:
@@ -376,35 +427,6 @@ def paired_difference(
     }
 
 
-def _focal_label(frame: belief.Frame, mask: int) -> str:
-    if mask == frame.omega:
-        return "Ω"
-    if mask == 0:
-        return "∅"
-    return "{" + ", ".join(frame.to_labels(mask)) + "}"
-
-
-def mass_table(sources: dict[str, belief.MassFunction]) -> pd.DataFrame:
-    """Focal sets × sources table of one mass function per source (batch shape ())."""
-    series = {}
-    for name, m in sources.items():
-        if m.batch_shape != ():
-            raise ValueError(f"sources[{name!r}]: expected batch shape (), got {m.batch_shape}")
-        mm = m.simplify()
-        series[name] = pd.Series(
-            {
-                _focal_label(m.frame, int(f)): float(v)
-                for f, v in zip(mm.focal, mm.mass, strict=True)
-                if v > 0
-            }
-        )
-    table = pd.DataFrame(series).fillna(0.0)
-    order = sorted(
-        table.index, key=lambda s: (s == "Ω", s.count(",") if s.startswith("{") else -1, s)
-    )
-    return table.loc[order].rename_axis("focal set").reset_index()
-
-
 def worked_example(
     y: dict[str, float],
     eps: float,
@@ -430,6 +452,8 @@ def worked_example(
         plus ``conflict`` of the discounted sources), ``"decisions"`` (per camera and per rule:
         BetP of every colour and the decision).
     """
+    from nao_fusion.plotting_belief import mass_table
+
     frame = masses.colour_frame()
     raw = {c: masses.from_fuzzy_output(v, eps, frame) for c, v in y.items()}
     disc = dict(
@@ -450,11 +474,10 @@ def worked_example(
                 "decision": colours.COLOURS[choice] if choice >= 0 else "none",
             }
         )
-    combined = mass_table(fused)
     return {
-        "masses": mass_table(raw),
-        "discounted": mass_table(disc),
-        "combined": combined,
+        "masses": mass_table(raw, digits=12).reset_index(),
+        "discounted": mass_table(disc, digits=12).reset_index(),
+        "combined": mass_table(fused, digits=12).reset_index(),
         "conflict": pd.DataFrame({"conflict": [float(belief.conflict(list(disc.values())))]}),
         "decisions": pd.DataFrame(decisions),
     }
