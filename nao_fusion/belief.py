@@ -198,15 +198,19 @@ def _aggregate(focal: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndar
     np.not_equal(key[:, 1:], key[:, :-1], out=start[:, 1:])
     seg = np.cumsum(start.ravel(), dtype=idx).reshape(n_rows, n_terms)
     seg -= seg[:, :1].copy()
-    valid = key != sentinel
-    width = int(np.max(seg, where=valid, initial=0)) + 1
-    np.minimum(seg, width - 1, out=seg)  # zero-mass tail of a row stays inside the row
-    seg += (np.arange(n_rows, dtype=idx) * width)[:, None]
-    out_mass = np.bincount(seg.ravel(), weights=mass.ravel(), minlength=n_rows * width)
-    start &= valid
-    out_focal = np.zeros(n_rows * width, dtype=np.uint32)
-    out_focal[seg[start]] = key[start]
-    return out_focal.reshape(n_rows, width), out_mass.reshape(n_rows, width)
+    # distinct valid sets per row: the last segment index + 1, minus the zero-mass segment
+    # (present iff the row's last key is the sentinel, which sorts last)
+    tail = key[:, -1] == sentinel
+    width = max(int((seg[:, -1] + 1 - tail).max(initial=0)), 1)
+    # one spare column receives the zero-mass segment; it is cut off at the end
+    seg += (np.arange(n_rows, dtype=idx) * (width + 1))[:, None]
+    size = n_rows * (width + 1)
+    out_mass = np.bincount(seg.ravel(), weights=mass.ravel(), minlength=size)
+    out_focal = np.zeros(size, dtype=np.uint32)
+    out_focal[seg] = np.where(key == sentinel, np.uint32(0), key)  # equal keys per segment
+    out_focal = out_focal.reshape(n_rows, width + 1)[:, :width]
+    out_mass = out_mass.reshape(n_rows, width + 1)[:, :width]
+    return np.ascontiguousarray(out_focal), np.ascontiguousarray(out_mass)
 
 
 def _rows_per_chunk(terms_per_row: int) -> int:
@@ -987,15 +991,20 @@ _OPTIONS = {
 
 
 def _outer(focals: list[np.ndarray], masses: list[np.ndarray], need_union: bool, need_each: bool):
-    """Products of the sources' focal sets for rows (B, F_i) → terms (B, T)."""
+    """Products of the sources' focal sets for rows (B, F_i) → terms (B, T), T = ∏ F_i.
+
+    Computed with the batch axis innermost ((F_1, …, F_s, B) broadcasting, fast for small
+    F_i), then transposed once to rows (B, T) for the per-row merge.
+    """
     s = len(focals)
     rows = focals[0].shape[0]
     inter = union = prod = None
     each, each_focal = [], []
     for i, (f, m) in enumerate(zip(focals, masses, strict=True)):
-        shape = [rows] + [1] * s
-        shape[1 + i] = f.shape[1]
-        fi, mi = f.reshape(shape), m.reshape(shape)
+        shape = [1] * s + [rows]
+        shape[i] = f.shape[1]
+        fi = np.ascontiguousarray(f.T).reshape(shape)
+        mi = np.ascontiguousarray(m.T).reshape(shape)
         if inter is None:
             inter, prod = fi, mi
             union = fi if need_union else None
@@ -1007,14 +1016,21 @@ def _outer(focals: list[np.ndarray], masses: list[np.ndarray], need_union: bool,
         if need_each:
             each.append(mi)
             each_focal.append(fi)
-    full = (rows, *(f.shape[1] for f in focals))
-    inter = np.broadcast_to(inter, full).reshape(rows, -1)
-    prod = np.broadcast_to(prod, full).reshape(rows, -1)
+    full = (*(f.shape[1] for f in focals), rows)
+
+    def rows_major(x):
+        return np.ascontiguousarray(np.broadcast_to(x, full).reshape(-1, rows).T)
+
+    inter, prod = rows_major(inter), rows_major(prod)
     if need_union:
-        union = np.broadcast_to(union, full).reshape(rows, -1)
-    each = [np.broadcast_to(e, full).reshape(rows, -1) for e in each]
-    each_focal = [np.broadcast_to(e, full).reshape(rows, -1) for e in each_focal]
-    return inter, union, prod, each, each_focal
+        union = rows_major(union)
+    return inter, union, prod, [rows_major(e) for e in each], [rows_major(e) for e in each_focal]
+
+
+def _row_sum(x: np.ndarray) -> np.ndarray:
+    """Sum over the last axis of a float (B, T) array (a matrix-vector product: faster
+    than ``x.sum(axis=1)`` for short rows)."""
+    return x @ np.ones(x.shape[1])
 
 
 def _fold_terms(focals: list[np.ndarray], masses: list[np.ndarray], op) -> tuple:
@@ -1031,11 +1047,9 @@ def _fold_terms(focals: list[np.ndarray], masses: list[np.ndarray], op) -> tuple
         inter, union, prod, _, _ = _outer(focals, masses, op is np.bitwise_or, False)
         return (union if op is np.bitwise_or else inter), prod
     f, m = focals[0], masses[0]
-    rows = f.shape[0]
     for i in range(1, len(focals)):
-        g, w = focals[i], masses[i]
-        tf = op(f[:, :, None], g[:, None, :]).reshape(rows, -1)
-        tm = (m[:, :, None] * w[:, None, :]).reshape(rows, -1)
+        inter, union, tm, _, _ = _outer([f, focals[i]], [m, masses[i]], op is np.bitwise_or, False)
+        tf = union if op is np.bitwise_or else inter
         f, m = _aggregate(tf, tm) if i < len(focals) - 1 else (tf, tm)
     return f, m
 
@@ -1081,7 +1095,7 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
         return (*_aggregate(np.where(empty, union, inter), prod), None)
     if rule == "dempster":
         kept = np.where(empty, 0.0, prod)
-        total = kept.sum(axis=1)
+        total = _row_sum(kept)
         bad = total <= 0.0
         focal, mass = _aggregate(inter, kept)
         mass /= np.where(bad, 1.0, total)[:, None]
@@ -1091,7 +1105,7 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
             mass[bad, 0] = 1.0
         return focal, mass, bad
     if rule == "florea":
-        k = np.where(empty, prod, 0.0).sum(axis=1)
+        k = _row_sum(np.where(empty, prod, 0.0))
         np.clip(k, 0.0, 1.0, out=k)
         alpha, beta = florea_weights(k, opts["florea_weights"], opts["florea_x"])
         alpha, beta = np.asarray(alpha)[:, None], np.asarray(beta)[:, None]
@@ -1346,7 +1360,7 @@ def conflict(masses: Sequence[MassFunction]) -> Any:
         inter, _, prod, _, _ = _outer(
             [x[a : a + step] for x in focals], [x[a : a + step] for x in mass_arrays], False, False
         )
-        out[a : a + step] = np.where(inter == 0, prod, 0.0).sum(axis=1)
+        out[a : a + step] = _row_sum(np.where(inter == 0, prod, 0.0))
     return _scalar_or_array(out.reshape(shape))
 
 
