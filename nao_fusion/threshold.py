@@ -24,7 +24,15 @@ import pandas as pd
 
 from nao_fusion import colours
 
-__all__ = ["METRICS", "NO_COLOUR", "decide", "detection_rates", "outcomes", "risk_coverage"]
+__all__ = [
+    "METRICS",
+    "NO_COLOUR",
+    "bootstrap_ci",
+    "decide",
+    "detection_rates",
+    "outcomes",
+    "risk_coverage",
+]
 
 #: Code of the "no colour" decision (y is NaN: no rule fired).
 NO_COLOUR: int = -1
@@ -163,24 +171,55 @@ def _nanmean(ind: np.ndarray) -> np.ndarray:
     return np.where(den > 0, num / np.maximum(den, 1), np.nan)
 
 
-def _boot(ind: np.ndarray, n_boot: int, rng: np.random.Generator, alpha: float):
-    """Percentile CIs of column means of ``ind`` (n, M), NaN-aware, one vectorised resample."""
-    n = ind.shape[0]
-    idx = rng.integers(0, n, size=(n_boot, n))
-    sample = ind[idx]  # (B, n, M)
-    with np.errstate(invalid="ignore"):
-        valid = ~np.isnan(sample)
-        num = np.where(valid, sample, 0.0).sum(axis=1)
-        den = valid.sum(axis=1)
-        means = np.where(den > 0, num / np.maximum(den, 1), np.nan)
-    lo = np.full(ind.shape[1], np.nan)
-    hi = np.full(ind.shape[1], np.nan)
-    for m in range(ind.shape[1]):
+def bootstrap_ci(
+    ind: np.ndarray, n_boot: int, rng: np.random.Generator, alpha: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile bootstrap interval of the column means of ``ind``, NaN-aware, vectorised.
+
+    Parameters
+    ----------
+    ind : ndarray, shape (n, M)
+        Per-sample indicators (NaN = not counted, e.g. selective risk of an uncertain sample).
+    n_boot : int
+        Number of resamples (rows drawn with replacement, the same draws for every column).
+    rng : numpy Generator
+    alpha : float
+        1 − confidence level; the interval is the [α/2, 1 − α/2] quantile range.
+
+    Returns
+    -------
+    (low, high) : two ndarrays of shape (M,); NaN for a column with no counted sample.
+    """
+    ind = np.asarray(ind, dtype=np.float64)
+    if ind.ndim != 2:
+        raise ValueError(f"ind: expected shape (n, M), got {ind.shape}")
+    n, n_metrics = ind.shape
+    lo = np.full(n_metrics, np.nan)
+    hi = np.full(n_metrics, np.nan)
+    if n == 0 or n_boot <= 0:
+        return lo, hi
+    valid = ~np.isnan(ind)
+    values = np.where(valid, ind, 0.0)
+    num = np.zeros((n_boot, n_metrics))
+    den = np.zeros((n_boot, n_metrics))
+    chunk = max(1, int(4_000_000 // max(n, 1)))  # resamples per block: bounded memory
+    for start in range(0, n_boot, chunk):
+        b = min(chunk, n_boot - start)
+        idx = rng.integers(0, n, size=(b, n))
+        for m in range(n_metrics):  # per metric column, not per sample
+            num[start : start + b, m] = values[idx, m].sum(axis=1)
+            den[start : start + b, m] = valid[idx, m].sum(axis=1)
+    means = np.where(den > 0, num / np.maximum(den, 1), np.nan)
+    for m in range(n_metrics):
         col = means[:, m]
         col = col[~np.isnan(col)]
         if col.size:
             lo[m], hi[m] = np.quantile(col, [alpha / 2, 1 - alpha / 2])
     return lo, hi
+
+
+#: Former private name, kept because ``nao_fusion.experiments`` calls it.
+_boot = bootstrap_ci
 
 
 def detection_rates(
@@ -252,7 +291,7 @@ def detection_rates(
                 ind = ind_all[mask]
                 value = _nanmean(ind)
                 if n_boot:
-                    lo, hi = _boot(ind, int(n_boot), rng, alpha)
+                    lo, hi = bootstrap_ci(ind, int(n_boot), rng, alpha)
                 else:
                     lo = hi = np.full(len(METRICS), np.nan)
                 for m, metric in enumerate(METRICS):

@@ -163,3 +163,30 @@ def test_risk_coverage_monotone():
     with pytest.raises(ValueError, match="eps"):
         risk_coverage(y, truth, [0.7])
     assert threshold.METRICS[0] == "gross"
+
+
+def test_bootstrap_ci_shapes_nan_columns_and_seed():
+    rng = np.random.default_rng(0)
+    ind = np.column_stack([rng.random(50) < 0.3, np.full(50, np.nan)]).astype(float)
+    lo, hi = threshold.bootstrap_ci(ind, 300, np.random.default_rng(1), 0.05)
+    assert lo.shape == hi.shape == (2,)
+    assert lo[0] < ind[:, 0].mean() < hi[0] and np.isnan(lo[1]) and np.isnan(hi[1])
+    again = threshold.bootstrap_ci(ind, 300, np.random.default_rng(1), 0.05)
+    np.testing.assert_array_equal(lo, again[0])
+    # many samples: resampled in blocks, same result as the documented quantiles of means
+    big = (rng.random((20000, 1)) < 0.5).astype(float)
+    lo_b, hi_b = threshold.bootstrap_ci(big, 400, np.random.default_rng(2), 0.05)
+    assert hi_b[0] - lo_b[0] == pytest.approx(2 * 1.96 * np.sqrt(0.25 / 20000), rel=0.2)
+    with pytest.raises(ValueError, match=r"ind: expected shape \(n, M\)"):
+        threshold.bootstrap_ci(np.zeros(3), 10, np.random.default_rng(0), 0.05)
+
+
+def test_decision_rgb_colours():
+    from nao_fusion import plotting_colour
+
+    lo, up, ok = decide(np.array([4.0, 4.5, np.nan]), 0.25)
+    rgb = plotting_colour.decision_rgb(lo, up, ok)
+    assert rgb.shape == (3, 3)
+    np.testing.assert_allclose(rgb[0], colours.DISPLAY_RGB["red"])
+    np.testing.assert_allclose(rgb[2], plotting_colour.NO_COLOUR_RGB)
+    assert not np.allclose(rgb[1], colours.DISPLAY_RGB["red"])
