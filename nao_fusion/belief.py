@@ -771,9 +771,11 @@ class MassFunction:
         """``normalize(self)``: Dempster's normalisation (m(∅) shared out proportionally)."""
         return normalize(self, on_total_conflict=on_total_conflict)
 
-    def decide(self, criterion: str = "pignistic", reject: float | None = None) -> Any:
-        """``decide(self, criterion, reject)``."""
-        return decide(self, criterion=criterion, reject=reject)
+    def decide(
+        self, criterion: str = "pignistic", reject: float | None = None, *, ties: str = "first"
+    ) -> Any:
+        """``decide(self, criterion, reject, ties=ties)``."""
+        return decide(self, criterion=criterion, reject=reject, ties=ties)
 
     def allclose(self, other: MassFunction, atol: float = 1e-9) -> bool:
         """True when both batches hold the same masses (after merging) within ``atol``."""
@@ -1478,7 +1480,13 @@ def _pignistic(m: MassFunction, if_empty: str) -> np.ndarray:
 _CRITERIA = ("pignistic", "belief", "plausibility")
 
 
-def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None = None) -> Any:
+def decide(
+    m: MassFunction,
+    criterion: str = "pignistic",
+    reject: float | None = None,
+    *,
+    ties: str = "first",
+) -> Any:
     """Index of the chosen label for every mass function of a batch.
 
     Parameters
@@ -1490,11 +1498,15 @@ def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None =
     reject : float or None
         Rejection threshold: where the maximal score is below ``reject`` the decision is
         -1 ("no decision"). None: never reject (except below).
+    ties : {"first", "reject"}
+        When two labels share the maximal score (within 1e-12): ``"first"`` (default)
+        takes the first in frame order, ``"reject"`` returns -1 (e.g. the vacuous mass of a
+        camera that saw nothing, which should not count as a guess).
 
     Returns
     -------
     ndarray of int64, shape = batch shape (a numpy integer for batch shape ())
-        Index into ``m.frame.labels``, or -1. Ties go to the first label in frame order.
+        Index into ``m.frame.labels``, or -1.
         Where m(∅) = 1 (no mass on any label) the decision is -1 for every criterion.
         Thesis: not available for ties, rejection and m(∅) = 1; these are our choices.
     """
@@ -1507,6 +1519,8 @@ def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None =
             raise TypeError(f"reject: expected a number in [0, 1] or None, got {reject!r}")
         if not 0.0 <= float(reject) <= 1.0:
             raise ValueError(f"reject: expected a threshold in [0, 1], got {reject!r}")
+    if ties not in ("first", "reject"):
+        raise ValueError(f"ties: expected 'first' or 'reject', got {ties!r}")
     n = m.frame.n
     bits = m.frame.singletons()
     if criterion == "pignistic":
@@ -1522,5 +1536,8 @@ def decide(m: MassFunction, criterion: str = "pignistic", reject: float | None =
     reject_mask = nothing
     if reject is not None:
         reject_mask = reject_mask | (best < float(reject))
+    if ties == "reject" and n > 1:
+        second = np.partition(scores, n - 2, axis=-1)[..., n - 2]
+        reject_mask = reject_mask | (best - second <= 1e-12)
     choice = np.where(reject_mask, -1, choice)
     return _scalar_or_array(np.asarray(choice))

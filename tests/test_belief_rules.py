@@ -523,3 +523,13 @@ def test_fold_threshold_does_not_change_results(monkeypatch):
     for r in RULES:
         opts = {"on_total_conflict": "vacuous"} if r == "dempster" else {}
         assert combine(masses, rule=r, **opts).allclose(before[r], atol=1e-12)
+
+
+def test_decide_ties():
+    f = Frame(["a", "b", "c"])
+    b = f.stack([{("b", "c"): 1.0}, {f.labels: 1.0}, {"c": 0.6, ("a", "b"): 0.4}])
+    np.testing.assert_array_equal(decide(b), [1, 0, 2])  # first of the tied labels
+    np.testing.assert_array_equal(decide(b, ties="reject"), [-1, -1, 2])
+    assert decide(Frame(["only"]).vacuous(), ties="reject") == 0  # one label: no tie
+    with pytest.raises(ValueError, match="ties: expected 'first' or 'reject'"):
+        decide(b, ties="random")
