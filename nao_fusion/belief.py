@@ -22,6 +22,9 @@ Sparse combination enumerates the products of the sources' focal sets (``F1·F2�
 per row, vectorised over the batch: bitwise AND / OR of the focal arrays, products of the
 masses), then merges equal focal sets of each row by a sort along the last axis and a
 segment sum — no Python loop over rows. Large batches are processed in chunks of rows.
+The associative parts (conjunctive, disjunctive — hence Dempster, Yager, Florea) fold the
+sources one by one, merging in between, once the products exceed 64 per row, so many
+sources do not blow up; Dubois–Prade and PCR6 always enumerate all sources at once.
 
 References
 ----------
