@@ -47,12 +47,14 @@ __all__ = [
     "Room",
     "Scene",
     "add_mesh_body",
+    "ball_scene",
     "ball_truth",
     "build_bodies",
     "cache_dir",
     "raster",
     "render",
     "render_rig",
+    "scene_centroid",
     "srgb_to_linear",
 ]
 
@@ -472,7 +474,7 @@ def add_mesh_body(client, obj: MeshObject) -> int:
     return body
 
 
-def _add_quad(client, size_uv, position, euler, texture: Path, tile_m: float) -> int:
+def _add_quad(client, size_uv, position, euler, texture_id: int, tile_m: float) -> int:
     import pybullet as p
 
     su, sv = size_uv
@@ -481,9 +483,7 @@ def _add_quad(client, size_uv, position, euler, texture: Path, tile_m: float) ->
     body = client.createMultiBody(
         0, -1, vis, basePosition=position, baseOrientation=client.getQuaternionFromEuler(euler)
     )
-    client.changeVisualShape(
-        body, -1, textureUniqueId=client.loadTexture(str(texture)), rgbaColor=[1, 1, 1, 1]
-    )
+    client.changeVisualShape(body, -1, textureUniqueId=texture_id, rgbaColor=[1, 1, 1, 1])
     return body
 
 
@@ -502,8 +502,8 @@ def build_bodies(scene: Scene, client) -> dict[int, tuple[str, int]]:
     bodies: dict[int, tuple[str, int]] = {}
     (x0, x1), (y0, y1), h = room.x_range, room.y_range, room.height
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    floor_tex = texture_png(room.floor, room.floor_tint, room.texture_seed)
-    wall_tex = texture_png("plaster", room.wall_tint, room.texture_seed)
+    floor_tex = client.loadTexture(str(texture_png(room.floor, room.floor_tint, room.texture_seed)))
+    wall_tex = client.loadTexture(str(texture_png("plaster", room.wall_tint, room.texture_seed)))
     floor = _add_quad(client, (x1 - x0, y1 - y0), (cx, cy, 0.0), (0, 0, 0), floor_tex, 1.2)
     bodies[floor] = ("floor", 0)
     walls = [  # (size along quad u, v), centre, euler: the quad normal (+z) must face inwards
@@ -806,3 +806,92 @@ def render_rig(scene: Scene, rig: Rig, seed) -> dict[str, Frame]:
         cam.name: render(scene, cam, child)
         for cam, child in zip(rig.cameras, children, strict=True)
     }
+
+
+# --------------------------------------------------------------------------------------------
+# Random ball scenes (the generator of the balls datasets)
+# --------------------------------------------------------------------------------------------
+
+#: Albedos (sRGB) of the neutral distractor boxes: cardboard, grey plastic, white, dark wood.
+DISTRACTOR_ALBEDOS: tuple[tuple[float, float, float], ...] = (
+    (0.62, 0.50, 0.36),
+    (0.50, 0.50, 0.52),
+    (0.85, 0.84, 0.80),
+    (0.30, 0.22, 0.16),
+)
+
+
+def ball_scene(
+    rng: np.random.Generator,
+    colours_: tuple[str, ...],
+    lighting: Lighting,
+    distance_m: float,
+    *,
+    spacing_m: float = 0.35,
+    row_spacing_m: float = 0.45,
+    jitter_m: float = 0.08,
+    n_distractors: int = 2,
+    radius_m: float = 0.05,
+    scene_id: str = "",
+) -> Scene:
+    """A random scene with balls of the given colours at about ``distance_m`` from the robot.
+
+    The balls stand side by side in rows of at most three (``spacing_m`` apart within a row,
+    rows ``row_spacing_m`` apart in depth and staggered sideways, in random order, each
+    position jittered by up to ``jitter_m``), the rows centred on ground distance
+    ``distance_m`` in front of the robot (+x); distractor boxes stand 0.6–1.6 m behind the
+    middle row; the floor texture (parquet, tiles or
+    carpet) and texture seed are drawn at random. Thesis: scene layout not available
+    (thesis_facts.md §2.10); our choice, so that every camera of the rig sees every ball.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    colours_ : tuple of str
+        Colours of the balls (one ball each).
+    lighting : Lighting
+    distance_m : float
+        Ground distance from the robot (m), 0.5–4.
+    spacing_m, row_spacing_m, jitter_m, n_distractors, radius_m, scene_id
+        See above.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
+    if not 0.5 <= distance_m <= 4.0:
+        raise ValueError(f"distance_m: expected metres in [0.5, 4], got {distance_m!r}")
+    n = len(colours_)
+    if n == 0:
+        raise ValueError("colours_: expected at least one colour")
+    per_row = min(n, 3)
+    n_rows = -(-n // per_row)
+    order = rng.permutation(n)
+    placed = {}
+    for slot, k in enumerate(order):
+        row, col = divmod(slot, per_row)
+        in_row = min(per_row, n - row * per_row)
+        depth = (row - (n_rows - 1) / 2) * row_spacing_m
+        stagger = ((row % 2) - 0.5) * spacing_m / 3 if n_rows > 1 else 0.0
+        lateral = (col - (in_row - 1) / 2) * spacing_m + stagger
+        dx, dy = rng.uniform(-jitter_m, jitter_m, 2)
+        placed[int(k)] = Ball(colours_[k], (distance_m + depth + dx, lateral + dy), radius_m)
+    balls = [placed[k] for k in range(n)]  # ball i has colour colours_[i]
+    boxes = []
+    for _ in range(n_distractors):
+        size = tuple(rng.uniform([0.2, 0.2, 0.15], [0.5, 0.5, 0.6]))
+        x = distance_m + rng.uniform(0.6, 1.6)
+        y = rng.uniform(-1.2, 1.2)
+        albedo = DISTRACTOR_ALBEDOS[rng.integers(len(DISTRACTOR_ALBEDOS))]
+        boxes.append(Box((x, y), size, float(rng.uniform(0, np.pi)), albedo))
+    room = Room(
+        floor=_FLOOR_KINDS[rng.integers(len(_FLOOR_KINDS))],
+        texture_seed=int(rng.integers(8)),  # few textures: they are cached on disk
+    )
+    return Scene(tuple(balls), lighting, room, tuple(boxes), (), scene_id)
+
+
+def scene_centroid(scene: Scene) -> tuple[float, float, float]:
+    """Mean centre of the scene's balls (m): where a rig is aimed with :meth:`Rig.aimed_at`."""
+    if not scene.balls:
+        raise ValueError("scene: has no balls to aim at")
+    c = np.mean([b.centre for b in scene.balls], axis=0)
+    return tuple(float(v) for v in c)
