@@ -86,7 +86,7 @@ def test_find_balls_on_a_rendered_nao_frame():
     match = vb.match_detections(det, t[["centre_x", "centre_y"]], t["radius_px"])
     assert np.all(match >= 0) and len(det) == 3
     # the mean hue of the blue ball lies in the blue band (220–260°, DESIGN REF partition)
-    h, s, v = mean_colour(frame.image, det[match[0]], "hsv")
+    h, s, _ = mean_colour(frame.image, det[match[0]], "hsv")
     assert 200 < h < 260 and s > 0.3
 
 
@@ -119,7 +119,7 @@ def test_mean_colour_excludes_highlights_and_rim():
 
 
 def test_mean_colours_batches_detections():
-    img, discs = _synthetic(noise=0)
+    img, _ = _synthetic(noise=0)
     det = find_balls(img)
     out = vb.mean_colours(img, det, "lab")
     assert out.shape == (3, 3)
