@@ -29,6 +29,7 @@ __all__ = [
     "NO_COLOUR",
     "bootstrap_ci",
     "decide",
+    "decision_labels",
     "detection_rates",
     "outcomes",
     "risk_coverage",
@@ -123,6 +124,32 @@ def decide(y, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     lower = np.where(nan, NO_COLOUR, lower).astype(np.intp)
     upper = np.where(nan, NO_COLOUR, upper).astype(np.intp)
     return lower, upper, certain
+
+
+def decision_labels(lower, upper, certain) -> np.ndarray:
+    """Readable labels of ε decisions: "red", "red|brown" (hesitation), "no colour".
+
+    Parameters
+    ----------
+    lower, upper, certain : arrays as returned by :func:`decide`
+
+    Returns
+    -------
+    ndarray of str, same shape.
+    """
+    lower = np.asarray(lower)
+    upper = np.asarray(upper)
+    certain = np.asarray(certain, dtype=bool)
+    if not (lower.shape == upper.shape == certain.shape):
+        raise ValueError(
+            f"lower, upper, certain: expected one shape, got {lower.shape}, {upper.shape}, "
+            f"{certain.shape}"
+        )
+    names = np.array([*colours.COLOURS, "no colour"], dtype=object)
+    lo = names[np.where(lower == NO_COLOUR, len(colours.COLOURS), lower)]
+    up = names[np.where(upper == NO_COLOUR, len(colours.COLOURS), upper)]
+    pair = np.char.add(np.char.add(lo.astype(str), "|"), up.astype(str))
+    return np.where(certain | (lower == NO_COLOUR), lo.astype(str), pair)
 
 
 def _check_truth(truth, shape) -> np.ndarray:

@@ -6,6 +6,8 @@ import io
 import numpy as np
 import pytest
 import simpful as sf
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nao_fusion import colours, naming, rulebases
 from nao_fusion.fuzzy import Rule, SugenoSystem
@@ -289,3 +291,25 @@ def test_fit_consequents_errors():
         rulebases.fit_consequents(hsv.variables, np.zeros((4, 2)), np.zeros(4, int))
     with pytest.raises(ValueError, match="weights"):
         rulebases.fit_consequents(hsv.variables, np.zeros((4, 3)), np.zeros(4, int), weights="x")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(0, 359.99), st.floats(0, 1), st.floats(0, 1)), min_size=1, max_size=30
+    )
+)
+def test_property_shipped_hsv_output_on_arc_and_nan_iff_silent(points):
+    fis = _HSV
+    x = np.array(points)
+    w = fis.firing_strengths(x)
+    y = fis.evaluate(x)
+    np.testing.assert_array_equal(np.isnan(y), w.sum(-1) == 0)
+    z = fis.constants
+    for i in np.flatnonzero(~np.isnan(y)):
+        zf = z[w[i] > 0]
+        s = np.mod(zf - y[i] + 4.5, 9.0) - 4.5  # signed circular offsets from y
+        assert s.min() <= 1e-9 and s.max() >= -1e-9  # fired constants on both sides of y
+
+
+_HSV = rulebases.load("hsv")

@@ -190,3 +190,10 @@ def test_decision_rgb_colours():
     np.testing.assert_allclose(rgb[0], colours.DISPLAY_RGB["red"])
     np.testing.assert_allclose(rgb[2], plotting_colour.NO_COLOUR_RGB)
     assert not np.allclose(rgb[1], colours.DISPLAY_RGB["red"])
+
+
+def test_decision_labels():
+    labels = threshold.decision_labels(*decide([4.0, 4.5, np.nan, 9.5], 0.25))
+    assert labels.tolist() == ["red", "red|brown", "no colour", "cyan|blue"]
+    with pytest.raises(ValueError, match="one shape"):
+        threshold.decision_labels([0], [0, 1], [True])
