@@ -30,17 +30,24 @@ import pandas as pd
 from nao_fusion import belief, colours, masses, rulebases, threshold
 
 __all__ = [
+    "CLAIMS_CH2_3",
     "OBSERVATION_COLUMNS",
     "SPACE_COLUMNS",
     "accuracy_table",
     "add_fuzzy_outputs",
     "camera_reliability",
+    "claims_chapter2_3",
+    "compare_camera_sets",
+    "condition_accuracy",
     "condition_table",
+    "decoy_camera",
+    "eps_tradeoff",
     "fuse",
     "load_observations",
     "observations_from_balls",
     "paired_difference",
     "pignistic_decision",
+    "set_label",
     "single_camera_rates",
     "worked_example",
 ]
@@ -481,3 +488,381 @@ def worked_example(
         "conflict": pd.DataFrame({"conflict": [float(belief.conflict(list(disc.values())))]}),
         "decisions": pd.DataFrame(decisions),
     }
+
+
+# --------------------------------------------------------------------------------------------
+# Chapter 2–3 reproduction helpers (camera sets side by side, conditions, ε trade-off, claims)
+# --------------------------------------------------------------------------------------------
+
+
+def set_label(cameras: Sequence[str]) -> str:
+    """Name of a camera set in the tables: ``("nao", "ip")`` → ``"nao+ip"``."""
+    return "+".join(cameras)
+
+
+def compare_camera_sets(
+    obs: pd.DataFrame,
+    camera_sets: Sequence[Sequence[str]],
+    space: str,
+    eps: float,
+    *,
+    rules: Sequence[str] = ("dempster", "yager", "florea"),
+    reliability: pd.Series | dict | None = None,
+    split: str = "test",
+) -> pd.DataFrame:
+    """Decisions of several camera sets on the **same** trials, in one table.
+
+    :func:`fuse` for each set; the columns of the single cameras are kept once
+    (``"nao"``, ``"ip"`` …) and each fused decision is named ``"<set>/<rule>"``
+    (e.g. ``"nao+ip/dempster"``), so that two sets can be compared trial by trial with
+    :func:`paired_difference` (thesis §3.3.3, "On the Choice for the Number of Sources").
+
+    Parameters
+    ----------
+    obs : DataFrame
+        Observations with ``y_<space>``.
+    camera_sets : sequence of sequence of str
+        E.g. ``[("nao", "ip"), ("nao", "ip", "webcam")]``; the first camera of the first set
+        is the reference camera of the condition columns (see :func:`fuse`).
+    space, eps, rules, reliability, split
+        As in :func:`fuse`; the same reliabilities are used for every set.
+
+    Returns
+    -------
+    DataFrame
+        One row per trial of ``split``: ``trial``, ``truth`` (colour index), the condition
+        columns, one column per camera and one per (set, rule); ``conflict_<set>``.
+    """
+    sets = [list(s) for s in camera_sets]
+    if not sets:
+        raise ValueError("camera_sets: expected at least one camera set")
+    if reliability is None:
+        reliability = camera_reliability(obs, space, eps)
+    out = None
+    for cams in sets:
+        trials = fuse(obs, cams, space, eps, rules=rules, reliability=reliability, split=split)
+        label = set_label(cams)
+        renamed = {r: f"{label}/{r}" for r in rules} | {"conflict": f"conflict_{label}"}
+        trials = trials.rename(columns=renamed)
+        if out is None:
+            out = trials
+            continue
+        new = ["trial", *[c for c in cams if c not in out.columns], *renamed.values()]
+        merged = out.merge(trials[new], on="trial", how="inner", validate="one_to_one")
+        if len(merged) != len(out):
+            raise ValueError(f"camera_sets: set {cams} does not cover the same trials as {sets[0]}")
+        out = merged
+    return out
+
+
+def condition_accuracy(
+    trials: pd.DataFrame,
+    methods: Sequence[str],
+    by: str,
+    *,
+    n_boot: int = 1000,
+    seed: int = 0,
+    ci: float = 0.95,
+) -> pd.DataFrame:
+    """Recognition rate of each method per value of a condition, with bootstrap CIs.
+
+    The tidy, interval-carrying twin of :func:`condition_table` (which it agrees with on
+    ``rate``): for each value of ``by`` (lighting, colour temperature, strength, distance)
+    the overall row of :func:`accuracy_table` on that value's trials.
+
+    Returns
+    -------
+    DataFrame (tidy)
+        ``<by>``, ``method``, ``rate``, ``ci_low``, ``ci_high``, ``n``, sorted by ``by``.
+    """
+    if by not in trials.columns:
+        raise ValueError(f"by: no column {by!r} in trials (have {list(trials.columns)})")
+    parts = []
+    for value, group in trials.groupby(by, sort=True):
+        table = accuracy_table(group, methods, n_boot=n_boot, seed=seed, ci=ci)
+        parts.append(table[table["colour"] == "all"].drop(columns="colour").assign(**{by: value}))
+    out = pd.concat(parts, ignore_index=True)
+    return out[[by, "method", "rate", "ci_low", "ci_high", "n"]]
+
+
+def eps_tradeoff(
+    obs: pd.DataFrame,
+    space: str,
+    camera: str,
+    eps_low: float,
+    eps_high: float,
+    *,
+    metrics: Sequence[str] = ("coverage", "gross", "reliable", "error"),
+    split: str = "test",
+    n_boot: int = 2000,
+    seed: int = 0,
+    ci: float = 0.95,
+) -> pd.DataFrame:
+    """How the rates of one camera move from ``eps_low`` to ``eps_high`` on the same trials.
+
+    Thesis §2.5.1: ε trades certainty for reliability (thesis_facts.md §2.7); the values of
+    ε tested are not available. Each trial is scored at both thresholds
+    (:func:`nao_fusion.threshold.outcomes`) and the change ``rate(eps_high) − rate(eps_low)``
+    gets a paired percentile bootstrap interval over trials.
+
+    Returns
+    -------
+    DataFrame
+        One row per metric: ``metric``, ``eps_low``, ``eps_high``, ``rate_low``,
+        ``rate_high``, ``change``, ``ci_low``, ``ci_high``, ``n``.
+    """
+    ycol = f"y_{_check_space(space)}"
+    _check_observations(obs, ycol)
+    if not eps_low < eps_high:
+        raise ValueError(
+            f"eps_low, eps_high: expected eps_low < eps_high, got {eps_low}, {eps_high}"
+        )
+    bad = [m for m in metrics if m not in threshold.METRICS or m == "selective_risk"]
+    if bad:
+        allowed = [m for m in threshold.METRICS if m != "selective_risk"]
+        raise ValueError(f"metrics: expected per-trial rates among {allowed}, got {bad}")
+    sub = obs[(obs["split"] == _check_split(split)) & (obs["camera"] == camera)]
+    if sub.empty:
+        raise ValueError(f"camera: no {split!r} rows for camera {camera!r}")
+    y, truth = sub[ycol].to_numpy(), sub["truth"].to_numpy()
+    low = threshold.outcomes(y, truth, eps_low)[list(metrics)].to_numpy()
+    high = threshold.outcomes(y, truth, eps_high)[list(metrics)].to_numpy()
+    diff = high - low
+    lo, hi = threshold._boot(diff, n_boot, np.random.default_rng(seed), 1 - ci)
+    return pd.DataFrame(
+        {
+            "metric": list(metrics),
+            "eps_low": float(eps_low),
+            "eps_high": float(eps_high),
+            "rate_low": low.mean(axis=0),
+            "rate_high": high.mean(axis=0),
+            "change": diff.mean(axis=0),
+            "ci_low": lo,
+            "ci_high": hi,
+            "n": len(sub),
+        }
+    )
+
+
+def decoy_camera(
+    obs: pd.DataFrame, source: str, name: str = "decoy", *, seed: int = 0
+) -> pd.DataFrame:
+    """Add a camera that sees *another* ball: ``source``'s colours shuffled across trials.
+
+    A control for §3.3.3 ("does each extra source help?"): a source whose colour
+    distribution is realistic (it is a real camera's) but carries no information about the
+    ball in front of it. Shuffling is within each split, seeded. Not a camera of the thesis.
+
+    Returns
+    -------
+    DataFrame
+        ``obs`` with the decoy's rows appended (same trials, camera ``name``).
+    """
+    _check_observations(obs)
+    if source not in set(obs["camera"]):
+        raise ValueError(
+            f"source: camera {source!r} not in obs (have {sorted(set(obs['camera']))})"
+        )
+    if name in set(obs["camera"]):
+        raise ValueError(f"name: camera {name!r} already in obs")
+    rng = np.random.default_rng(seed)
+    rows = obs[obs["camera"] == source].copy()
+    colour_cols = [*SPACE_COLUMNS["hsv"], *SPACE_COLUMNS["lab"]]
+    colour_cols += [c for c in rows.columns if c.startswith("y_")]
+    for split in SPLITS:
+        idx = np.flatnonzero((rows["split"] == split).to_numpy())
+        perm = rng.permutation(idx)
+        rows.iloc[idx, [rows.columns.get_loc(c) for c in colour_cols]] = rows.iloc[
+            perm, [rows.columns.get_loc(c) for c in colour_cols]
+        ].to_numpy()
+    rows["camera"] = name
+    return pd.concat([obs, rows], ignore_index=True)
+
+
+#: Thesis claims of chapters 2–3 tested by :func:`claims_chapter2_3` (thesis_facts.md §2.7,
+#: §3.8): id stem → (claim, thesis source).
+CLAIMS_CH2_3 = {
+    "single_unreliable": (
+        "With a single camera the robot sometimes names a wrong colour or hesitates",
+        "§1.3, §2.5-2.6 (Tables 2.5-2.6)",
+    ),
+    "eps_certainty": (
+        "A larger threshold eps makes the decisions more certain",
+        "§2.5.1 (Figs 2.16-2.19, Table 2.4)",
+    ),
+    "eps_reliability": (
+        "... and more certain decisions are less reliable",
+        "§2.5.1 (Figs 2.16-2.19, Table 2.4)",
+    ),
+    "two_beat_single": (
+        "Fusing two cameras beats each single camera on average",
+        "§1.3, §3.4.2 (Tables 3.11-3.12)",
+    ),
+    "three_beat_single": (
+        "Fusing three cameras beats each single camera on average",
+        "§1.3, §3.4.2 (Tables 3.13-3.14)",
+    ),
+    "three_beat_two": (
+        "Three cameras do better than two",
+        "§3.3.3, §3.4.2 (Tables 3.11-3.14)",
+    ),
+}
+
+
+def _claim_row(
+    rows,
+    space,
+    cond,
+    key,
+    metric,
+    value,
+    lo,
+    hi,
+    n,
+    measured,
+    *,
+    condition=None,
+    holds=None,
+    suffix="",
+):
+    """Append one :func:`nao_fusion.reporting.claim` row of :data:`CLAIMS_CH2_3` to ``rows``."""
+    from nao_fusion import reporting
+
+    text, source = CLAIMS_CH2_3[key]
+    chapter = 2 if key.startswith(("single", "eps")) else 3
+    rows.append(
+        reporting.claim(
+            f"ch{chapter}_{key}{suffix}_{space}",
+            chapter,
+            text,
+            source,
+            metric,
+            value,
+            lo,
+            hi,
+            n,
+            condition=cond if condition is None else condition,
+            measured=measured,
+            holds=holds,
+        )
+    )
+
+
+def claims_chapter2_3(
+    obs: pd.DataFrame,
+    eps: float = 0.25,
+    *,
+    eps_range: tuple[float, float] = (0.1, 0.4),
+    two: Sequence[str] = ("nao", "ip"),
+    three: Sequence[str] = ("nao", "ip", "webcam"),
+    rule: str = "dempster",
+    spaces: Sequence[str] = ("hsv", "lab"),
+    unreliable_above: float = 0.1,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> list[dict]:
+    """The claims of chapters 2–3 put to the test on the test split (rows of ``claims.csv``).
+
+    Per colour space:
+
+    * ``single_unreliable``: 1 − reliable detection rate of the reference camera
+      (``two[0]``, the NAO camera) at ``eps``; holds if the lower bound of its bootstrap
+      interval exceeds ``unreliable_above``. Thesis: no number; our choice of 0.1 ("more
+      than one trial in ten is not a certain, correct colour"), because "sometimes wrong or
+      hesitating" needs a stated floor to be testable.
+    * ``eps_certainty`` / ``eps_reliability``: from ``eps_range[0]`` to ``eps_range[1]``
+      coverage (certain decisions) must rise and gross detection (true colour inside the
+      decision) must fall, paired over trials (:func:`eps_tradeoff`). Thesis: ε values not
+      available; our choice 0.1 → 0.4, well inside [0, 0.5].
+    * ``two_beat_single``: ``rule`` on ``two`` minus each of its cameras alone (one row per
+      camera); ``three_beat_single`` the same for ``three``; ``three_beat_two``: ``three``
+      minus ``two``. Recognition rate = max-pignistic decision equals the truth
+      (DESIGN.md §4.7), paired bootstrap (:func:`paired_difference`).
+
+    A difference claim holds when its whole interval lies above 0 (:func:`reporting.claim`).
+
+    Returns
+    -------
+    list of dict
+        Rows of :func:`nao_fusion.reporting.claim`.
+    """
+    from functools import partial
+
+    rows: list[dict] = []
+    ref = two[0]
+    for space in spaces:
+        cond = f"{space.upper()}, eps={eps:g}, test split"
+
+        row = partial(_claim_row, rows, space, cond)
+
+        one = single_camera_rates(obs, space, eps, n_boot=n_boot, seed=seed)
+        r = one[(one["camera"] == ref) & (one["colour"] == "all") & (one["metric"] == "reliable")]
+        r = r.iloc[0]
+        row(
+            "single_unreliable",
+            f"1 - reliable detection rate ({ref} camera)",
+            1 - r["value"],
+            1 - r["ci_high"],
+            1 - r["ci_low"],
+            r["n"],
+            f"reliable={r['value']:.3f}; holds if CI low > {unreliable_above:g}",
+            condition=f"{cond}, {ref} camera",
+            holds=bool(1 - r["ci_high"] > unreliable_above),
+        )
+
+        lo_eps, hi_eps = eps_range
+        trade = eps_tradeoff(obs, space, ref, lo_eps, hi_eps, n_boot=n_boot, seed=seed)
+        trade = trade.set_index("metric")
+        tcond = f"{space.upper()}, {ref} camera, eps {lo_eps:g} -> {hi_eps:g}, test split"
+        c = trade.loc["coverage"]
+        row(
+            "eps_certainty",
+            f"coverage(eps={hi_eps:g}) - coverage(eps={lo_eps:g})",
+            c["change"],
+            c["ci_low"],
+            c["ci_high"],
+            c["n"],
+            f"coverage {c['rate_low']:.3f} -> {c['rate_high']:.3f}",
+            condition=tcond,
+        )
+        g = trade.loc["gross"]
+        row(
+            "eps_reliability",
+            f"gross(eps={lo_eps:g}) - gross(eps={hi_eps:g})",
+            0.0 - g["change"],  # 0.0 - x: no "-0" in the CSV
+            0.0 - g["ci_high"],
+            0.0 - g["ci_low"],
+            g["n"],
+            f"gross detection {g['rate_low']:.3f} -> {g['rate_high']:.3f}",
+            condition=tcond,
+        )
+
+        trials = compare_camera_sets(obs, [list(two), list(three)], space, eps, rules=[rule])
+        fused2, fused3 = f"{set_label(two)}/{rule}", f"{set_label(three)}/{rule}"
+        for key, fused, cams in (
+            ("two_beat_single", fused2, two),
+            ("three_beat_single", fused3, three),
+        ):
+            for cam in cams:
+                d = paired_difference(trials, fused, cam, n_boot=n_boot, seed=seed)
+                row(
+                    key,
+                    f"rate({fused}) - rate({cam})",
+                    d["value"],
+                    d["ci_low"],
+                    d["ci_high"],
+                    d["n"],
+                    f"{fused}={d['better_rate']:.3f}, {cam}={d['baseline_rate']:.3f}",
+                    suffix=f"_{cam}",
+                )
+        d = paired_difference(trials, fused3, fused2, n_boot=n_boot, seed=seed)
+        row(
+            "three_beat_two",
+            f"rate({fused3}) - rate({fused2})",
+            d["value"],
+            d["ci_low"],
+            d["ci_high"],
+            d["n"],
+            f"{fused3}={d['better_rate']:.3f}, {fused2}={d['baseline_rate']:.3f}",
+        )
+    return rows

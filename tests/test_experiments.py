@@ -130,3 +130,104 @@ def test_missing_columns_are_named():
         experiments.add_fuzzy_outputs(
             pd.DataFrame(columns=["trial", "camera", "split", "truth", "h", "s", "v"])
         )
+
+
+# ---- chapter 2–3 reproduction helpers -------------------------------------------------------
+
+
+def test_compare_camera_sets_matches_fuse_per_set(obs):
+    rel = experiments.camera_reliability(obs, "hsv", 0.25)
+    both = experiments.compare_camera_sets(
+        obs, [("nao", "ip"), ("nao", "ip", "web")], "hsv", 0.25, rules=["dempster", "yager"]
+    )
+    two = experiments.fuse(obs, ["nao", "ip"], "hsv", 0.25, rules=["dempster", "yager"])
+    three = experiments.fuse(obs, ["nao", "ip", "web"], "hsv", 0.25, rules=["dempster"])
+    np.testing.assert_array_equal(both["nao+ip/dempster"], two["dempster"])
+    np.testing.assert_array_equal(both["nao+ip/yager"], two["yager"])
+    np.testing.assert_array_equal(both["nao+ip+web/dempster"], three["dempster"])
+    np.testing.assert_array_equal(both["web"], three["web"])
+    np.testing.assert_allclose(both["conflict_nao+ip"], two["conflict"])
+    assert len(both) == len(two) and experiments.set_label(["nao", "ip"]) == "nao+ip"
+    # an explicit reliability is the default one
+    same = experiments.compare_camera_sets(obs, [("nao", "ip")], "hsv", 0.25, reliability=rel)
+    np.testing.assert_array_equal(same["nao+ip/dempster"], two["dempster"])
+    with pytest.raises(ValueError, match="at least one camera set"):
+        experiments.compare_camera_sets(obs, [], "hsv", 0.25)
+
+
+def test_condition_accuracy_agrees_with_condition_table(obs):
+    trials = experiments.fuse(obs, ["nao", "ip"], "lab", 0.25)
+    tidy = experiments.condition_accuracy(trials, ["nao", "dempster"], "temperature_K", n_boot=50)
+    wide = experiments.condition_table(trials, ["nao", "dempster"], "temperature_K")
+    for _, row in tidy.iterrows():
+        ref = wide.set_index("temperature_K").loc[row["temperature_K"]]
+        assert row["rate"] == pytest.approx(ref[row["method"]])
+        assert row["n"] == ref["n"] and row["ci_low"] <= row["rate"] <= row["ci_high"]
+    assert list(tidy.columns) == ["temperature_K", "method", "rate", "ci_low", "ci_high", "n"]
+    with pytest.raises(ValueError, match="by: no column 'kelvin'"):
+        experiments.condition_accuracy(trials, ["nao"], "kelvin")
+
+
+def test_eps_tradeoff_is_paired_and_monotone(obs):
+    t = experiments.eps_tradeoff(obs, "hsv", "nao", 0.1, 0.4, n_boot=200).set_index("metric")
+    sub = obs[(obs.split == "test") & (obs.camera == "nao")]
+    from nao_fusion import threshold
+
+    for eps, col in ((0.1, "rate_low"), (0.4, "rate_high")):
+        ref = threshold.outcomes(sub["y_hsv"].to_numpy(), sub["truth"].to_numpy(), eps).mean()
+        assert t.loc["coverage", col] == pytest.approx(ref["coverage"])
+        assert t.loc["gross", col] == pytest.approx(ref["gross"])
+    # a wider certainty zone can only add certain decisions and remove hesitations
+    assert t.loc["coverage", "change"] >= 0 and t.loc["gross", "change"] <= 0
+    assert (t["ci_low"] <= t["change"] + 1e-12).all() and (
+        t["change"] <= t["ci_high"] + 1e-12
+    ).all()
+    with pytest.raises(ValueError, match="eps_low < eps_high"):
+        experiments.eps_tradeoff(obs, "hsv", "nao", 0.4, 0.1)
+    with pytest.raises(ValueError, match="per-trial rates"):
+        experiments.eps_tradeoff(obs, "hsv", "nao", 0.1, 0.4, metrics=["selective_risk"])
+    with pytest.raises(ValueError, match="camera: no 'test' rows for camera 'kinect'"):
+        experiments.eps_tradeoff(obs, "hsv", "kinect", 0.1, 0.4)
+
+
+def test_decoy_camera_keeps_marginals_and_loses_information(obs):
+    d = experiments.decoy_camera(obs, "ip", seed=1)
+    decoy = d[d.camera == "decoy"].set_index("trial")
+    ip = obs[obs.camera == "ip"].set_index("trial")
+    for split in ("calibration", "test"):
+        a = np.sort(decoy.loc[decoy.split == split, "y_hsv"].to_numpy())
+        b = np.sort(ip.loc[ip.split == split, "y_hsv"].to_numpy())
+        np.testing.assert_array_equal(a, b)  # same outputs, other balls
+    rel = experiments.camera_reliability(d, "hsv", 0.25)
+    assert rel["decoy"] < 0.5 * rel["ip"]
+    assert (decoy["truth"] == ip.loc[decoy.index, "truth"]).all()
+    with pytest.raises(ValueError, match="already in obs"):
+        experiments.decoy_camera(obs, "ip", name="nao")
+    with pytest.raises(ValueError, match="source: camera 'kinect' not in obs"):
+        experiments.decoy_camera(obs, "kinect")
+
+
+def test_claims_rows(obs):
+    from nao_fusion import reporting
+
+    rows = experiments.claims_chapter2_3(
+        obs, two=("nao", "ip"), three=("nao", "ip", "web"), n_boot=200, spaces=("hsv",)
+    )
+    table = pd.DataFrame(rows)
+    assert list(table.columns) == list(reporting.CLAIM_COLUMNS)
+    assert table["claim_id"].is_unique
+    ids = set(table["claim_id"])
+    assert {"ch2_single_unreliable_hsv", "ch3_three_beat_two_hsv"} <= ids
+    assert {"ch3_two_beat_single_nao_hsv", "ch3_three_beat_single_web_hsv"} <= ids
+    trials = experiments.compare_camera_sets(
+        obs, [("nao", "ip"), ("nao", "ip", "web")], "hsv", 0.25
+    )
+    ref = experiments.paired_difference(trials, "nao+ip/dempster", "nao", n_boot=200)
+    row = table.set_index("claim_id").loc["ch3_two_beat_single_nao_hsv"]
+    assert row["value"] == pytest.approx(ref["value"]) and row["holds"] == (ref["ci_low"] > 0)
+    assert row["ci_low"] == pytest.approx(ref["ci_low"])
+    # the same call twice gives the same rows (seeded bootstrap)
+    again = experiments.claims_chapter2_3(
+        obs, two=("nao", "ip"), three=("nao", "ip", "web"), n_boot=200, spaces=("hsv",)
+    )
+    assert pd.DataFrame(again).equals(table)

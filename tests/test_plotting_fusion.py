@@ -1,0 +1,179 @@
+"""nao_fusion.plotting_fusion on small tables built with the package (headless, Agg).
+
+The plots are checked through what they draw: the heights of the bars, the data of the lines
+and bands, the texts of the decisions — compared with the tables they were drawn from.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.collections import PolyCollection
+
+from nao_fusion import colours, experiments, threshold
+from nao_fusion import plotting_fusion as pf
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def obs():
+    """Three cameras seeing nine colours: y = constant + seeded noise (noisier = worse)."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for trial in range(180):
+        truth = colours.COLOURS[trial % 9]
+        for camera, sd in {"nao": 0.35, "ip": 0.2, "webcam": 0.5}.items():
+            y = colours.SCALE[truth] + rng.normal(0, sd)
+            rows.append(
+                dict(
+                    trial=trial,
+                    camera=camera,
+                    split="test" if trial % 2 else "calibration",
+                    truth=truth,
+                    h=0.0,
+                    s=0.0,
+                    v=0.0,
+                    L=0.0,
+                    a=0.0,
+                    b=0.0,
+                    y_hsv=float(np.mod(y - 0.5, 9) + 0.5),
+                    lighting="warm" if trial % 4 < 2 else "cold",
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture(scope="module")
+def trials(obs):
+    return experiments.compare_camera_sets(
+        obs, [("nao", "ip"), ("nao", "ip", "webcam")], "hsv", 0.25
+    )
+
+
+def test_method_colour():
+    assert pf.method_colour("nao+ip/dempster") == pf.METHOD_STYLE["dempster"]
+    assert pf.method_colour("ip") == pf.METHOD_STYLE["ip"]
+    assert pf.method_colour("something", 3) == "C3"
+
+
+def test_rates_vs_eps_lines_and_bands(obs):
+    rates = experiments.single_camera_rates(obs, "hsv", [0.0, 0.2, 0.4], n_boot=50)
+    ax = pf.plot_rates_vs_eps(rates, metrics=("gross", "reliable"))
+    assert len(ax.lines) == 3 * 2
+    ip_rel = rates[(rates.camera == "ip") & (rates.colour == "all") & (rates.metric == "reliable")]
+    line = next(ln for ln in ax.lines if ln.get_label() == "ip · reliable")
+    np.testing.assert_allclose(line.get_ydata(), ip_rel.sort_values("eps")["value"])
+    assert line.get_linestyle() == "--"
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(bands) == 6
+    # one colour subset, no hue column
+    rates1 = threshold.detection_rates(
+        obs.y_hsv.to_numpy(), obs.truth.to_numpy(), [0.1, 0.3], n_boot=0
+    )
+    ax = pf.plot_rates_vs_eps(rates1, hue=None, colour="red", metrics=("coverage",))
+    assert [ln.get_label() for ln in ax.lines] == ["coverage"] and ax.get_title() == "red"
+
+
+def test_rates_vs_eps_bad_input(obs):
+    with pytest.raises(ValueError, match=r"rates: missing column\(s\) \['ci_low', 'ci_high'\]"):
+        pf.plot_rates_vs_eps(pd.DataFrame(columns=["eps", "colour", "metric", "value"]))
+    rates = experiments.single_camera_rates(obs, "hsv", 0.2, n_boot=0)
+    with pytest.raises(ValueError, match="no rows for colour 'mauve'"):
+        pf.plot_rates_vs_eps(rates, colour="mauve")
+    with pytest.raises(TypeError, match="rates: expected a pandas DataFrame"):
+        pf.plot_rates_vs_eps([1, 2])
+
+
+def test_accuracy_bars_heights_are_rates(trials):
+    methods = ["nao", "ip", "nao+ip/dempster", "nao+ip+webcam/dempster"]
+    table = experiments.accuracy_table(trials, methods, n_boot=50)
+    ax = pf.plot_accuracy_bars(table, methods=methods)
+    groups = ["all", *colours.COLOURS]
+    assert [t.get_text() for t in ax.get_xticklabels()] == groups
+    heights = np.array([p.get_height() for p in ax.patches]).reshape(len(methods), len(groups))
+    wide = table.pivot(index="colour", columns="method", values="rate").reindex(groups)
+    np.testing.assert_allclose(heights, wide[methods].to_numpy().T)
+    # two camera sets with the same rule: same colour, told apart by the hatch
+    hatches = [ax.patches[j * len(groups)].get_hatch() for j in range(len(methods))]
+    assert hatches[2] in ("", None) and hatches[3] == "//"
+    with pytest.raises(ValueError, match=r"methods: \['kinect'\] not in table"):
+        pf.plot_accuracy_bars(table, methods=["kinect"])
+
+
+def test_condition_plot(trials):
+    methods = ["nao", "nao+ip/dempster"]
+    table = experiments.condition_accuracy(trials, methods, "lighting", n_boot=50)
+    ax = pf.plot_condition(table, "lighting", methods=methods)
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["cold", "warm"]
+    assert ax.get_xlabel() == "lighting"
+    with pytest.raises(ValueError, match=r"table: missing column\(s\) \['distance_m'\]"):
+        pf.plot_condition(table, "distance_m")
+
+
+def test_eps_decisions_texts():
+    y = np.array([4.1, 4.5, 2.0, np.nan])
+    truth = np.array(["red", "red", "pink", "cyan"])
+    ax = pf.plot_eps_decisions(y, truth, 0.25, labels=["a", "b", "c", "d"])
+    texts = [t.get_text() for t in ax.texts]
+    assert "✓ red" in texts  # 4.1: certain, right
+    assert "? {red, brown}" in texts  # 4.5: hesitation
+    assert "✗ purple" in texts  # 2.0 is purple; the truth is pink
+    assert "— no colour (true cyan)" in texts
+    rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks(), strict=True))
+    assert rows == {"a": 3, "b": 2, "c": 1, "d": 0}  # first example on top
+    with pytest.raises(ValueError, match="same length"):
+        pf.plot_eps_decisions([1.0, 2.0], ["blue"], 0.2)
+
+
+def test_eps_grid_one_panel_per_eps(obs):
+    sub = obs[(obs.camera == "nao") & (obs.split == "test")].head(6)
+    eps = [0.1, 0.25, 0.4]
+    rates = threshold.detection_rates(sub.y_hsv.to_numpy(), sub.truth.to_numpy(), eps, n_boot=0)
+    fig = pf.plot_eps_grid(sub.y_hsv, sub.truth, eps, rates=rates)
+    assert len(fig.axes) == 3
+    first = fig.axes[0].get_title()
+    gross = rates[(rates.eps == 0.1) & (rates.colour == "all") & (rates.metric == "gross")]
+    assert first.startswith("ε = 0.1") and f"gross {gross['value'].iloc[0]:.2f}" in first
+    with pytest.raises(ValueError, match="at least one threshold"):
+        pf.plot_eps_grid(sub.y_hsv, sub.truth, [])
+
+
+def test_worked_example_panels():
+    ex = experiments.worked_example({"ip": 4.4, "nao": 2.8}, 0.25, {"ip": 0.8, "nao": 0.6})
+    fig = pf.plot_worked_example(ex, title="two cameras")
+    assert len(fig.axes) == 3
+    raw_heights = [p.get_height() for p in fig.axes[0].patches]
+    assert max(raw_heights) == pytest.approx(0.8)  # m_ip({red, brown}) (see test_experiments)
+    legend = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
+    decisions = ex["decisions"].set_index("source")["decision"]
+    assert legend == [f"{s} → {d}" for s, d in decisions.items()]
+    with pytest.raises(ValueError, match="missing table 'decisions'"):
+        pf.plot_worked_example({k: v for k, v in ex.items() if k != "decisions"})
+
+
+def test_paired_differences_marks_winners():
+    diffs = pd.DataFrame(
+        {
+            "label": ["wins", "ties", "loses"],
+            "value": [0.1, 0.0, -0.1],
+            "ci_low": [0.05, -0.02, -0.2],
+            "ci_high": [0.2, 0.03, -0.01],
+        }
+    )
+    ax = pf.plot_paired_differences(diffs)
+    markers = [ln for ln in ax.lines if ln.get_marker() == "o"]
+    assert [m.get_markerfacecolor() for m in markers][1] == "white"
+    assert markers[0].get_color() == "#2a7f3f" and markers[2].get_color() == "#b03030"
+    rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks(), strict=True))
+    assert rows == {"wins": 2, "ties": 1, "loses": 0}  # first comparison on top
