@@ -209,3 +209,17 @@ def random_mass(
     for mask, w in zip(masks.tolist(), weights.tolist(), strict=True):
         out[frozenset(lab for i, lab in enumerate(frame) if mask >> i & 1)] += w
     return _clean(out)
+
+
+def random_sources(seed, n_sources, n_labels, n_focal, batch=3, allow_empty=False):
+    """(frame labels, dicts[source][element], list of MassFunction batches of shape (batch,))."""
+    from nao_fusion.belief import Frame
+
+    rng = np.random.default_rng(seed)
+    frame = tuple(f"l{i}" for i in range(n_labels))
+    dicts = [
+        [random_mass(rng, frame, n_focal, allow_empty=allow_empty) for _ in range(batch)]
+        for _ in range(n_sources)
+    ]
+    f = Frame(frame)
+    return frame, dicts, [f.stack(d) for d in dicts]
