@@ -13,7 +13,7 @@ import _belief_reference as ref
 import numpy as np
 import pytest
 
-from nao_fusion.belief import combine, discount
+from nao_fusion.belief import Frame, combine, discount
 
 pyds = pytest.importorskip("pyds")
 evtools_comb = pytest.importorskip("evtools.combinations")
@@ -99,3 +99,11 @@ def test_oracle_evtools_dense_transforms():
         np.testing.assert_allclose(m[i].to_dense("plausibility"), mtopl(dense[i]), atol=1e-12)
         np.testing.assert_allclose(m[i].to_dense("commonality"), mtoq(dense[i]), atol=1e-12)
         np.testing.assert_allclose(m[i].pignistic(), _ev(frame, dicts[0][i]).to_betp(), atol=1e-12)
+
+
+def test_pyds_string_trap_and_ours():
+    # pyds turns the string "red" into the set of its letters; our Frame never does
+    trap = pyds.MassFunction({"red": 1.0})
+    assert set(trap.keys()) == {frozenset({"r", "e", "d"})}
+    ours = Frame(["red", "r", "e", "d"]).mass({"red": 1.0})
+    assert ours.to_dict() == {frozenset({"red"}): 1.0}
