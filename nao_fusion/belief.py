@@ -1084,7 +1084,12 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
         return (*_aggregate(focal, mass), None)
     if rule == "disjunctive":
         return (*_aggregate(*_fold_terms(focals, masses, np.bitwise_or)), None)
-    if rule in ("conjunctive", "yager", "dempster", "florea"):
+    few = math.prod(f.shape[1] for f in focals) <= _FOLD_ABOVE
+    union_mass = None
+    if rule == "florea" and few:  # one enumeration gives both m∩ and m∪ terms
+        inter, union, prod, _, _ = _outer(focals, masses, True, False)
+        union_mass = prod
+    elif rule in ("conjunctive", "yager", "dempster", "florea"):
         # associative parts: fold source by source, merging equal sets in between
         inter, prod = _fold_terms(focals, masses, np.bitwise_and)
     else:  # dubois_prade, pcr6: every product of focal sets of all the sources at once
@@ -1114,7 +1119,8 @@ def _combine_chunk(rule: str, focals, masses, omega: int, opts: dict):
         np.clip(k, 0.0, 1.0, out=k)
         alpha, beta = florea_weights(k, opts["florea_weights"], opts["florea_x"])
         alpha, beta = np.asarray(alpha)[:, None], np.asarray(beta)[:, None]
-        union, union_mass = _fold_terms(focals, masses, np.bitwise_or)
+        if union_mass is None:
+            union, union_mass = _fold_terms(focals, masses, np.bitwise_or)
         focal = np.concatenate([inter, union], axis=1)
         mass = np.concatenate([np.where(empty, 0.0, prod) * beta, union_mass * alpha], axis=1)
         return (*_aggregate(focal, mass), None)
