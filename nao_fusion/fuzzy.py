@@ -18,7 +18,10 @@ with the colour constants of Table 2.1, and the output y is numeric (thesis_fact
   never a silent 0 (simpful returns 0 and prints a warning).
 
 Membership functions are trapezoids, triangles and circular trapezoids (hue wraps at 360°),
-all vectorised over arrays of any shape.
+all vectorised over arrays of any shape. :class:`ColourLUT` tabulates a system over the
+quantised uint8 RGB cube so that :func:`colour_map` labels a 640×480 frame in about 2 ms
+(``benchmarks/bench_colour.py``); rule bases are data files read by
+:mod:`nao_fusion.rulebases`.
 
 Note on simpful 2.12's rule weights: its Sugeno output is Σ wᵢ·weightᵢ·zᵢ / Σ wᵢ (the weight
 scales the constant, not the firing strength; ``simpful.py`` ``mediate``). Our weights enter

@@ -282,3 +282,14 @@ def test_lut_bgr_order_and_errors(hsv_lut):
         ColourLUT(hsv_lut.system, bits=9)
     with pytest.raises(TypeError, match="SugenoSystem"):
         colour_map(img, "hsv")
+
+
+def test_lab_lut_exact_at_cell_centres():
+    lab = rulebases.load("lab")
+    lut = ColourLUT(lab, bits=5)
+    q = np.random.default_rng(4).integers(0, 32, (300, 3))
+    direct = lab.evaluate(colours.to_lab(lut.cell_centres()[q] / 255.0))
+    got = lut.table[(q[:, 0] << 10) | (q[:, 1] << 5) | q[:, 2]]
+    np.testing.assert_allclose(got, direct.astype(np.float32), equal_nan=True, rtol=1e-6)
+    img = (lut.cell_centres()[q].round().astype(np.uint8))[None]  # centres are x.5: rounding
+    assert lut(img).shape == (1, 300)  # stays inside the same cell
