@@ -839,8 +839,8 @@ def ball_scene(
     The balls stand side by side in rows of at most three (``spacing_m`` apart within a row,
     rows ``row_spacing_m`` apart in depth and staggered sideways, in random order, each
     position jittered by up to ``jitter_m``), the rows centred on ground distance
-    ``distance_m`` in front of the robot (+x); distractor boxes stand 0.6–1.6 m behind the
-    middle row; the floor texture (parquet, tiles or
+    ``distance_m`` in front of the robot (+x); distractor boxes stand 0.4–1.4 m behind the
+    last row (never touching a ball); the floor texture (parquet, tiles or
     carpet) and texture seed are drawn at random. Thesis: scene layout not available
     (thesis_facts.md §2.10); our choice, so that every camera of the rig sees every ball.
 
@@ -876,9 +876,10 @@ def ball_scene(
         placed[int(k)] = Ball(colours_[k], (distance_m + depth + dx, lateral + dy), radius_m)
     balls = [placed[k] for k in range(n)]  # ball i has colour colours_[i]
     boxes = []
+    back = max(b.position[0] for b in balls) + radius_m
     for _ in range(n_distractors):
         size = tuple(rng.uniform([0.2, 0.2, 0.15], [0.5, 0.5, 0.6]))
-        x = distance_m + rng.uniform(0.6, 1.6)
+        x = back + 0.4 + float(np.hypot(*size[:2])) / 2 + rng.uniform(0.0, 1.0)
         y = rng.uniform(-1.2, 1.2)
         albedo = DISTRACTOR_ALBEDOS[rng.integers(len(DISTRACTOR_ALBEDOS))]
         boxes.append(Box((x, y), size, float(rng.uniform(0, np.pi)), albedo))

@@ -365,10 +365,12 @@ def tune_hough(frames, grid: dict, *, progress: bool = False) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One row per parameter set: the parameters, ``recall``, ``precision``, ``f1``, sorted
-        by decreasing F1 (ties: higher recall first).
+        One row per parameter set: the parameters, ``recall``, ``precision``, ``f1`` and
+        ``seconds`` (mean time per image, detection + matching), sorted by decreasing F1
+        (ties: higher recall first).
     """
     import itertools
+    import time
 
     frames = list(frames)
     keys = sorted(grid)
@@ -382,6 +384,7 @@ def tune_hough(frames, grid: dict, *, progress: bool = False) -> pd.DataFrame:
     for values in it:
         params = dict(zip(keys, values, strict=True))
         tp = n_true = n_det = 0
+        t0 = time.perf_counter()
         for image, truth in frames:
             det = find_balls(image, **params)
             vis = truth[truth["visible"]]
@@ -392,7 +395,8 @@ def tune_hough(frames, grid: dict, *, progress: bool = False) -> pd.DataFrame:
         rec = tp / n_true if n_true else np.nan
         prec = tp / n_det if n_det else np.nan
         f1 = 2 * rec * prec / (rec + prec) if rec + prec > 0 else 0.0
-        rows.append({**params, "recall": rec, "precision": prec, "f1": f1})
+        secs = (time.perf_counter() - t0) / max(len(frames), 1)
+        rows.append({**params, "recall": rec, "precision": prec, "f1": f1, "seconds": secs})
     table = pd.DataFrame(rows)
     return table.sort_values(["f1", "recall"], ascending=False, kind="stable").reset_index(
         drop=True
