@@ -183,7 +183,7 @@ def _aggregate(focal: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndar
     key = np.where(mass != 0, focal, sentinel)
     if n_terms == 1:
         return np.where(key == sentinel, 0, key).astype(np.uint32), mass.copy()
-    idx = np.int32 if n_rows * n_terms < 2**31 - 1 else np.intp
+    idx = np.int32 if n_rows * (n_terms + 1) < 2**31 - 1 else np.intp
     if n_terms <= 256:  # (mask << 8 | t) < 2**29 fits in uint32
         packed = key << np.uint32(8)
         packed |= np.arange(n_terms, dtype=np.uint32)
