@@ -42,12 +42,12 @@ unit: venv
 	$(PY) -m pytest -n $(PYTEST_WORKERS) tests
 
 notebooks: venv
-	NAO_FUSION_QUICK=1 MPLBACKEND=Agg $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
+	NAO_FUSION_QUICK=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
 
 test: lint unit notebooks
 
 reproduce: venv
-	MPLBACKEND=Agg $(VENV)/bin/nao-fusion reproduce
+	$(VENV)/bin/nao-fusion reproduce
 
 bench: venv
 	$(VENV)/bin/nao-fusion bench

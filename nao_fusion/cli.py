@@ -43,7 +43,8 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     figures = Path(args.figures).resolve()
     os.environ["NAO_FUSION_FIGURES"] = str(figures)
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    # Kernels must use the inline backend so executed notebooks keep their figures.
+    os.environ.pop("MPLBACKEND", None)
     if args.quick:
         os.environ["NAO_FUSION_QUICK"] = "1"
     for path in notebook_paths():

@@ -374,7 +374,7 @@ def accuracy_table(
             continue
         value = ind[mask].mean(axis=0)
         lo, hi = (
-            threshold._boot(ind[mask], n_boot, rng, 1 - ci) if n_boot else (value * np.nan,) * 2
+            threshold.bootstrap_ci(ind[mask], n_boot, rng, 1 - ci) if n_boot else (value * np.nan,) * 2
         )
         for j, method in enumerate(methods):
             rows.append(
@@ -423,7 +423,7 @@ def paired_difference(
     ind = _indicators(trials, [better, baseline])
     diff = ind[:, :1] - ind[:, 1:]
     rng = np.random.default_rng(seed)
-    lo, hi = threshold._boot(diff, n_boot, rng, 1 - ci)
+    lo, hi = threshold.bootstrap_ci(diff, n_boot, rng, 1 - ci)
     return {
         "value": float(diff.mean()),
         "ci_low": float(lo[0]),
@@ -628,7 +628,7 @@ def eps_tradeoff(
     low = threshold.outcomes(y, truth, eps_low)[list(metrics)].to_numpy()
     high = threshold.outcomes(y, truth, eps_high)[list(metrics)].to_numpy()
     diff = high - low
-    lo, hi = threshold._boot(diff, n_boot, np.random.default_rng(seed), 1 - ci)
+    lo, hi = threshold.bootstrap_ci(diff, n_boot, np.random.default_rng(seed), 1 - ci)
     return pd.DataFrame(
         {
             "metric": list(metrics),
