@@ -442,3 +442,13 @@ def test_decide_ties():
     assert decide(Frame(["only"]).vacuous(), ties="reject") == 0  # one label: no tie
     with pytest.raises(ValueError, match="ties: expected 'first' or 'reject'"):
         decide(b, ties="random")
+
+
+def test_dempster_near_total_conflict_is_defined():
+    # k = 1 − 0.003² = 0.999991 < 1: Dempster is defined and gives m({c}) = 1 exactly.
+    # (evtools-dst 0.27.1 raises "total conflict" here: it tests np.isclose(k, 1).)
+    f = Frame(["a", "b", "c"])
+    m1 = f.mass({"a": 0.997, "c": 0.003})
+    m2 = f.mass({"b": 0.997, "c": 0.003})
+    assert conflict([m1, m2]) == pytest.approx(0.999991)
+    assert combine([m1, m2]).to_dict() == {frozenset("c"): 1.0}
