@@ -1,0 +1,183 @@
+"""Tests of nao_fusion.sim.objects: object set, prints, meshes, views, dataset manifest."""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+
+import numpy as np
+import pytest
+
+from nao_fusion.sim import objects as ob
+
+
+def _view(obj: str, yaw: float = 30.0, seed: int = 5, lighting: str = "daylight") -> ob.ObjectView:
+    return ob.ObjectView("t", "test", obj, yaw, 0.7, lighting, seed)
+
+
+@pytest.fixture(scope="module")
+def renders():
+    names = ("cube_letters", "cube_dots", "ball_letters")
+    return {n: ob.render_view(_view(n)) for n in names}
+
+
+def test_object_set_is_two_shape_by_print_grids():
+    tab = ob.object_table()
+    assert len(tab) == 8 and tab.object.is_unique
+    for row in tab.itertuples():
+        partner_shape = tab.set_index("object").loc[row.same_shape]
+        partner_print = tab.set_index("object").loc[row.same_print]
+        assert partner_shape["shape"] == row.shape and partner_shape["print"] != row.print
+        assert partner_print["print"] == row.print and partner_print["shape"] != row.shape
+
+
+def test_print_texture_is_deterministic_and_tileable():
+    a = ob.print_texture("letters")
+    np.testing.assert_array_equal(a, ob.print_texture("letters"))
+    assert a.shape == (512, 512, 3) and a.dtype == np.uint8
+    # motifs never cross the tile border: left/right and top/bottom edges are background
+    for edge in (a[:, :2], a[:, -2:], a[:2], a[-2:]):
+        assert edge.std(axis=(0, 1)).max() < 12
+    assert not np.array_equal(a, ob.print_texture("dots"))
+    with pytest.raises(ValueError, match="name: expected one of"):
+        ob.print_texture("plaid")
+
+
+@pytest.mark.parametrize("shape", sorted(ob.SHAPES))
+def test_object_mesh_has_the_stated_size_and_stands_on_the_floor(shape):
+    text = ob.object_mesh(shape).read_text().splitlines()
+    v = np.array([[float(x) for x in ln.split()[1:4]] for ln in text if ln.startswith("v ")])
+    np.testing.assert_allclose(v.max(0) - v.min(0), ob.SHAPES[shape].size_m, atol=1e-5)
+    assert abs(v[:, 2].min()) < 1e-6
+    np.testing.assert_allclose(v[:, :2].max(0) + v[:, :2].min(0), 0, atol=1e-5)
+    assert any(ln.startswith("vt ") for ln in text)
+
+
+def test_render_is_deterministic(renders):
+    again = ob.render_view(_view("cube_letters"))
+    first = renders["cube_letters"]
+    for cam in ("nao", "ip", "xtion"):
+        for key in first[cam]:
+            h1 = hashlib.sha256(first[cam][key].tobytes()).hexdigest()
+            assert h1 == hashlib.sha256(again[cam][key].tobytes()).hexdigest(), (cam, key)
+    assert "depth_mm" in first["xtion"] and "depth_mm" not in first["nao"]
+    for cam in ("nao", "ip", "xtion"):
+        assert first[cam]["mask"].sum() > 1500  # the object is well in view
+
+
+def test_same_shape_pair_is_confusable_in_3d_not_in_2d(renders):
+    a, b = renders["cube_letters"], renders["cube_dots"]
+    # identical geometry: same mask, depth equal up to the sensor noise (a few mm at 0.9 m;
+    # the noise draws differ because the RGB pipeline consumes the generator differently)
+    np.testing.assert_array_equal(a["xtion"]["mask"], b["xtion"]["mask"])
+    da, db = a["xtion"]["depth_mm"].astype(int), b["xtion"]["depth_mm"].astype(int)
+    m = a["xtion"]["mask"] & (da > 0) & (db > 0)
+    assert np.median(np.abs(da - db)[m]) <= 3
+    dc = renders["ball_letters"]["xtion"]["depth_mm"].astype(int)
+    m2 = m & renders["ball_letters"]["xtion"]["mask"] & (dc > 0)
+    assert np.mean(np.abs(da - dc)[m2]) > 3 * np.mean(np.abs(da - db)[m2])
+    # different prints: the object's pixels differ strongly
+    mask = a["nao"]["mask"]
+    diff = np.abs(a["nao"]["rgb"].astype(int) - b["nao"]["rgb"].astype(int))[mask].mean()
+    assert diff > 20
+
+
+def test_same_print_pair_is_confusable_in_2d_not_in_3d(renders):
+    a, b = renders["cube_letters"], renders["ball_letters"]
+
+    # same print: the colour histograms of the object's pixels agree
+    def hist(r):
+        px = r["nao"]["rgb"][r["nao"]["mask"]] // 32
+        h = np.bincount((px[:, 0] * 64 + px[:, 1] * 8 + px[:, 2]).astype(int), minlength=512)
+        return h / h.sum()
+
+    same = np.minimum(hist(a), hist(b)).sum()
+    other = np.minimum(hist(b), hist(ob.render_view(_view("ball_dots")))).sum()
+    assert same > 0.4 and same > other + 0.1
+    # different shapes: the depth silhouettes differ
+    ma, mb = a["xtion"]["mask"], b["xtion"]["mask"]
+    iou = (ma & mb).sum() / (ma | mb).sum()
+    assert iou < 0.8
+
+
+def test_view_plan_turns_test_objects_away_from_learned_yaws():
+    plan = ob.view_plan(n_learn_yaws=4, n_test_per_object=5, min_yaw_gap_deg=15, seed=3)
+    assert (plan.split == "learn").sum() == 32 and (plan.split == "test").sum() == 40
+    test = plan[plan.split == "test"]
+    assert (test.yaw_gap_deg >= 15).all()
+    assert test.distance_m.between(0.6, 0.85).all()
+    assert plan.view_id.is_unique and plan.seed.is_unique
+    again = ob.view_plan(n_learn_yaws=4, n_test_per_object=5, min_yaw_gap_deg=15, seed=3)
+    assert plan.equals(again)
+    assert not plan.equals(ob.view_plan(n_learn_yaws=4, n_test_per_object=5, seed=4))
+
+
+def test_view_plan_errors():
+    with pytest.raises(ValueError, match="min_yaw_gap_deg"):
+        ob.view_plan(n_learn_yaws=6, min_yaw_gap_deg=40)
+    with pytest.raises(ValueError, match="test_lightings: unknown lighting"):
+        ob.view_plan(test_lightings=("moonlight",))
+    with pytest.raises(ValueError, match="object: expected one of"):
+        ob.view_plan(objects=("teapot",))
+    with pytest.raises(ValueError, match="test_distance_m"):
+        ob.view_plan(test_distance_m=(0.1, 0.5))
+    with pytest.raises(ValueError, match="lighting: expected one of"):
+        ob.object_scene(_view("cube_dots", lighting="candle"))
+
+
+TINY = """name = "tiny"
+description = "test"
+generator = "objects"
+generator_version = 3
+seed = 4
+
+[parameters]
+n_learn_yaws = 1
+n_test_per_object = 1
+objects = ["duck_stars"]
+
+[split]
+method = "learn / test"
+"""
+
+
+def test_build_manifest_verify_and_tamper(tmp_path):
+    man_path = tmp_path / "tiny.toml"
+    man_path.write_text(TINY)
+    root = tmp_path / "tiny"
+    kw = {"manifest_path": man_path, "data_dir": root}
+    assert ob.verify_objects_dataset("tiny", **kw) == [f"{root}: dataset 'tiny' is not built"]
+    ob.build_objects_dataset("tiny", jobs=1, **kw)
+    man = tomllib.loads(man_path.read_text())
+    assert man["parameters"] == tomllib.loads(TINY)["parameters"]  # hand-written part kept
+    # 2 views × (3 RGB + 3 masks + 1 depth) + views.csv + cameras.csv, hashed by the code
+    assert len(man["outputs"]) == 2 * 7 + 2
+    for rel, digest in man["outputs"].items():
+        assert digest == "sha256:" + hashlib.sha256((root / rel).read_bytes()).hexdigest()
+    assert ob.verify_objects_dataset("tiny", **kw) == []
+    assert ob.build_objects_dataset("tiny", **kw) == root  # verifies: left alone
+    views, root2 = ob.load_objects_dataset("tiny", **kw)
+    assert list(views.split) == ["learn", "test"] and root2 == root
+    img = ob.read_view(root, views.view_id[0], "xtion")
+    assert img["rgb"].shape == (480, 640, 3) and img["mask"].any()
+    assert 0.4 < np.median(img["depth_m"][img["mask"] & (img["depth_m"] > 0)]) < 1.5
+    first = sorted(man["outputs"])[0]
+    (root / first).write_bytes(b"tampered")
+    (root / "extra.txt").write_text("x")
+    problems = ob.verify_objects_dataset("tiny", **kw)
+    assert any("SHA-256 mismatch" in p and first in p for p in problems)
+    assert any("unexpected file" in p for p in problems)
+    with pytest.raises(RuntimeError, match="does not verify"):
+        ob.build_objects_dataset("tiny", jobs=1, **kw)
+
+
+def test_manifest_errors(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace('generator = "objects"', 'generator = "balls"'))
+    with pytest.raises(ValueError, match="generator must be 'objects'"):
+        ob.read_manifest("bad", bad)
+    bad.write_text(TINY.replace("n_learn_yaws = 1", "n_learn_yaws = 1\ncolour = 3"))
+    with pytest.raises(ValueError, match="parameters: unknown keys"):
+        ob.plan_from_manifest(ob.read_manifest("bad", bad))
+    with pytest.raises(FileNotFoundError, match="name: no manifest"):
+        ob.read_manifest("nope", tmp_path / "nope.toml")
