@@ -236,11 +236,7 @@ def pignistic_decision(m: belief.MassFunction) -> np.ndarray:
     of a camera that saw nothing, or a pair with equal halves — is "no decision" here rather
     than the first label, because picking the first label would credit blind guesses.
     """
-    betp = m.pignistic()
-    order = np.sort(betp, axis=-1)
-    choice = np.argmax(betp, axis=-1)
-    tied = order[..., -1] - order[..., -2] <= 1e-12
-    return np.where(tied, -1, choice)
+    return np.asarray(belief.decide(m, "pignistic", ties="reject"))
 
 
 def _trial_matrix(
