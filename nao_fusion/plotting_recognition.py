@@ -1,0 +1,208 @@
+"""Plot helpers of chapter 4 (notebook 07): object gallery, keypoints, matches, point clouds,
+SHOT descriptors, confusion matrices and recognition rates. Pure matplotlib / OpenCV drawing
+of arrays computed by :mod:`nao_fusion.recognition`."""
+
+from __future__ import annotations
+
+import cv2
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from nao_fusion.sim import objects as objects_mod
+from nao_fusion.vision import features2d
+
+__all__ = [
+    "crop_to_mask",
+    "draw_keypoints",
+    "draw_matches",
+    "plot_cloud",
+    "plot_confusion",
+    "plot_gallery",
+    "plot_rates",
+    "plot_shot",
+]
+
+
+def crop_to_mask(image: np.ndarray, mask: np.ndarray, size: int = 160) -> tuple[np.ndarray, tuple]:
+    """A ``size`` × ``size`` crop centred on the mask's centroid (clipped to the image).
+
+    Returns the crop and its (row, column) offset.
+    """
+    rows, cols = np.nonzero(mask)
+    h, w = mask.shape
+    cy = int(rows.mean()) if rows.size else h // 2
+    cx = int(cols.mean()) if cols.size else w // 2
+    r0 = int(np.clip(cy - size // 2, 0, max(h - size, 0)))
+    c0 = int(np.clip(cx - size // 2, 0, max(w - size, 0)))
+    return image[r0 : r0 + size, c0 : c0 + size], (r0, c0)
+
+
+def plot_gallery(
+    views: pd.DataFrame, root, cameras=("nao", "ip", "xtion"), yaw: float = 0.0, size: int = 150
+) -> plt.Figure:
+    """Objects gallery: one row per camera, one column per object (learning view at ``yaw``);
+    the Xtion row shows its depth image."""
+    learn = views[(views.split == "learn") & np.isclose(views.yaw_deg, yaw)]
+    objs = [o.name for o in objects_mod.OBJECTS]
+    fig, axes = plt.subplots(len(cameras), len(objs), figsize=(1.6 * len(objs), 1.7 * len(cameras)))
+    for j, name in enumerate(objs):
+        vid = learn[learn.object == name].view_id.iloc[0]
+        for i, cam in enumerate(cameras):
+            img = objects_mod.read_view(root, vid, cam)
+            ax = axes[i, j]
+            if cam == "xtion" and "depth_m" in img:
+                crop, _ = crop_to_mask(img["depth_m"], img["mask"], size)
+                valid = crop[crop > 0]
+                lo, hi = np.percentile(valid, [2, 60]) if valid.size else (0, 1)
+                ax.imshow(np.where(crop > 0, crop, np.nan), cmap="viridis_r", vmin=lo, vmax=hi)
+            else:
+                ax.imshow(crop_to_mask(img["rgb"], img["mask"], size)[0])
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.grid(False)
+            if i == 0:
+                ax.set_title(name.replace("_", "\n"), fontsize=8)
+            if j == 0:
+                ax.set_ylabel(cam + (" depth" if cam == "xtion" else ""), fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def draw_keypoints(
+    ax, rgb: np.ndarray, feats: features2d.Features, mask=None, size: int = 200
+) -> None:
+    """Show ``rgb`` (cropped around ``mask``) with the keypoints as circles of their scale."""
+    if mask is not None:
+        crop, (r0, c0) = crop_to_mask(rgb, mask, size)
+    else:
+        crop, (r0, c0) = rgb, (0, 0)
+    ax.imshow(crop)
+    pts = feats.points - np.array([c0, r0])
+    inside = (
+        (pts[:, 0] >= 0)
+        & (pts[:, 1] >= 0)
+        & (pts[:, 0] < crop.shape[1])
+        & (pts[:, 1] < crop.shape[0])
+    )
+    for (x, y), s in zip(pts[inside], feats.sizes[inside], strict=True):
+        ax.add_patch(plt.Circle((x, y), s / 2, fill=False, lw=0.7, color="yellow"))
+    ax.plot(pts[inside, 0], pts[inside, 1], "r.", ms=2)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.grid(False)
+
+
+def _crop_features(rgb, feats: features2d.Features, mask, size):
+    if mask is None:
+        return rgb, feats
+    crop, (r0, c0) = crop_to_mask(rgb, mask, size)
+    shifted = features2d.Features(
+        feats.points - np.array([c0, r0], np.float32),
+        feats.sizes,
+        feats.angles,
+        feats.responses,
+        feats.descriptors,
+        feats.method,
+    )
+    return crop, shifted
+
+
+def draw_matches(
+    query_rgb,
+    query: features2d.Features,
+    train_rgb,
+    train: features2d.Features,
+    ratio: float = 0.8,
+    max_lines: int = 40,
+    query_mask=None,
+    train_mask=None,
+    size: int = 220,
+) -> np.ndarray:
+    """Side-by-side image of the two-NN matches of ``query`` in ``train`` passing Lowe's
+    plain ratio test (``cv2.drawMatches``); at most ``max_lines`` strongest are drawn. With
+    masks, both images are cropped to ``size`` pixels around their object."""
+    dist, idx = features2d.knn2(query.descriptors, train.descriptors, query.norm)
+    good = np.flatnonzero(dist[:, 0] < ratio * dist[:, 1])
+    good = good[np.argsort(dist[good, 0])][:max_lines]
+    matches = [cv2.DMatch(int(q), int(idx[q, 0]), float(dist[q, 0])) for q in good]
+    q_img, q_f = _crop_features(query_rgb, query, query_mask, size)
+    t_img, t_f = _crop_features(train_rgb, train, train_mask, size)
+    return cv2.drawMatches(
+        np.ascontiguousarray(q_img),
+        q_f.cv_keypoints(),
+        np.ascontiguousarray(t_img),
+        t_f.cv_keypoints(),
+        matches,
+        None,
+        matchColor=(255, 255, 0),
+        singlePointColor=None,
+        flags=cv2.DrawMatchesFlags_NOT_DRAW_SINGLE_POINTS,
+    )
+
+
+def plot_cloud(
+    ax, points: np.ndarray, keypoints: np.ndarray | None = None, max_points: int = 4000
+) -> None:
+    """3D scatter of an object's cloud (camera frame, z = depth), keypoints in red."""
+    step = max(1, len(points) // max_points)
+    p = points[::step]
+    ax.scatter(p[:, 0], p[:, 2], -p[:, 1], c=p[:, 2], s=1, cmap="viridis_r")
+    if keypoints is not None and len(keypoints):
+        ax.scatter(keypoints[:, 0], keypoints[:, 2], -keypoints[:, 1], c="red", s=6)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("depth z (m)")
+    ax.set_zlabel("−y (m)")
+    span = np.ptp(points, axis=0).max() / 2 if len(points) else 0.1
+    mid = points.mean(axis=0) if len(points) else np.zeros(3)
+    ax.set_xlim(mid[0] - span, mid[0] + span)
+    ax.set_ylim(mid[2] - span, mid[2] + span)
+    ax.set_zlim(-mid[1] - span, -mid[1] + span)
+
+
+def plot_shot(ax, descriptor: np.ndarray, title: str = "") -> None:
+    """A SHOT352 descriptor as its 32 volumes × 11 cosine bins (PCL's layout)."""
+    d = np.asarray(descriptor).reshape(32, 11)
+    ax.imshow(d.T, aspect="auto", cmap="magma", origin="lower")
+    ax.set_xlabel("volume (8 azimuth × 2 elevation × 2 radial)")
+    ax.set_ylabel("cos θ bin")
+    ax.grid(False)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_confusion(ax, cm: pd.DataFrame, title: str = "") -> None:
+    """Row-normalised confusion matrix (rows: true object, columns: decision, + none)."""
+    counts = cm.to_numpy(dtype=float)
+    rates = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+    ax.imshow(rates, vmin=0, vmax=1, cmap="Blues")
+    for (i, j), c in np.ndenumerate(counts):
+        if c:
+            ax.text(
+                j,
+                i,
+                int(c),
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="white" if rates[i, j] > 0.5 else "black",
+            )
+    ax.set_xticks(range(cm.shape[1]), cm.columns, rotation=90, fontsize=7)
+    ax.set_yticks(range(cm.shape[0]), cm.index, fontsize=7)
+    ax.grid(False)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def plot_rates(ax, rates: pd.DataFrame, rule: str = "dempster") -> None:
+    """Bar chart of the overall recognition rate of each sensor set (single cameras and the
+    fusions under ``rule``)."""
+    sel = rates[(rates.rule == "none") | (rates.rule == rule)]
+    colours = ["#4c72b0" if r == "none" else "#dd8452" for r in sel.rule]
+    ax.bar(sel.combination, sel.recognition_rate, color=colours)
+    for x, v in enumerate(sel.recognition_rate):
+        ax.text(x, v + 0.01, f"{v:.2f}", ha="center", fontsize=8)
+    ax.set_ylim(0, 1.08)
+    ax.set_ylabel("recognition rate")
+    ax.tick_params(axis="x", rotation=30)
+    ax.set_title(f"single cameras (blue) and {rule} fusions (orange)", fontsize=9)
