@@ -66,7 +66,21 @@ __all__ = [
 ]
 
 FLOAT_FORMAT = "%.6g"
-GENERATORS = ("balls",)
+
+#: Generators by manifest ``generator`` name: ``"module:function"`` with the signature
+#: ``f(manifest, out_dir, jobs, progress)`` writing every output file into ``out_dir``;
+#: and the function counting the scenes (or views) a manifest asks for.
+GENERATORS: dict[str, tuple[str, str]] = {
+    "balls": ("nao_fusion.datasets:_generate", "nao_fusion.datasets:_count_balls"),
+    "objects": ("nao_fusion.sim.objects:generate_objects", "nao_fusion.datasets:_count_objects"),
+}
+
+
+def _resolve(spec: str):
+    import importlib
+
+    module, func = spec.split(":")
+    return getattr(importlib.import_module(module), func)
 
 
 class DatasetError(RuntimeError):
@@ -116,7 +130,7 @@ def read_manifest(name: str) -> dict:
             raise DatasetError(f"{manifest_path(name).name}: missing key {key!r}")
     if manifest["generator"] not in GENERATORS:
         raise DatasetError(
-            f"{manifest_path(name).name}: generator must be one of {GENERATORS}, "
+            f"{manifest_path(name).name}: generator must be one of {sorted(GENERATORS)}, "
             f"got {manifest['generator']!r}"
         )
     return manifest
@@ -216,6 +230,16 @@ def _plan(manifest: dict) -> list[_Task]:
                         )
                     )
     return tasks
+
+
+def _count_balls(manifest: dict) -> int:
+    return len(_plan(manifest))
+
+
+def _count_objects(manifest: dict) -> int:
+    from nao_fusion.sim import objects
+
+    return len(objects.plan_from_manifest(manifest))
 
 
 def _rig(name: str):
@@ -493,6 +517,11 @@ def build(
             if progress:
                 print(f"build: {root} is already built and every file verifies.")
             return root
+        if not force and not problems:
+            raise DatasetError(
+                f"build: {root} exists and verifies; to rebuild it and re-record its "
+                "checksums pass force=True with record=True."
+            )
         if not force:
             shown = "\n  ".join(problems[:10]) + ("\n  …" if len(problems) > 10 else "")
             raise DatasetError(
@@ -504,7 +533,7 @@ def build(
     if partial.exists():
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
-    _generate(manifest, partial, jobs, progress)
+    _resolve(GENERATORS[manifest["generator"]][0])(manifest, partial, jobs, progress)
     fresh = {rel: _sha256(partial / rel) for rel in _files(partial)}
     if outputs and not record:
         diff = sorted(k for k in set(fresh) | set(outputs) if fresh.get(k) != outputs.get(k))
@@ -524,7 +553,8 @@ def build(
 
 
 def list_datasets() -> pd.DataFrame:
-    """One row per manifest: name, generator, scenes, images, recorded files, built, path."""
+    """One row per manifest: name, generator, scenes (or views), recorded PNG images, recorded
+    files, built, path."""
     rows = []
     for path in sorted(config.MANIFEST_DIR.glob("*.toml")):
         if path.stem in EXTERNAL:
@@ -543,15 +573,14 @@ def list_datasets() -> pd.DataFrame:
             )
             continue
         manifest = read_manifest(path.stem)
-        tasks = _plan(manifest)
-        n_cams = len(_rig(manifest["parameters"].get("rig", "chapter3")).cameras)
+        outputs = manifest.get("outputs", {})
         rows.append(
             {
                 "name": path.stem,
                 "generator": manifest["generator"],
-                "scenes": len(tasks),
-                "images": len(tasks) * n_cams,
-                "recorded_files": len(manifest.get("outputs", {})),
+                "scenes": _resolve(GENERATORS[manifest["generator"]][1])(manifest),
+                "images": sum(k.endswith(".png") for k in outputs),
+                "recorded_files": len(outputs),
                 "built": dataset_dir(path.stem).exists(),
                 "path": str(dataset_dir(path.stem)),
             }
@@ -610,18 +639,25 @@ def load_image(name: str, image: str) -> np.ndarray:
     return np.ascontiguousarray(arr[..., ::-1]) if arr.ndim == 3 else arr
 
 
-def tune_detection(name: str, grid: dict, *, split: str = "calibration") -> pd.DataFrame:
+def tune_detection(
+    name: str, grid: dict, *, split: str = "calibration", scene_step: int = 1
+) -> pd.DataFrame:
     """:func:`nao_fusion.vision.balls.tune_hough` on the images of one split of a dataset.
 
     Uses the ground truth stored in ``balls.csv`` (true centre, radius, visibility).
-    Only the calibration split should ever be used to choose parameters.
+    Only the calibration split should ever be used to choose parameters. ``scene_step`` > 1
+    keeps every ``scene_step``-th scene of the split (sorted by scene id), to save time.
     """
     from nao_fusion.vision import balls as vb
 
+    if not isinstance(scene_step, int) or scene_step < 1:
+        raise ValueError(f"scene_step: expected a positive int, got {scene_step!r}")
     table = load_table(name)
     table = table[table["split"] == split]
     if table.empty:
         raise ValueError(f"split: no rows with split {split!r} in dataset '{name}'")
+    keep = sorted(table["scene_id"].unique())[::scene_step]
+    table = table[table["scene_id"].isin(keep)]
     frames = []
     for image, rows in table.groupby("image", sort=True):
         truth = rows.rename(

@@ -311,6 +311,12 @@ def _poisson(lam: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 _LUMA = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
 
 
+def _mix(x: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``x @ m.T`` over the last axis by element-wise products (no BLAS: the same bytes on
+    every CPU, which dataset checksums need)."""
+    return sum(x[..., j : j + 1] * m[:, j] for j in range(m.shape[1]))
+
+
 def apply_sensor(radiance: np.ndarray, sensor: Sensor, rng: np.random.Generator) -> np.ndarray:
     """Turn linear scene radiance into the image a camera would deliver.
 
@@ -340,9 +346,9 @@ def apply_sensor(radiance: np.ndarray, sensor: Sensor, rng: np.random.Generator)
     if sensor.blur_sigma > 0:
         x = cv2.GaussianBlur(x, (0, 0), sensor.blur_sigma)
     # 2. colour response
-    x = np.maximum(x @ np.asarray(sensor.colour_matrix, dtype=np.float32).T, 0)
+    x = np.maximum(_mix(x, np.asarray(sensor.colour_matrix, dtype=np.float32)), 0)
     # 3. auto exposure
-    mean_lum = float((x @ _LUMA).mean())
+    mean_lum = float(_mix(x, _LUMA[None, :])[..., 0].mean(dtype=np.float64))
     m = sensor.ae_target / max(mean_lum, 1e-6)
     t = min(m, sensor.max_exposure)
     gain = float(np.clip(m / t, 1.0, sensor.max_gain))
@@ -355,7 +361,10 @@ def apply_sensor(radiance: np.ndarray, sensor: Sensor, rng: np.random.Generator)
     if sensor.awb != "none" and sensor.awb_strength > 0:
         ok = raw.max(axis=2) < 0.98
         pix = raw[ok] if ok.sum() > 100 else raw.reshape(-1, 3)
-        ref = pix.mean(axis=0) if sensor.awb == "grey_world" else np.percentile(pix, 98, axis=0)
+        if sensor.awb == "grey_world":
+            ref = pix.mean(axis=0, dtype=np.float64)
+        else:
+            ref = np.percentile(pix, 98, axis=0)
         gains = (ref[1] / np.maximum(ref, 1e-6)) ** sensor.awb_strength
         raw = raw * gains.astype(np.float32)
     raw = np.clip(raw * np.asarray(sensor.wb_bias, dtype=np.float32), 0, 1)

@@ -36,6 +36,7 @@ from nao_fusion import colours
 
 __all__ = [
     "HOUGH_DEFAULTS",
+    "TUNING_GRID",
     "Ball",
     "Detections",
     "detection_channel",
@@ -49,17 +50,29 @@ __all__ = [
 
 CHANNELS = ("saturation", "chroma", "value", "grey")
 
-#: Parameters of :func:`find_balls` (OpenCV ``HOUGH_GRADIENT_ALT``), tuned by
-#: :func:`tune_hough` on the calibration split of ``balls`` (best F1 = 2PR/(P+R), over all
-#: cameras and lightings). ``param1``: Canny high threshold; ``param2``: minimum circle
-#: "perfectness" in [0, 1]; ``dp``: accumulator resolution; ``min_dist``: pixels between
-#: centres; radii in pixels; ``blur``: Gaussian σ (pixels) before the transform.
+#: The grid searched by ``nao_fusion.datasets.tune_detection("balls", TUNING_GRID,
+#: scene_step=3)`` (every third calibration scene of ``balls``: 90 images, 270 balls).
+TUNING_GRID: dict = {
+    "channel": ["saturation", "chroma"],
+    "blur": [1.0, 1.5, 2.0],
+    "param1": [60.0, 100.0, 150.0],
+    "param2": [0.75, 0.85],
+}
+
+#: Parameters of :func:`find_balls` (OpenCV ``HOUGH_GRADIENT_ALT``), chosen by
+#: :func:`tune_hough` over :data:`TUNING_GRID` on the calibration split of ``balls`` only:
+#: best F1 = 2PR/(P+R) over all cameras and lightings (saturation, blur 1.5, param1 100,
+#: param2 0.85: recall 0.948, precision 0.977, F1 0.962, 0.04 s per image; the best
+#: ``chroma`` setting reached F1 0.906, recall 0.85). ``param1``: Canny high threshold;
+#: ``param2``: minimum circle "perfectness" in [0, 1]; ``dp``: accumulator resolution;
+#: ``min_dist``: pixels between centres; radii in pixels; ``blur``: Gaussian σ (pixels)
+#: before the transform.
 HOUGH_DEFAULTS: dict = {
     "channel": "saturation",
     "blur": 1.5,
     "dp": 1.0,
     "param1": 100.0,
-    "param2": 0.8,
+    "param2": 0.85,
     "min_dist": 8.0,
     "min_radius": 4,
     "max_radius": 80,

@@ -1,0 +1,196 @@
+"""Datasets: the quick balls set builds reproducibly, verifies, refuses corrupted data, loads;
+Hough recall on its NAO images."""
+
+import hashlib
+import shutil
+
+import numpy as np
+import pytest
+
+from nao_fusion import config, datasets
+from nao_fusion.vision import balls as vb
+
+NAME = "balls_quick"
+
+
+@pytest.fixture(scope="session")
+def quick_root(tmp_path_factory):
+    """balls_quick built once into a temporary data directory (checks the recorded hashes)."""
+    data = tmp_path_factory.mktemp("data")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("NAO_FUSION_DATA", str(data))
+        root = datasets.build(NAME, jobs=2)  # raises if the bytes differ from the manifest
+        assert datasets.verify(NAME) == []
+    return root
+
+
+@pytest.fixture
+def data_env(quick_root, monkeypatch):
+    monkeypatch.setenv("NAO_FUSION_DATA", str(quick_root.parent))
+    return quick_root
+
+
+@pytest.fixture
+def corrupt_env(quick_root, tmp_path, monkeypatch):
+    """A private copy of the built dataset that a test may damage."""
+    shutil.copytree(quick_root, tmp_path / NAME)
+    monkeypatch.setenv("NAO_FUSION_DATA", str(tmp_path))
+    return tmp_path / NAME
+
+
+def test_manifest_records_every_output(data_env):
+    manifest = datasets.read_manifest(NAME)
+    files = sorted(p.relative_to(data_env).as_posix() for p in data_env.rglob("*") if p.is_file())
+    assert sorted(manifest["outputs"]) == files
+    assert all(v.startswith("sha256:") and len(v) == 71 for v in manifest["outputs"].values())
+    assert "balls.csv" in files and "frames.csv" in files
+
+
+def test_one_scene_rebuilt_in_process_gives_the_recorded_bytes(data_env, tmp_path):
+    manifest = datasets.read_manifest(NAME)
+    task = datasets._plan(manifest)[3]
+    (tmp_path / "images").mkdir()
+    _, _, hashes = datasets._scene_rows(task, str(tmp_path))
+    assert hashes and all(manifest["outputs"][k] == v for k, v in hashes.items())
+
+
+def test_load_table_columns_and_splits(data_env):
+    balls = datasets.load_table(NAME)
+    frames = datasets.load_table(NAME, "frames")
+    assert len(balls) == 8 * 3 * 9 and len(frames) == 8 * 3
+    assert set(balls["split"]) == {"calibration", "test"}
+    assert set(balls["camera"]) == {"nao", "ip", "webcam"}
+    for col in (
+        "colour",
+        "lighting",
+        "temperature_k",
+        "strength",
+        "distance_m",
+        "found",
+        "det_x",
+        "det_r",
+        "hsv_h",
+        "hsv_s",
+        "lab_l",
+        "lab_b",
+        "true_hsv_h",
+        "true_lab_a",
+    ):
+        assert col in balls.columns
+    assert balls["found"].dtype == bool
+    found = balls[balls["found"]]
+    assert found[["hsv_h", "lab_l"]].notna().all().all()
+    assert balls.loc[~balls["found"], "hsv_h"].isna().all()
+    assert found["hsv_h"].between(0, 360).all() and found["lab_l"].between(0, 100).all()
+    img = datasets.load_image(NAME, frames["image"].iloc[0])
+    assert img.shape == (480, 640, 3) and img.dtype == np.uint8
+
+
+def test_hough_recall_on_quick_nao_images_is_at_least_95_percent(data_env):
+    frames = datasets.load_table(NAME, "frames")
+    nao = vb.detection_rates(frames[frames["camera"] == "nao"], by=())
+    assert nao["recall"].iloc[0] >= 0.95
+    assert nao["precision"].iloc[0] >= 0.9
+    per = vb.detection_rates(frames)
+    assert set(per["camera"]) == {"nao", "ip", "webcam"} and len(per) == 6
+
+
+def test_verify_names_a_flipped_byte(corrupt_env):
+    victim = corrupt_env / "images" / "s0002_nao.png"
+    data = bytearray(victim.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    victim.write_bytes(bytes(data))
+    problems = datasets.verify(NAME)
+    assert len(problems) == 1
+    assert "s0002_nao.png" in problems[0] and "SHA-256 mismatch" in problems[0]
+
+
+def test_verify_names_missing_and_unexpected_files(corrupt_env):
+    (corrupt_env / "balls.csv").unlink()
+    (corrupt_env / "images" / "stray.png").write_bytes(b"x")
+    problems = datasets.verify(NAME)
+    assert any("balls.csv: missing" in p for p in problems)
+    assert any("stray.png: unexpected file" in p for p in problems)
+
+
+def test_build_refuses_to_build_over_bad_files(corrupt_env):
+    victim = corrupt_env / "frames.csv"
+    victim.write_bytes(victim.read_bytes() + b"\n")
+    before = hashlib.sha256(victim.read_bytes()).hexdigest()
+    with pytest.raises(datasets.DatasetError, match="does not verify"):
+        datasets.build(NAME)
+    with pytest.raises(datasets.DatasetError, match="does not verify"):
+        datasets.load_table(NAME)
+    assert hashlib.sha256(victim.read_bytes()).hexdigest() == before  # nothing rebuilt
+
+
+def test_build_of_a_good_dataset_is_a_no_op(data_env):
+    stamp = (data_env / "balls.csv").stat().st_mtime_ns
+    assert datasets.build(NAME) == data_env
+    assert (data_env / "balls.csv").stat().st_mtime_ns == stamp
+
+
+def test_list_and_verify_all(data_env):
+    table = datasets.list_datasets()
+    row = table[table["name"] == NAME].iloc[0]
+    assert row["built"] and row["scenes"] == 8 and row["images"] == 24
+    assert row["recorded_files"] == 24 + 2
+    assert "balls" in set(table["name"])
+    assert datasets.verify() == []  # every built dataset (here: the quick one) verifies
+
+
+def test_verify_reports_an_unbuilt_dataset(tmp_path, monkeypatch):
+    monkeypatch.setenv("NAO_FUSION_DATA", str(tmp_path))
+    problems = datasets.verify(NAME)
+    assert len(problems) == 1 and "is not built" in problems[0]
+    with pytest.raises(datasets.DatasetError, match="is not built"):
+        datasets.load_table(NAME, build_missing=False)
+
+
+def test_unknown_names_are_refused():
+    with pytest.raises(ValueError, match=r"no manifest nope\.toml"):
+        datasets.read_manifest("nope")
+    with pytest.raises(ValueError, match="name: expected a manifest name"):
+        datasets.dataset_dir("../x")
+    with pytest.raises(ValueError, match="table: expected 'balls' or 'frames'"):
+        datasets.load_table(NAME, "images")
+    assert config.MANIFEST_DIR.joinpath(f"{NAME}.toml").exists()
+
+
+def test_cli_data_commands(data_env, capsys):
+    from nao_fusion import cli
+
+    assert cli.main(["data", "verify", NAME]) == 0
+    assert "every file matches" in capsys.readouterr().out
+    assert cli.main(["data", "list"]) == 0
+    assert NAME in capsys.readouterr().out
+
+
+def test_colour_spread_figure_plots_every_measured_ball(data_env):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from nao_fusion.sim import figures
+
+    table = datasets.load_table(NAME)
+    fig = figures.colour_spread_figure(table, "red")
+    n = int((table["colour"].eq("red") & table["hsv_h"].notna()).sum())
+    ax_hsv, ax_lab = fig.axes[:2]
+    assert sum(len(c.get_offsets()) for c in ax_hsv.collections) == n
+    assert sum(len(c.get_offsets()) for c in ax_lab.collections) == n
+    with pytest.raises(ValueError, match="table: missing column"):
+        figures.colour_spread_figure(table.drop(columns="hsv_h"), "red")
+
+
+def test_rig_figure_shows_every_camera_under_each_lighting():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from nao_fusion.sim import figures
+
+    fig = figures.rig_figure("blue", ("daylight", "tungsten_dim"))
+    images = [ax for ax in fig.axes if ax.images]
+    assert len(images) == 6
+    assert {ax.get_title().split(" · ")[0] for ax in images} == {"nao", "ip", "webcam"}
+    with pytest.raises(ValueError, match="lightings: unknown 'moonlight'"):
+        figures.rig_figure("red", ("moonlight",))
