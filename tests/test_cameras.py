@@ -179,3 +179,10 @@ def test_rigs_aim_every_camera_at_the_target():
     assert cameras.rig_chapter4().names == ("nao", "ip", "xtion")
     ys = [c.pose.position[1] for c in cameras.rig_chapter4().cameras]
     assert ys[1] > ys[0] > ys[2]  # IP and Xtion on the two sides of the NAO camera
+
+
+def test_rig_table_lists_intrinsics_and_poses():
+    t = cameras.rig_chapter4().table()
+    assert list(t["camera"]) == ["nao", "ip", "xtion"]
+    assert t.loc[0, "hfov_deg"] == pytest.approx(60.9) and t.loc[0, "z_m"] == 0.5
+    assert t["depth"].tolist() == [False, False, True]

@@ -194,3 +194,17 @@ def test_rig_figure_shows_every_camera_under_each_lighting():
     assert {ax.get_title().split(" · ")[0] for ax in images} == {"nao", "ip", "webcam"}
     with pytest.raises(ValueError, match="lightings: unknown 'moonlight'"):
         figures.rig_figure("red", ("moonlight",))
+
+
+def test_colour_spread_table_circular_statistics(data_env):
+    from nao_fusion.sim import figures
+
+    table = datasets.load_table(NAME)
+    spread = figures.colour_spread_table(table)
+    assert len(spread) == 9 * 3
+    red = spread[spread["colour"] == "red"]
+    # red straddles 0°: a circular mean stays near 0/360, never near 180
+    assert ((red["H_mean"] < 40) | (red["H_mean"] > 320)).all()
+    assert (spread["H_std"] >= 0).all() and spread["n"].sum() == int(table["found"].sum())
+    one = table[table["found"]].iloc[[0, 0]]
+    assert figures.colour_spread_table(one)["H_std"].iloc[0] == pytest.approx(0.0, abs=1e-6)

@@ -552,6 +552,34 @@ class Rig:
                 return cam
         raise KeyError(f"camera {name!r} not in rig {self.name!r} (cameras: {self.names})")
 
+    def table(self):
+        """One row per camera: intrinsics (pixels), FOV (degrees), position (m), sensor traits."""
+        import pandas as pd
+
+        rows = []
+        for c in self.cameras:
+            k, sen = c.intrinsics, c.sensor
+            rows.append(
+                {
+                    "camera": c.name,
+                    "width": k.width,
+                    "height": k.height,
+                    "fx": k.fx,
+                    "fy": k.fy,
+                    "cx": k.cx,
+                    "cy": k.cy,
+                    "hfov_deg": k.hfov_deg,
+                    "vfov_deg": k.vfov_deg,
+                    "x_m": c.pose.position[0],
+                    "y_m": c.pose.position[1],
+                    "z_m": c.pose.position[2],
+                    "awb": f"{sen.awb} α={sen.awb_strength:g}",
+                    "jpeg_quality": sen.jpeg_quality,
+                    "depth": c.depth is not None,
+                }
+            )
+        return pd.DataFrame(rows)
+
     def aimed_at(self, target) -> Rig:
         """Every camera keeps its position and turns towards ``target`` (the robot turning its
         head, the external cameras panned by hand)."""

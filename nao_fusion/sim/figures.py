@@ -4,7 +4,8 @@
 * :func:`rig_figure` — the same ball seen at the same moment by every camera of the rig under
   two lightings, with the Hough circle and the mean HSV / Lab written under each view.
 * :func:`colour_spread_figure` — how the mean HSV and Lab of one ball colour spread across
-  cameras and lightings in a dataset table (the uncertainty the thesis fights).
+  cameras and lightings in a dataset table (the uncertainty the thesis fights);
+  :func:`colour_spread_table` gives the same spread as numbers.
 
 Call :func:`nao_fusion.plotting.use_style` first; every function returns the figure.
 """
@@ -23,7 +24,13 @@ from nao_fusion.sim import cameras as _cameras
 from nao_fusion.sim import scenes as _scenes
 from nao_fusion.sim.lighting import LIGHTINGS
 
-__all__ = ["colour_spread_figure", "rig_figure", "rig_layout_figure", "rig_scene"]
+__all__ = [
+    "colour_spread_figure",
+    "colour_spread_table",
+    "rig_figure",
+    "rig_layout_figure",
+    "rig_scene",
+]
 
 _MARKERS = {"nao": "o", "ip": "s", "webcam": "^", "xtion": "D"}
 
@@ -278,3 +285,53 @@ def colour_spread_figure(table: pd.DataFrame, colour: str = "red", *, measured: 
         handle.set_facecolor("0.7")
     fig.colorbar(sc, ax=[a1, a2], label="light colour temperature (K)", shrink=0.9)
     return fig
+
+
+def colour_spread_table(
+    table: pd.DataFrame, by=("colour", "camera"), *, measured: str = "detected"
+) -> pd.DataFrame:
+    """Centre and spread of the measured mean colours, per group.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A ``balls`` dataset table; rows without a measurement (ball not found) are dropped.
+    by : sequence of str
+        Grouping columns.
+    measured : {"detected", "true"}
+        Use the colour inside the detected circle or inside the true circle.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``by`` columns, ``n``, ``H_mean`` (circular mean, degrees), ``H_std`` (circular
+        standard deviation √(−2 ln R), degrees), ``S_mean``, ``S_std``, ``V_mean``, ``L_mean``,
+        ``a_mean``, ``b_mean``, ``ab_std`` (root mean squared distance to the mean (a*, b*)).
+    """
+    if measured not in ("detected", "true"):
+        raise ValueError(f"measured: expected 'detected' or 'true', got {measured!r}")
+    p = "" if measured == "detected" else "true_"
+    cols = [p + c for c in ("hsv_h", "hsv_s", "hsv_v", "lab_l", "lab_a", "lab_b")]
+    missing = ({*by, *cols}) - set(table.columns)
+    if missing:
+        raise ValueError(f"table: missing column(s) {sorted(missing)}")
+    rows = []
+    for key, grp in table.dropna(subset=cols).groupby(list(by), sort=True):
+        z = np.exp(1j * np.radians(grp[p + "hsv_h"].to_numpy())).mean()
+        a, b = grp[p + "lab_a"].to_numpy(), grp[p + "lab_b"].to_numpy()
+        rows.append(
+            {
+                **dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True)),
+                "n": len(grp),
+                "H_mean": float(np.degrees(np.angle(z)) % 360),
+                "H_std": float(np.degrees(np.sqrt(-2 * np.log(min(abs(z), 1.0))))),
+                "S_mean": grp[p + "hsv_s"].mean(),
+                "S_std": grp[p + "hsv_s"].std(ddof=0),
+                "V_mean": grp[p + "hsv_v"].mean(),
+                "L_mean": grp[p + "lab_l"].mean(),
+                "a_mean": a.mean(),
+                "b_mean": b.mean(),
+                "ab_std": float(np.sqrt(((a - a.mean()) ** 2 + (b - b.mean()) ** 2).mean())),
+            }
+        )
+    return pd.DataFrame(rows)
