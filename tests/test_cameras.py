@@ -186,3 +186,11 @@ def test_rig_table_lists_intrinsics_and_poses():
     assert list(t["camera"]) == ["nao", "ip", "xtion"]
     assert t.loc[0, "hfov_deg"] == pytest.approx(60.9) and t.loc[0, "z_m"] == 0.5
     assert t["depth"].tolist() == [False, False, True]
+
+
+@pytest.mark.parametrize("lam", [3.0, 12.0, 200.0])
+def test_poisson_draws_have_poisson_moments(lam):
+    draws = cameras._poisson(np.full(200_000, lam, np.float32), np.random.default_rng(0))
+    assert draws.mean() == pytest.approx(lam, rel=0.01)
+    assert draws.var() == pytest.approx(lam, rel=0.03)
+    assert draws.min() >= 0

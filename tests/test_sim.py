@@ -139,3 +139,24 @@ def test_scene_validation_names_the_argument():
         MeshObject("duck.dae")
     with pytest.raises(TypeError, match="seed: expected an int"):
         scenes.render(SCENE, cameras.NAO_TOP, "0")
+
+
+def test_ball_albedos_lie_in_their_published_hue_bands():
+    from nao_fusion import colours
+
+    # Amante & Fonseca (2012) trapezoid feet, thesis_facts.md §2.3 [DESIGN REF]
+    bands = {
+        "red": (335, 20),
+        "brown": (10, 35),
+        "orange": (30, 50),
+        "yellow": (44, 100),
+        "green": (70, 160),
+        "cyan": (140, 220),
+        "blue": (200, 290),
+        "purple": (260, 320),
+        "pink": (310, 350),
+    }
+    for name, (lo, hi) in bands.items():
+        h, s, _ = colours.to_hsv(np.array(scenes.BALL_ALBEDO_SRGB[name]))
+        inside = lo <= h <= hi if lo < hi else (h >= lo or h <= hi)
+        assert inside and s > 0.5, (name, h)

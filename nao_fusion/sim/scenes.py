@@ -62,11 +62,11 @@ __all__ = [
 GENERATOR_VERSION = "1"
 
 #: Diffuse albedo of each ball colour, sRGB in [0, 1]. Thesis: not available (the balls are
-#: only called "plain single colour", §2.1). Our choice: saturated toy/sports-ball plastics
-#: (colours close to common ball dyes and to the Munsell chips of the same names), each
-#: checked to fall in the hue band of the published nine-colour partition cited in
-#: thesis_facts.md §2.3 [DESIGN REF] (hues: blue 227°, purple 281°, pink 328°, red 0°,
-#: brown 24°, orange 33°, yellow 53°, green 135°, cyan 187°). Blue is deliberately a *dark*
+#: only called "plain single colour", §2.1). Our choice: plausible saturated toy-ball
+#: plastics (picked by eye, not measured), each checked (tests/test_sim.py) to fall in the
+#: hue band of the published nine-colour partition cited in
+#: thesis_facts.md §2.3 [DESIGN REF] (hues: blue 224°, purple 281°, pink 328°, red 0°,
+#: brown 25°, orange 33°, yellow 52°, green 138°, cyan 190°). Blue is deliberately a *dark*
 #: royal blue (V = 0.62): the hard case for a grey-level Hough transform (issue 4 §2).
 BALL_ALBEDO_SRGB: dict[str, tuple[float, float, float]] = {
     "blue": (0.08, 0.22, 0.62),
