@@ -246,7 +246,8 @@ class DepthSensor:
         σ_d of the disparity (pixels). 0.068 px gives σ_Z ≈ 1.6 mm at 1 m and 4 cm at 5 m,
         the quadratic growth measured by Khoshelham & Elberink (2012) for the same sensor.
     disparity_step_px : float
-        Disparity quantisation (PrimeSense: 1/8 pixel).
+        Disparity quantisation (PrimeSense: 1/8 pixel). The depth step is then
+        Z²·step/(f·b) ≈ 7 cm at 5 m, the depth resolution Khoshelham & Elberink report.
     min_m, max_m : float
         Valid range (m); outside → 0. Xtion spec 0.8–3.5 m (thesis_facts.md §4.2, commonly
         quoted, not verified); our choice min 0.5 m, because the sensors return data down to
