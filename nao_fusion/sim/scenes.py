@@ -553,7 +553,7 @@ class _World:
     def __init__(self) -> None:
         self.pid: int | None = None
         self.client = None
-        self.scene: Scene | None = None
+        self.scene: tuple | None = None  # the geometry of the scene last built
         self.bodies: dict[int, tuple[str, int]] = {}
 
     def ensure(self, scene: Scene):
@@ -564,10 +564,11 @@ class _World:
             self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
             self.pid = os.getpid()
             self.scene = None
-        if self.scene != scene:
+        key = (scene.balls, scene.room, scene.distractors, scene.objects)  # not the lighting
+        if self.scene != key:
             self.client.resetSimulation()
             self.bodies = build_bodies(scene, self.client)
-            self.scene = scene
+            self.scene = key
         return self.client, self.bodies
 
 
