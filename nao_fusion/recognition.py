@@ -66,7 +66,9 @@ __all__ = [
     "features_3d",
     "fuse_and_decide",
     "learning_base",
+    "learning_cross_validation",
     "object_frame",
+    "rates_by_condition",
     "recognition_table",
     "run",
     "sensor_masses",
@@ -559,15 +561,24 @@ def _correct(
 
 
 def claims(
-    decisions: pd.DataFrame, truth: np.ndarray, n_boot: int = 5000, seed: int = 0
+    decisions: pd.DataFrame,
+    truth: np.ndarray,
+    n_boot: int = 5000,
+    seed: int = 0,
+    condition: str = "",
 ) -> pd.DataFrame:
     """Chapter 4's claims, tested on the test views (Dempster, max BetP).
 
     Thesis (§4.4.2, Résumé): "fusion of heterogeneous sensors raises the recognition rate".
-    Each row compares a fused system with a baseline: ``measured`` and ``baseline``
-    recognition rates, their paired bootstrap difference with a 95 % interval, and ``holds``
-    = the interval's lower end is above 0.
+    Each row compares a fused system with a baseline on the same test views: ``value`` is the
+    difference of recognition rates (system − baseline) with a paired bootstrap 95 %
+    interval (:func:`bootstrap_difference`) and ``holds`` = the interval lies above 0 (rows
+    of :func:`nao_fusion.reporting.claim`, plus ``system``, ``baseline``, ``system_rate``,
+    ``baseline_rate``).
     """
+    from nao_fusion import reporting
+
+    source = "§4.4.2 and Résumé: fusing heterogeneous sensors raises the recognition rate"
     tests = [
         (
             "ch4_hetero_beats_nao",
@@ -603,13 +614,13 @@ def claims(
             "ch4_hetero_beats_homo",
             "ip+xtion",
             "nao+ip",
-            "heterogeneous IP + Xtion beats homogeneous 2D + 2D NAO + IP",
+            "heterogeneous 2D + 3D (IP + Xtion) beats homogeneous 2D + 2D (NAO + IP)",
         ),
         (
             "ch4_all_beats_homo",
             "nao+ip+xtion",
             "nao+ip",
-            "adding the Xtion to NAO + IP raises the recognition rate",
+            "adding the 3D camera to NAO + IP raises the recognition rate",
         ),
     ]
     rows = []
@@ -617,24 +628,28 @@ def claims(
         a = _correct(decisions, truth, system)
         b = _correct(decisions, truth, base)
         diff, lo, hi = bootstrap_difference(a, b, n_boot, seed)
-        rows.append(
+        row = reporting.claim(
+            cid,
+            4,
+            text,
+            source,
+            "recognition rate difference (system − baseline), max BetP, Dempster",
+            diff,
+            lo,
+            hi,
+            int(a.size),
+            condition=f"{system} vs {base}" + (f"; {condition}" if condition else ""),
+            measured=f"{system} {a.mean():.3f} vs {base} {b.mean():.3f}",
+        )
+        row.update(
             {
-                "claim_id": cid,
-                "chapter": 4,
-                "claim": text,
-                "metric": "recognition rate (max BetP, Dempster) on test views",
                 "system": system,
                 "baseline": base,
-                "measured": float(a.mean()),
-                "baseline_value": float(b.mean()),
-                "difference": diff,
-                "ci_low": lo,
-                "ci_high": hi,
-                "ci_level": 0.95,
-                "n": int(a.size),
-                "holds": bool(lo > 0),
+                "system_rate": float(a.mean()),
+                "baseline_rate": float(b.mean()),
             }
         )
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -818,3 +833,110 @@ def error_breakdown(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
     )
     cols = ["correct", "same_shape", "same_print", "other", "none"]
     return out.reindex(columns=cols, fill_value=0.0).reset_index()
+
+
+def learning_cross_validation(
+    features: dict, views: pd.DataFrame, camera: str, cfg: RecognitionConfig | None = None
+) -> pd.DataFrame:
+    """Leave-one-yaw-out recognition on the **learning** views of one camera.
+
+    For each learned yaw, the views of every object at that yaw are matched against the
+    learning base made of the other yaws (so no object, and in particular no same-shape
+    partner, is seen at the held-out yaw — leaving out a single view would let the partner's
+    identical geometry at that yaw win every 3D match); votes → mass → max BetP. The test
+    split is never used, so this is where parameters may be chosen (our protocol; the thesis
+    gives no tuning procedure).
+
+    Returns
+    -------
+    DataFrame
+        One row per learning view: ``view_id``, ``object``, ``yaw_deg``, ``decision`` (label
+        or "none"), ``correct``, ``same_shape`` (decided the same-shape partner),
+        ``same_print``.
+    """
+    cfg = cfg or RecognitionConfig()
+    frame = object_frame()
+    tab = objects_mod.object_table().set_index("object")
+    learn = views[views.split == "learn"].reset_index(drop=True)
+    if learn.yaw_deg.nunique() < 2:
+        raise ValueError("views: leave-one-yaw-out needs at least 2 learned yaws")
+    base = learning_base(features, views, camera, cfg)
+    owner_yaw = np.concatenate(
+        [
+            np.full(len(features[v][camera]), y)
+            for v, y in zip(learn.view_id, learn.yaw_deg, strict=True)
+        ]
+    )
+    ratio = cfg.ratio_3d if CAMERAS[camera] == "3d" else cfg.ratio_2d
+    rows = []
+    for vid, obj, yaw in zip(learn.view_id, learn.object, learn.yaw_deg, strict=True):
+        keep = owner_yaw != yaw
+        cm = features2d.match_to_classes(
+            features[vid][camera],
+            base.descriptors[keep],
+            base.labels[keep],
+            frame.n,
+            base.norm,
+            ratio,
+        )
+        d = int(decide_pignistic(masses_mod.from_votes(cm.votes, frame)))
+        label = frame.labels[d] if d >= 0 else "none"
+        rows.append(
+            {
+                "view_id": vid,
+                "object": obj,
+                "yaw_deg": yaw,
+                "decision": label,
+                "correct": label == obj,
+                "same_shape": label == tab.loc[obj, "same_shape"],
+                "same_print": label == tab.loc[obj, "same_print"],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def rates_by_condition(
+    result: RecognitionResult,
+    by: str,
+    bins=None,
+    combinations=("nao", "ip", "xtion", "nao+ip", "ip+xtion", "nao+ip+xtion"),
+    shape_level_3d: bool = True,
+) -> pd.DataFrame:
+    """Recognition rate (Dempster for fusions) per test condition.
+
+    Parameters
+    ----------
+    result : RecognitionResult
+    by : str
+        A column of the test views (``"lighting"``, ``"distance_m"``, ``"yaw_gap_deg"``,
+        ``"object"``).
+    bins : sequence of float, optional
+        Bin edges for a numeric column (``pandas.cut``).
+    combinations : tuple of str
+    shape_level_3d : bool
+        Also report ``xtion (shape)``: the Xtion's decision counted correct when it names an
+        object of the right *shape* (what 3D can know, by design of the object set).
+    """
+    if by not in result.test.columns:
+        raise ValueError(
+            f"by: expected a column of the test views {list(result.test.columns)}, got {by!r}"
+        )
+    key = result.test[by]
+    if bins is not None:
+        key = pd.cut(key, bins)
+    frame = object_frame()
+    shapes = np.array([objects_mod.OBJECTS[k].shape for k in range(frame.n)])
+    cols = {}
+    for combo in combinations:
+        rule = "none" if "+" not in combo else "dempster"
+        d = result.decisions[
+            (result.decisions.combination == combo) & (result.decisions.rule == rule)
+        ].decision.to_numpy()
+        cols[combo] = d == result.truth
+        if combo == "xtion" and shape_level_3d:
+            cols["xtion (shape)"] = (d >= 0) & (shapes[np.maximum(d, 0)] == shapes[result.truth])
+    df = pd.DataFrame(cols)
+    df[by] = key.to_numpy()
+    out = df.groupby(by, observed=True).mean()
+    out.insert(0, "n", df.groupby(by, observed=True).size())
+    return out.reset_index()

@@ -190,16 +190,25 @@ def test_end_to_end_on_the_quick_set(quick):
     tab = quick.table(("nao", "ip", "xtion"))
     assert tab.object.tolist()[-1] == "overall" and len(tab) == 9
     cl = rec.claims(quick.decisions, quick.truth, n_boot=500)
-    assert set(cl.columns) >= {
-        "claim_id",
-        "measured",
-        "baseline_value",
-        "ci_low",
-        "ci_high",
-        "holds",
-    }
-    assert (cl.ci_low <= cl.difference).all() and (cl.difference <= cl.ci_high).all()
+    from nao_fusion.reporting import CLAIM_COLUMNS
+
+    assert set(cl.columns) >= set(CLAIM_COLUMNS) | {"system_rate", "baseline_rate"}
+    assert (cl.ci_low <= cl.value).all() and (cl.value <= cl.ci_high).all()
+    np.testing.assert_allclose(cl.value, cl.system_rate - cl.baseline_rate)
+    assert (cl.holds == (cl.ci_low > 0)).all()
     ex = rec.worked_example({c: quick.matches[c][0] for c in rec.CAMERAS}, quick.sensor, 0)
     assert set(ex) == {"matches", "votes", "masses", "fused"}
     for cam in rec.CAMERAS:
         assert ex["masses"][ex["masses"].camera == cam]["mass"].sum() == pytest.approx(1)
+
+
+@pytest.mark.slow
+def test_leave_one_yaw_out_on_learning_views(quick):
+    cv = rec.learning_cross_validation(quick.features, quick.views, "nao")
+    assert len(cv) == 24 and cv.yaw_deg.nunique() == 3
+    assert cv.correct.mean() > 2 / 8  # well above chance (1/8)
+    cv3 = rec.learning_cross_validation(quick.features, quick.views, "xtion")
+    assert (cv3.correct | cv3.same_shape).mean() > 0.5  # 3D finds the shape
+    one = quick.views[quick.views.yaw_deg == 0]
+    with pytest.raises(ValueError, match="at least 2 learned yaws"):
+        rec.learning_cross_validation(quick.features, one, "nao")
