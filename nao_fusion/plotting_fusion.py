@@ -173,13 +173,7 @@ def plot_accuracy_bars(
     ax.set_xticks(x, list(colour_order))
     ax.set_ylabel("recognition rate")
     ax.set_ylim(0, 1.08)
-    ax.legend(
-        fontsize=7,
-        ncol=min(len(methods), 5),
-        loc="lower center",
-        bbox_to_anchor=(0.5, 1.0),
-        frameon=False,
-    )
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     if title:
         ax.set_title(title)
     return ax
