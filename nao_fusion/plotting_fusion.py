@@ -21,8 +21,10 @@ from nao_fusion.plotting_colour import decision_rgb
 
 __all__ = [
     "METHOD_STYLE",
+    "crop_around",
     "method_colour",
     "plot_accuracy_bars",
+    "plot_ball_views",
     "plot_condition",
     "plot_eps_decisions",
     "plot_eps_grid",
@@ -461,3 +463,64 @@ def plot_paired_differences(
     if title:
         ax.set_title(title)
     return ax
+
+
+def crop_around(image: np.ndarray, x: float, y: float, r: float, zoom: float = 4.0) -> np.ndarray:
+    """The square of half-side ``zoom · r`` pixels around a ball centred at (x, y), clipped.
+
+    Parameters
+    ----------
+    image : ndarray, shape (H, W) or (H, W, C)
+    x, y, r : float
+        Centre column, centre row and radius of the ball (pixels; a radius below 8 px is
+        taken as 8 so that far balls still get some context).
+    zoom : float
+        Half-side of the crop in radii.
+    """
+    image = np.asarray(image)
+    if image.ndim not in (2, 3):
+        raise ValueError(f"image: expected shape (H, W) or (H, W, C), got {image.shape}")
+    if not all(np.isfinite([x, y, r])):
+        raise ValueError(f"x, y, r: expected finite pixel coordinates, got {(x, y, r)}")
+    half = round(zoom * max(float(r), 8.0))
+    cx, cy = round(float(x)), round(float(y))
+    h, w = image.shape[:2]
+    if not (0 <= cx < w and 0 <= cy < h):
+        raise ValueError(f"x, y: centre {(cx, cy)} outside the {w}x{h} image")
+    return image[max(cy - half, 0) : cy + half, max(cx - half, 0) : cx + half]
+
+
+def plot_ball_views(
+    images: dict[str, np.ndarray],
+    circles: dict[str, tuple[float, float, float]],
+    *,
+    zoom: float = 4.0,
+    title: str | None = None,
+):
+    """One ball seen by several cameras: a crop of each camera's image around it (Figs 3.12, 3.15).
+
+    Parameters
+    ----------
+    images : dict {camera: ndarray (H, W, 3)}
+        Each camera's RGB image (e.g. ``datasets.load_image``).
+    circles : dict {camera: (x, y, r)}
+        The ball's centre and radius in that image (pixels; e.g. the ``true_x``, ``true_y``,
+        ``true_r`` columns of a balls table).
+
+    Returns
+    -------
+    Figure
+    """
+    if not images:
+        raise ValueError("images: expected at least one camera image")
+    missing = [c for c in images if c not in circles]
+    if missing:
+        raise ValueError(f"circles: no ball position for camera(s) {missing}")
+    fig, axes = plt.subplots(1, len(images), figsize=(3.6 * len(images), 3.6), squeeze=False)
+    for ax, (cam, img) in zip(axes[0], images.items(), strict=True):
+        ax.imshow(crop_around(img, *circles[cam], zoom=zoom))
+        ax.set_title(f"{cam} camera")
+        ax.axis("off")
+    if title:
+        fig.suptitle(title)
+    return fig

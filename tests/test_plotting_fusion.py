@@ -177,3 +177,21 @@ def test_paired_differences_marks_winners():
     assert markers[0].get_color() == "#2a7f3f" and markers[2].get_color() == "#b03030"
     rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks(), strict=True))
     assert rows == {"wins": 2, "ties": 1, "loses": 0}  # first comparison on top
+
+
+def test_crop_around_and_ball_views():
+    img = np.zeros((100, 200, 3), np.uint8)
+    img[40:60, 140:160] = 255  # a "ball" of radius 10 at (150, 50)
+    crop = pf.crop_around(img, 150, 50, 10, zoom=2)
+    assert crop.shape == (40, 40, 3) and crop[20, 20].tolist() == [255, 255, 255]
+    edge = pf.crop_around(img, 195, 5, 2, zoom=4)  # r < 8 counts as 8; clipped at the border
+    assert edge.shape == (5 + 32, 200 - (195 - 32), 3)  # rows 0…36, columns 163…199
+    fig = pf.plot_ball_views({"nao": img, "ip": img}, {"nao": (150, 50, 10), "ip": (20, 20, 5)})
+    assert [ax.get_title() for ax in fig.axes] == ["nao camera", "ip camera"]
+    assert fig.axes[0].images[0].get_array().shape == (80, 80, 3)
+    with pytest.raises(ValueError, match=r"no ball position for camera\(s\) \['ip'\]"):
+        pf.plot_ball_views({"ip": img}, {})
+    with pytest.raises(ValueError, match="outside the 200x100 image"):
+        pf.crop_around(img, 250, 50, 10)
+    with pytest.raises(ValueError, match="finite pixel coordinates"):
+        pf.crop_around(img, np.nan, 50, 10)
