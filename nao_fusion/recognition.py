@@ -128,7 +128,11 @@ class RecognitionConfig:
         SHOT support radius (m): 4 cm, a third of our objects' size (PCL tutorial: 2 cm for
         its smaller models).
     plane_threshold_m : float
-        RANSAC inlier distance for the floor (m).
+        Height above the floor below which points are dropped (m); also the RANSAC inlier
+        distance when no camera pose is given.
+    descriptor_3d : {"shot", "fpfh"}
+        SHOT352 (the thesis's; default) or Open3D's FPFH (33 bins, same radius and
+        keypoints) as the comparison descriptor.
     """
 
     method_2d: str = "sift"
@@ -142,6 +146,17 @@ class RecognitionConfig:
     keypoint_voxel_m: float = 0.012
     shot_radius_m: float = 0.04
     plane_threshold_m: float = 0.008
+    descriptor_3d: str = "shot"
+
+    def __post_init__(self) -> None:
+        if self.descriptor_3d not in ("shot", "fpfh"):
+            raise ValueError(
+                f"descriptor_3d: expected 'shot' or 'fpfh', got {self.descriptor_3d!r}"
+            )
+        if self.method_2d not in features2d.METHODS:
+            raise ValueError(
+                f"method_2d: expected one of {features2d.METHODS}, got {self.method_2d!r}"
+            )
 
 
 # --------------------------------------------------------------------------------------------
@@ -212,9 +227,9 @@ def features_3d(
     """
     if depth_m.shape != mask.shape:
         raise ValueError(f"mask: expected shape {depth_m.shape} like depth_m, got {mask.shape}")
-    empty = Features3D(
-        np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, shot.SHOT_LENGTH))
-    )
+    dim = 33 if cfg.descriptor_3d == "fpfh" else shot.SHOT_LENGTH
+    empty = Features3D(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, dim)))
+
     rows, cols = np.nonzero(mask)
     if rows.size == 0:
         return empty
@@ -244,7 +259,12 @@ def features_3d(
         return empty
     normals = pointcloud.estimate_normals(pts, cfg.normal_radius_m)
     kp = pointcloud.uniform_keypoints(pts, cfg.keypoint_voxel_m)
-    desc, _ = shot.shot352(pts, normals, kp, cfg.shot_radius_m)
+    if cfg.descriptor_3d == "fpfh":
+        desc = pointcloud.fpfh(pts, normals, cfg.shot_radius_m, indices=kp)
+        # a point without neighbours has an all-zero FPFH: unusable, like a NaN SHOT
+        desc = np.where(desc.sum(axis=1, keepdims=True) > 0, desc, np.nan)
+    else:
+        desc, _ = shot.shot352(pts, normals, kp, cfg.shot_radius_m)
     ok = np.isfinite(desc).all(axis=1)
     return Features3D(pts, normals, pts[kp[ok]], desc[ok])
 

@@ -750,7 +750,10 @@ def build_objects_dataset(
     into ``<name>.partial/`` (:func:`generate_objects`), checked against the recorded
     checksums (or recorded when there are none, or with ``record=True``), then moved to
     ``data_dir`` (default ``config.data_dir() / name``). An existing dataset that verifies
-    is left alone; one that does not is rebuilt only with ``force=True``.
+    is left alone; one that does not is rebuilt only with ``force=True``. For the default
+    locations this is :func:`nao_fusion.datasets.build` (``nao-fusion data build objects``),
+    where the ``objects`` generator is registered; explicit ``manifest_path`` / ``data_dir``
+    (tests, experiments) use the same steps here.
 
     Returns
     -------
@@ -761,6 +764,11 @@ def build_objects_dataset(
 
     import tomli_w
 
+    if manifest_path is None and data_dir is None:
+        from nao_fusion import datasets
+
+        if "objects" in getattr(datasets, "GENERATORS", {}):  # the registered generator
+            return datasets.build(name, progress, jobs, force=force, record=record)
     manifest = read_manifest(name, manifest_path)
     man, root = _paths(name, manifest_path, data_dir)
     outputs = manifest.get("outputs", {})
