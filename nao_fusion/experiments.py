@@ -370,7 +370,9 @@ def accuracy_table(
             continue
         value = ind[mask].mean(axis=0)
         lo, hi = (
-            threshold.bootstrap_ci(ind[mask], n_boot, rng, 1 - ci) if n_boot else (value * np.nan,) * 2
+            threshold.bootstrap_ci(ind[mask], n_boot, rng, 1 - ci)
+            if n_boot
+            else (value * np.nan,) * 2
         )
         for j, method in enumerate(methods):
             rows.append(
@@ -756,8 +758,14 @@ def claims_chapter2_3(
     unreliable_above: float = 0.1,
     n_boot: int = 2000,
     seed: int = 0,
+    variant: str = "",
+    variant_note: str = "",
 ) -> list[dict]:
     """The claims of chapters 2–3 put to the test on the test split (rows of ``claims.csv``).
+
+    ``variant`` (e.g. ``"balls_rulebase"``) is appended to every claim id and
+    ``variant_note`` to every condition, to test the same claims under another set-up
+    (such as :func:`calibrate_rule_base`) in the same ``claims.csv``.
 
     Per colour space:
 
@@ -861,4 +869,64 @@ def claims_chapter2_3(
             d["n"],
             f"{fused3}={d['better_rate']:.3f}, {fused2}={d['baseline_rate']:.3f}",
         )
+    for r in rows:
+        if variant:
+            r["claim_id"] = f"{r['claim_id']}_{variant}"
+        if variant_note:
+            r["condition"] = f"{r['condition']}; {variant_note}"
     return rows
+
+
+def calibrate_rule_base(
+    obs: pd.DataFrame,
+    space: str,
+    *,
+    base=None,
+    min_support: float = 1.0,
+):
+    """A rule base whose consequents are re-fitted on the balls' **calibration** split.
+
+    Thesis §2.4.1: the Lab membership functions "were chosen after experiments with the
+    coloured balls" — the thesis tuned its detector on its own camera images. The shipped
+    rule bases are tuned on human colour naming (xkcd), where a dimly lit cyan or yellow
+    ball, seen as dark cyan or olive, is named blue or brown. Our extension: keep the
+    shipped membership functions, re-choose each cell's colour by the class-balanced
+    Wang–Mendel vote of :func:`nao_fusion.rulebases.fit_consequents` on the calibration
+    observations of every camera (never the test split), and keep the shipped rule of each
+    cell the calibration data do not reach (vote below ``min_support``).
+
+    Parameters
+    ----------
+    obs : DataFrame
+        Observations table (module docstring).
+    space : {"hsv", "lab"}
+    base : SugenoSystem, optional
+        Rule base to start from (default the shipped one).
+    min_support : float
+        Minimum calibration vote for a cell to be re-fitted.
+
+    Returns
+    -------
+    SugenoSystem
+        Named ``"<space>-balls"``.
+    """
+    from nao_fusion.fuzzy import parse_rule
+
+    _check_observations(obs)
+    base = base or rulebases.load(_check_space(space))
+    calib = obs[obs["split"] == "calibration"]
+    x = calib[list(SPACE_COLUMNS[space])].to_numpy(dtype=float)
+    seen = np.isfinite(x).all(axis=1)
+    if not seen.any():
+        raise ValueError("obs: no detected ball in the calibration split")
+    truth = np.array([colours.colour_index(t) for t in calib["truth"].to_numpy()[seen]])
+    fitted = rulebases.fit_consequents(
+        base.variables, x[seen], truth, min_support=min_support, weights="purity"
+    )
+    rules = {frozenset(r.premise): r for r in base.rules}
+    for line in fitted:
+        rule = parse_rule(line)
+        rules[frozenset(rule.premise)] = rule
+    system = base.with_rules(list(rules.values()))
+    system.name = f"{space}-balls"
+    return system

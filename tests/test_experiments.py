@@ -231,3 +231,33 @@ def test_claims_rows(obs):
         obs, two=("nao", "ip"), three=("nao", "ip", "web"), n_boot=200, spaces=("hsv",)
     )
     assert pd.DataFrame(again).equals(table)
+
+
+def test_calibrated_rule_base_uses_only_the_calibration_split(obs):
+    calibrated = experiments.calibrate_rule_base(obs, "hsv")
+    assert calibrated.name == "hsv-balls"
+    # the same fit from a table whose test rows are scrambled gives the same rules
+    scrambled = obs.copy()
+    test = scrambled["split"] == "test"
+    scrambled.loc[test, "truth"] = (
+        scrambled.loc[test, "truth"].sample(frac=1, random_state=1).to_numpy()
+    )
+    again = experiments.calibrate_rule_base(scrambled, "hsv")
+    assert [str(r) for r in again.rules] == [str(r) for r in calibrated.rules]
+    # and it is at least as good as the shipped base on the calibration observations
+    y = experiments.add_fuzzy_outputs(obs, ["hsv"], systems={"hsv": calibrated})
+    base = experiments.camera_reliability(obs, "hsv", 0.25).mean()
+    refit = experiments.camera_reliability(y, "hsv", 0.25).mean()
+    assert refit >= base - 0.02
+
+
+def test_claims_variant_label(obs):
+    rows = experiments.claims_chapter2_3(
+        obs,
+        n_boot=20,
+        spaces=["hsv"],
+        three=("nao", "ip", "web"),
+        variant="v2",
+        variant_note="note",
+    )
+    assert all(r["claim_id"].endswith("_v2") and r["condition"].endswith("; note") for r in rows)
