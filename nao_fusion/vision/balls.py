@@ -61,17 +61,17 @@ TUNING_GRID: dict = {
 
 #: Parameters of :func:`find_balls` (OpenCV ``HOUGH_GRADIENT_ALT``), chosen by
 #: :func:`tune_hough` over :data:`TUNING_GRID` on the calibration split of ``balls`` only:
-#: best F1 = 2PR/(P+R) over all cameras and lightings (saturation, blur 1.5, param1 100,
-#: param2 0.85: recall 0.948, precision 0.977, F1 0.962, 0.04 s per image; the best
-#: ``chroma`` setting reached F1 0.906, recall 0.85). ``param1``: Canny high threshold;
+#: best F1 = 2PR/(P+R) over all cameras and lightings (saturation, blur 2.0, param1 150,
+#: param2 0.85: recall 0.933, precision 0.988, F1 0.960, ≈ 0.06 s per image; the best
+#: ``chroma`` setting reached F1 0.915, recall 0.859). ``param1``: Canny high threshold;
 #: ``param2``: minimum circle "perfectness" in [0, 1]; ``dp``: accumulator resolution;
 #: ``min_dist``: pixels between centres; radii in pixels; ``blur``: Gaussian σ (pixels)
 #: before the transform.
 HOUGH_DEFAULTS: dict = {
     "channel": "saturation",
-    "blur": 1.5,
+    "blur": 2.0,
     "dp": 1.0,
-    "param1": 100.0,
+    "param1": 150.0,
     "param2": 0.85,
     "min_dist": 8.0,
     "min_radius": 4,
