@@ -212,3 +212,37 @@ def test_leave_one_yaw_out_on_learning_views(quick):
     one = quick.views[quick.views.yaw_deg == 0]
     with pytest.raises(ValueError, match="at least 2 learned yaws"):
         rec.learning_cross_validation(quick.features, one, "nao")
+
+
+@pytest.mark.slow
+def test_features_are_deterministic(quick):
+    view = quick.test.iloc[3].to_dict()
+    cfg = rec.RecognitionConfig()
+    for cam in rec.CAMERAS:
+        a = rec.view_features(quick.root, view, cam, cfg).descriptors
+        b = rec.view_features(quick.root, view, cam, cfg).descriptors
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, quick.features[view["view_id"]][cam])  # = the pool's
+
+
+def test_config_errors():
+    with pytest.raises(ValueError, match="descriptor_3d: expected 'shot' or 'fpfh'"):
+        rec.RecognitionConfig(descriptor_3d="spin")
+    with pytest.raises(ValueError, match="method_2d: expected one of"):
+        rec.RecognitionConfig(method_2d="akaze")
+    with pytest.raises(ValueError, match="by: expected a column"):
+        rec.rates_by_condition(
+            rec.RecognitionResult(
+                pd.DataFrame(),
+                pd.DataFrame({"a": []}),
+                np.zeros(0),
+                {},
+                {},
+                {},
+                {},
+                pd.DataFrame(),
+                rec.RecognitionConfig(),
+                None,
+            ),
+            "lighting",
+        )
