@@ -17,11 +17,21 @@ from nao_fusion import config
 def _data(args: argparse.Namespace) -> int:
     from nao_fusion import datasets
 
+    try:
+        return _data_command(args, datasets)
+    except (datasets.DatasetError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+
+
+def _data_command(args: argparse.Namespace, datasets) -> int:
     if args.data_command == "list":
         print(datasets.list_datasets().to_string(index=False))
         return 0
     if args.data_command == "build":
-        datasets.build(args.name, progress=True, jobs=args.jobs)
+        datasets.build(
+            args.name, progress=True, jobs=args.jobs, force=args.force, record=args.record
+        )
         return 0
     problems = datasets.verify(args.name)
     for problem in problems:
@@ -88,6 +98,17 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("name", help="manifest name, e.g. balls or balls_quick")
     build.add_argument(
         "--jobs", type=int, default=None, help="worker processes (default: all cores)"
+    )
+    build.add_argument(
+        "--force",
+        action="store_true",
+        help="rebuild over files that do not verify (they are named)",
+    )
+    build.add_argument(
+        "--record",
+        action="store_true",
+        default=None,
+        help="write the fresh checksums into the manifest (after a deliberate generator change)",
     )
     verify = data_sub.add_parser("verify", help="check built files against manifest checksums")
     verify.add_argument("name", nargs="?", default=None, help="one dataset (default: all built)")
