@@ -13,9 +13,10 @@ Pipeline (each step a plain function, batched over views and parallel over proce
 
 1. :func:`extract_view` — per camera of one view: 2D → SIFT (:mod:`nao_fusion.vision.features2d`)
    inside the object's region; 3D → Xtion depth → points (:func:`~nao_fusion.vision.pointcloud.
-   depth_to_points`) in the object's box → floor removed by RANSAC
-   (:func:`~nao_fusion.vision.pointcloud.remove_background`) → voxel thinning → normals →
-   uniform keypoints → SHOT352 (:func:`nao_fusion.vision.shot.shot352`), NaN rows dropped.
+   depth_to_points`) in the object's box → voxel thinning → floor removed with the
+   Xtion's calibrated pose (RANSAC, :func:`~nao_fusion.vision.pointcloud.remove_background`,
+   when no pose is given) → normals → uniform keypoints → SHOT352
+   (:func:`nao_fusion.vision.shot.shot352`; FPFH as an option), NaN rows dropped.
 2. :func:`learning_base` — the descriptors of every learning view, labelled by object.
 3. :func:`camera_votes` — two best matches per query point with the class-aware ratio test
    (:func:`~nao_fusion.vision.features2d.match_to_classes`) → votes (N, 2).
@@ -28,8 +29,12 @@ Pipeline (each step a plain function, batched over views and parallel over proce
 Object segmentation (thesis: not available; the thesis's set-up places one object in front of
 the robot): our choice — the object's region is given by the renderer's segmentation
 (2D: the mask dilated by ``mask_dilate_px``; 3D: its bounding box enlarged by
-``box_margin_px``, the floor inside the box then removed by RANSAC from the depth alone).
-Recognition, not detection, is the subject of the chapter.
+``box_margin_px``, the floor inside the box then removed from the depth with the camera's
+pose). Recognition, not detection, is the subject of the chapter.
+
+Parameters were fixed beforehand and checked only on the learning views
+(:func:`learning_cross_validation`, leave-one-yaw-out); the test split is used once, for the
+tables and claims.
 """
 
 from __future__ import annotations
