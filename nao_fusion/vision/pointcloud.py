@@ -34,10 +34,18 @@ __all__ = [
 # ------------------------------------------------------------------------------ validation
 
 
-def _points(name: str, value, n: int | None = None) -> np.ndarray:
+def _points(
+    name: str, value, n: int | None = None, *, allow_nan: bool = False, allow_empty: bool = True
+) -> np.ndarray:
+    """Validate an (N, 3) numeric array (points or normals) and return it as float64.
+
+    ``n``: required number of rows (e.g. normals like points); ``allow_nan``: NaN rows are
+    allowed (a missing normal), ±inf never; ``allow_empty``: whether N = 0 is accepted.
+    Shared by :mod:`nao_fusion.vision.shot`.
+    """
     try:
         arr = np.asarray(value)
-    except Exception as exc:
+    except Exception as exc:  # ragged lists and the like
         raise TypeError(
             f"{name} must be an array of shape (N, 3), got {type(value).__name__}"
         ) from exc
@@ -45,10 +53,15 @@ def _points(name: str, value, n: int | None = None) -> np.ndarray:
         raise TypeError(f"{name} must be a numeric array of shape (N, 3), got dtype {arr.dtype}")
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"{name} must have shape (N, 3), got {arr.shape}")
+    if not allow_empty and n is None and arr.shape[0] == 0:
+        raise ValueError(f"{name} must hold at least one point, got shape {arr.shape}")
     if n is not None and arr.shape[0] != n:
         raise ValueError(f"{name} must have shape ({n}, 3) like points, got {arr.shape}")
     arr = arr.astype(np.float64, copy=False)
-    if not np.isfinite(arr).all():
+    if allow_nan:
+        if np.isinf(arr).any():
+            raise ValueError(f"{name} must be finite or NaN (NaN = no normal), got ±inf")
+    elif not np.isfinite(arr).all():
         raise ValueError(
             f"{name} must be finite, got {int((~np.isfinite(arr)).any(1).sum())} rows with NaN/inf"
         )

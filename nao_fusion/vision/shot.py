@@ -52,6 +52,8 @@ import numbers
 
 import numpy as np
 
+from nao_fusion.vision.pointcloud import _points
+
 __all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "find_pcl_reference", "pcl_shot352", "shot352"]
 
 N_BINS = 10  # PCL's nr_shape_bins_: the cosine axis has N_BINS + 1 = 11 cells per volume
@@ -61,32 +63,6 @@ MIN_NEIGHBOURS = 5  # PCL: fewer than 5 neighbours -> invalid frame / NaN descri
 # (keypoint, neighbour) pairs per chunk: bounds the memory and keeps the temporaries in cache
 # (50 000 pairs: ~30 % faster than one big batch of 750 000)
 _PAIR_CHUNK = 50_000
-
-
-def _as_cloud(name: str, value, n: int | None = None, allow_nan: bool = False) -> np.ndarray:
-    try:
-        arr = np.asarray(value)
-    except Exception as exc:  # ragged lists and the like
-        raise TypeError(
-            f"{name} must be an array of shape (N, 3), got {type(value).__name__}"
-        ) from exc
-    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.number):
-        raise TypeError(f"{name} must be a numeric array of shape (N, 3), got dtype {arr.dtype}")
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), got {arr.shape}")
-    if n is None and arr.shape[0] == 0:
-        raise ValueError(f"{name} must hold at least one point, got shape {arr.shape}")
-    if n is not None and arr.shape[0] != n:
-        raise ValueError(f"{name} must have shape ({n}, 3) like points, got {arr.shape}")
-    arr = arr.astype(np.float64, copy=False)
-    if allow_nan:
-        if np.isinf(arr).any():
-            raise ValueError(f"{name} must be finite or NaN (NaN = no normal), got ±inf")
-    elif not np.isfinite(arr).all():
-        raise ValueError(
-            f"{name} must be finite, got {int((~np.isfinite(arr)).any(1).sum())} rows with NaN/inf"
-        )
-    return arr
 
 
 def _as_radius(name: str, value) -> float:
@@ -335,8 +311,8 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     ``tools/pcl_shot_reference``). Thesis: the SHOT parameters are not available; see the module
     docstring for our choices.
     """
-    pts = _as_cloud("points", points)
-    nrm = _as_cloud("normals", normals, n=len(pts), allow_nan=True)
+    pts = _points("points", points, allow_empty=False)
+    nrm = _points("normals", normals, n=len(pts), allow_nan=True)
     r = _as_radius("radius", radius)
     r_lrf = r if lrf_radius is None else _as_radius("lrf_radius", lrf_radius)
     centres = _keypoint_coords(pts, keypoints)
@@ -445,8 +421,8 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
     import tempfile
     from pathlib import Path
 
-    pts = _as_cloud("points", points)
-    nrm = _as_cloud("normals", normals, n=len(pts), allow_nan=True)
+    pts = _points("points", points, allow_empty=False)
+    nrm = _points("normals", normals, n=len(pts), allow_nan=True)
     r = _as_radius("radius", radius)
     centres = _keypoint_coords(pts, keypoints)
     if not isinstance(threads, numbers.Integral) or threads < 0:
