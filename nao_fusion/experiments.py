@@ -47,6 +47,7 @@ __all__ = [
     "observations_from_balls",
     "paired_difference",
     "pignistic_decision",
+    "recognise_frame",
     "set_label",
     "single_camera_rates",
     "worked_example",
@@ -930,3 +931,78 @@ def calibrate_rule_base(
     system = base.with_rules(list(rules.values()))
     system.name = f"{space}-balls"
     return system
+
+
+def recognise_frame(
+    images: dict,
+    space: str,
+    eps: float,
+    reliability: dict,
+    *,
+    rule: str = "dempster",
+    system=None,
+    near: dict | None = None,
+) -> dict:
+    """The whole chapter-3 chain on one frame of every camera: images → one fused colour.
+
+    Per camera: :func:`nao_fusion.vision.balls.find_balls` → the ball → mean colour
+    (:func:`~nao_fusion.vision.balls.mean_colour`) → Sugeno y → mass
+    (:func:`nao_fusion.masses.from_fuzzy_output`); then Shafer discounting by
+    ``reliability``, combination by ``rule`` and the max-pignistic decision.
+
+    Which detection is "the ball": the one nearest to ``near[camera]`` (a pixel position,
+    e.g. where the robot is looking), else the largest circle. Thesis: the scenes of chapter 3
+    hold the ball the robot was asked for; how detections are associated across cameras is
+    not available; our choice for a single frame: one ball per camera, chosen as above. A
+    camera that finds no ball contributes the vacuous mass.
+
+    Parameters
+    ----------
+    images : dict
+        Camera → RGB uint8 image (H, W, 3).
+    space : {"hsv", "lab"}
+    eps : float
+    reliability : dict
+        Camera → reliability in [0, 1].
+    rule : str
+        Combination rule of :func:`nao_fusion.belief.combine`.
+    system : SugenoSystem, optional
+        Default the shipped rule base of ``space``.
+    near : dict, optional
+        Camera → (x, y) pixel hint.
+
+    Returns
+    -------
+    dict
+        ``y`` (camera → Sugeno output, NaN if no ball), ``decision`` (colour term or
+        ``None``), ``betp`` (ndarray (9,)), ``conflict``.
+    """
+    from nao_fusion.vision import balls as vision_balls
+
+    system = system or rulebases.load(_check_space(space))
+    frame = masses.colour_frame()
+    y, per_camera = {}, []
+    for cam, image in images.items():
+        found = vision_balls.find_balls(image)
+        yc = np.nan
+        if len(found):
+            centres, radii = found.centres, found.radii
+            if near is not None and cam in near:
+                k = int(np.argmin(np.sum((centres - np.asarray(near[cam])) ** 2, axis=1)))
+            else:
+                k = int(np.argmax(radii))
+            colour = vision_balls.mean_colour(image, found[k], space)
+            if np.all(np.isfinite(colour)):
+                yc = float(system.evaluate(colour))
+        y[cam] = yc
+        per_camera.append(masses.from_fuzzy_output(yc, eps, frame))
+    discounted = belief.discount(per_camera, [float(reliability[c]) for c in images])
+    options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
+    fused = belief.combine(discounted, rule=rule, **options)
+    choice = int(pignistic_decision(fused))
+    return {
+        "y": y,
+        "decision": colours.COLOURS[choice] if choice >= 0 else None,
+        "betp": fused.pignistic(),
+        "conflict": float(belief.conflict(discounted)),
+    }

@@ -173,3 +173,16 @@ def test_bad_input_is_named():
         mean_colour(img, (50, 50, -1))
     with pytest.raises(TypeError, match="ball: expected"):
         mean_colour(img, "ball")
+
+
+def test_saturation_channel_is_the_formula_exactly():
+    # S·255 = round((max − min)·255 / max), float32 arithmetic, for every pixel
+    rng = np.random.default_rng(7)
+    img = rng.integers(0, 256, (97, 131, 3), dtype=np.uint8)
+    mx, mn = img.max(axis=2), img.min(axis=2)
+    expected = np.round((mx - mn).astype(np.float32) * 255.0 / np.maximum(mx, 1).astype(np.float32))
+    np.testing.assert_array_equal(
+        vb.detection_channel(img, "saturation"), expected.astype(np.uint8)
+    )
+    np.testing.assert_array_equal(vb.detection_channel(img, "chroma"), mx - mn)
+    np.testing.assert_array_equal(vb.detection_channel(img, "value"), mx)

@@ -25,6 +25,7 @@ disc's median S (highlights of glossy plastic are bright and desaturated).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -139,17 +140,28 @@ def detection_channel(image, channel: str = "saturation", *, order: str = "rgb")
         raise ValueError(f"order: expected 'rgb' or 'bgr', got {order!r}")
     if channel == "grey":
         return cv2.cvtColor(img, cv2.COLOR_RGB2GRAY if order == "rgb" else cv2.COLOR_BGR2GRAY)
-    mx = img.max(axis=2)
+    if channel not in CHANNELS:
+        raise ValueError(f"channel: expected one of {CHANNELS}, got {channel!r}")
+    planes = cv2.split(img)
+    mx = cv2.max(cv2.max(planes[0], planes[1]), planes[2])
     if channel == "value":
         return mx
-    mn = img.min(axis=2)
-    chroma = mx - mn
+    chroma = cv2.subtract(mx, cv2.min(cv2.min(planes[0], planes[1]), planes[2]))
     if channel == "chroma":
         return chroma
-    if channel == "saturation":
-        s = chroma.astype(np.float32) * 255.0 / np.maximum(mx, 1).astype(np.float32)
-        return np.round(s).astype(np.uint8)
-    raise ValueError(f"channel: expected one of {CHANNELS}, got {channel!r}")
+    return _saturation_lut()[mx, chroma]
+
+
+@functools.cache
+def _saturation_lut() -> np.ndarray:
+    """S·255 = round((max − min)·255 / max) for every (max, max − min) pair of uint8 values.
+
+    A (256, 256) table looked up per pixel: the same float32 arithmetic as the formula, done
+    once (≈ 20× faster per frame than evaluating it per pixel).
+    """
+    mx, chroma = np.meshgrid(np.arange(256), np.arange(256), indexing="ij")
+    s = chroma.astype(np.float32) * 255.0 / np.maximum(mx, 1).astype(np.float32)
+    return np.round(s).astype(np.uint8)
 
 
 def find_balls(image, *, order: str = "rgb", **params) -> Detections:

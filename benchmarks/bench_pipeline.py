@@ -1,0 +1,90 @@
+"""One three-camera frame end to end: three 640×480 images → balls → colours → masses → fusion.
+
+Issue 5 §5 target: ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
+real test frame of the ``balls_quick`` set (NAO, IP and web camera at the same moment);
+the ball is the one nearest to where the first ball of the scene truly is in each image
+(:func:`nao_fusion.experiments.recognise_frame`). Rows: each stage alone and the whole
+chain, per frame, best of several repeats; one thread (OpenCV's thread pool set to 1).
+"""
+
+from __future__ import annotations
+
+import time
+
+import cv2
+import numpy as np
+import pandas as pd
+
+TARGET_MS = 33.0
+
+
+def _best_ms(fn, repeat: int) -> float:
+    fn()
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best * 1e3
+
+
+def main(quick: bool = False) -> pd.DataFrame:
+    from nao_fusion import datasets, experiments
+
+    cv2.setNumThreads(1)
+    repeat = 3 if quick else 15
+    table = datasets.load_table("balls_quick")
+    obs = experiments.load_observations("balls_quick")
+    first = table[(table["split"] == "test") & (table["ball"] == 0)]
+    scene = first["scene_id"].iloc[0]
+    rows = first[first["scene_id"] == scene].set_index("camera")
+    cams = ["nao", "ip", "webcam"]
+    images = {c: datasets.load_image("balls_quick", rows.loc[c, "image"]) for c in cams}
+    near = {c: (rows.loc[c, "true_x"], rows.loc[c, "true_y"]) for c in cams}
+    out = []
+    for space in ("hsv", "lab"):
+        out += _time_space(space, images, near, rows, cams, obs, repeat)
+    return pd.DataFrame(out)
+
+
+def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
+    """Stage and whole-chain timings of one colour space on one frame."""
+    from nao_fusion import belief, experiments, masses, rulebases
+    from nao_fusion.vision import balls as vb
+
+    system = rulebases.load(space)
+    rel = experiments.camera_reliability(obs, space, 0.25).to_dict()
+    found = {c: vb.find_balls(images[c]) for c in cams}
+    ball = {c: found[c][0] for c in cams}
+    colour = {c: vb.mean_colour(images[c], ball[c], space) for c in cams}
+    ys = np.array([float(system.evaluate(colour[c])) for c in cams])
+    ms = [masses.from_fuzzy_output(y, 0.25) for y in ys]
+    stages = {
+        "find_balls x3 (Hough)": lambda: [vb.find_balls(images[c]) for c in cams],
+        "mean_colour x3": lambda: [vb.mean_colour(images[c], ball[c], space) for c in cams],
+        "Sugeno x3": lambda: [system.evaluate(colour[c]) for c in cams],
+        "masses x3": lambda: [masses.from_fuzzy_output(y, 0.25) for y in ys],
+        "discount + Dempster + BetP": lambda: experiments.pignistic_decision(
+            belief.combine(belief.discount(ms, [rel[c] for c in cams]), rule="dempster")
+        ),
+        "whole frame (recognise_frame)": lambda: experiments.recognise_frame(
+            images, space, 0.25, rel, system=system, near=near
+        ),
+    }
+    decision = experiments.recognise_frame(images, space, 0.25, rel, system=system, near=near)
+    out = []
+    for name, fn in stages.items():
+        t = _best_ms(fn, repeat)
+        whole = name.startswith("whole")
+        out.append(
+            {
+                "space": space,
+                "stage": name,
+                "ms_per_frame": round(t, 3),
+                "share_of_33ms": round(t / TARGET_MS, 3),
+                "meets_33ms": bool(t <= TARGET_MS) if whole else None,
+                "decision": decision["decision"] if whole else "",
+                "truth": rows.loc["nao", "colour"] if whole else "",
+            }
+        )
+    return out

@@ -1,0 +1,37 @@
+"""experiments.recognise_frame: the whole chapter-3 chain on one real three-camera frame."""
+
+import numpy as np
+import pytest
+
+from nao_fusion import datasets, experiments
+
+
+@pytest.fixture(scope="module")
+def frame():
+    table = datasets.load_table("balls_quick")
+    rows = table[(table["split"] == "test") & (table["ball"] == 0)]
+    rows = rows[rows["scene_id"] == rows["scene_id"].iloc[0]].set_index("camera")
+    images = {c: datasets.load_image("balls_quick", rows.loc[c, "image"]) for c in rows.index}
+    near = {c: (rows.loc[c, "true_x"], rows.loc[c, "true_y"]) for c in rows.index}
+    return images, near, rows
+
+
+def test_frame_chain_matches_the_table_pipeline(frame):
+    images, near, rows = frame
+    out = experiments.recognise_frame(images, "hsv", 0.25, dict.fromkeys(images, 0.8), near=near)
+    assert set(out["y"]) == set(images)
+    assert out["betp"].shape == (9,) and out["betp"].sum() == pytest.approx(1.0)
+    # the per-camera y equals the rule base on the dataset's mean colour of that ball (found again)
+    obs = experiments.load_observations("balls_quick")
+    trial = f"{rows['scene_id'].iloc[0]}:0"
+    ref = obs[obs["trial"] == trial].set_index("camera")["y_hsv"]
+    for cam, y in out["y"].items():
+        if np.isfinite(ref[cam]):
+            assert y == pytest.approx(ref[cam], abs=1e-4)  # the CSV keeps 6 significant digits
+
+
+def test_blind_cameras_give_no_decision(frame):
+    images, _, _ = frame
+    blank = {c: np.zeros_like(im) for c, im in images.items()}
+    out = experiments.recognise_frame(blank, "lab", 0.25, dict.fromkeys(blank, 0.8))
+    assert out["decision"] is None and all(np.isnan(v) for v in out["y"].values())
