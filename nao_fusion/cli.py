@@ -55,8 +55,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     os.environ["NAO_FUSION_FIGURES"] = str(figures)
     # Kernels must use the inline backend so executed notebooks keep their figures.
     os.environ.pop("MPLBACKEND", None)
-    if args.quick:
-        os.environ["NAO_FUSION_QUICK"] = "1"
+    # Quick mode goes through the environment, which every notebook's parameters cell reads;
+    # no papermill parameter is injected, so the committed notebooks carry no injected cell
+    # that would force QUICK = False on a later nbmake run.
+    os.environ["NAO_FUSION_QUICK"] = "1" if args.quick else "0"
     for path in notebook_paths():
         if args.only and not any(key in path.name for key in args.only):
             continue
@@ -64,7 +66,6 @@ def _reproduce(args: argparse.Namespace) -> int:
         papermill.execute_notebook(
             str(path),
             str(path),
-            parameters={"QUICK": bool(args.quick)},
             cwd=str(path.parent),
             progress_bar=False,
             kernel_name="python3",

@@ -42,3 +42,12 @@ def test_notebook_imports_are_installed(path):
                 if importlib.util.find_spec(name.split(".")[0]) is None:
                     missing.add(name)
     assert not missing, f"{path.name} imports modules that are not installed: {sorted(missing)}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_no_injected_parameters_cell(path):
+    # a committed papermill "injected-parameters" cell (e.g. QUICK = False) would silently
+    # override the quick mode that `make test` asks for through NAO_FUSION_QUICK
+    nb = nbformat.read(path, as_version=4)
+    injected = [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert not injected, f"{path.name} carries a papermill injected-parameters cell"
