@@ -92,13 +92,18 @@ class DatasetError(RuntimeError):
 # --------------------------------------------------------------------------------------------
 
 
-def manifest_path(name: str) -> Path:
-    """``data_manifests/<name>.toml``; raises ``ValueError`` for an unknown name."""
+def manifest_path(name: str, *, manifest_dir: Path | None = None) -> Path:
+    """``data_manifests/<name>.toml`` (or ``manifest_dir/<name>.toml``); ``ValueError`` if unknown.
+
+    ``manifest_dir`` and, below, ``data_root`` let a generator module or a test keep its
+    manifest and data elsewhere (e.g. a temporary directory) with the same machinery.
+    """
     if not isinstance(name, str) or not name or "/" in name or name.startswith("."):
         raise ValueError(f"name: expected a manifest name such as 'balls', got {name!r}")
-    path = config.MANIFEST_DIR / f"{name}.toml"
+    folder = config.MANIFEST_DIR if manifest_dir is None else Path(manifest_dir)
+    path = folder / f"{name}.toml"
     if not path.exists():
-        known = sorted(p.stem for p in config.MANIFEST_DIR.glob("*.toml"))
+        known = sorted(p.stem for p in folder.glob("*.toml"))
         raise ValueError(f"name: no manifest {path.name} in data_manifests/ (known: {known})")
     return path
 
@@ -115,7 +120,7 @@ def _verify_external(name: str) -> list[str]:
     return list(getattr(importlib.import_module(module), func)(manifest_path(name)))
 
 
-def read_manifest(name: str) -> dict:
+def read_manifest(name: str, *, manifest_dir: Path | None = None) -> dict:
     """The parsed manifest of a generated dataset ``name`` (``DatasetError`` if malformed)."""
     if name in EXTERNAL:
         module = EXTERNAL[name][0]
@@ -123,37 +128,40 @@ def read_manifest(name: str) -> dict:
             f"name: '{name}' is derived in memory by {module}, not built from files; "
             f"use {module} to load it"
         )
-    with open(manifest_path(name), "rb") as fh:
+    path = manifest_path(name, manifest_dir=manifest_dir)
+    with open(path, "rb") as fh:
         manifest = tomllib.load(fh)
     for key in ("name", "generator", "seed", "parameters", "split"):
         if key not in manifest:
-            raise DatasetError(f"{manifest_path(name).name}: missing key {key!r}")
+            raise DatasetError(f"{path.name}: missing key {key!r}")
     if manifest["generator"] not in GENERATORS:
         raise DatasetError(
-            f"{manifest_path(name).name}: generator must be one of {sorted(GENERATORS)}, "
+            f"{path.name}: generator must be one of {sorted(GENERATORS)}, "
             f"got {manifest['generator']!r}"
         )
     return manifest
 
 
-def _write_manifest(name: str, manifest: dict) -> None:
+def _write_manifest(name: str, manifest: dict, *, manifest_dir: Path | None = None) -> None:
     import tomli_w
 
     header = (
         f"# Dataset manifest '{name}'. The [outputs] table (SHA-256 of every file) is written by\n"
         f"# `nao-fusion data build {name}` — never edit it by hand.\n"
     )
-    path = manifest_path(name)
+    path = manifest_path(name, manifest_dir=manifest_dir)
     text = header + tomli_w.dumps(manifest)
     tmp = path.with_suffix(".toml.tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
 
 
-def dataset_dir(name: str) -> Path:
+def dataset_dir(
+    name: str, *, manifest_dir: Path | None = None, data_root: Path | None = None
+) -> Path:
     """Where dataset ``name`` is (or would be) built: ``config.data_dir() / name``."""
-    manifest_path(name)
-    return config.data_dir() / name
+    manifest_path(name, manifest_dir=manifest_dir)
+    return (config.data_dir() if data_root is None else Path(data_root)) / name
 
 
 def _sha256(path: Path) -> str:
@@ -416,13 +424,20 @@ def _generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) -
 # --------------------------------------------------------------------------------------------
 
 
-def verify(name: str | None = None) -> list[str]:
+def verify(
+    name: str | None = None,
+    *,
+    manifest_dir: Path | None = None,
+    data_root: Path | None = None,
+) -> list[str]:
     """Check built files against the manifest checksums; never modifies anything.
 
     Parameters
     ----------
     name : str or None
         One dataset, or None for every dataset that is built (has a data directory).
+    manifest_dir, data_root : Path, optional
+        Other locations of the manifests and of the built datasets (see :func:`manifest_path`).
 
     Returns
     -------
@@ -435,24 +450,27 @@ def verify(name: str | None = None) -> list[str]:
         if name is not None
         else [
             p.stem
-            for p in sorted(config.MANIFEST_DIR.glob("*.toml"))
-            if p.stem in EXTERNAL or dataset_dir(p.stem).exists()
+            for p in sorted((manifest_dir or config.MANIFEST_DIR).glob("*.toml"))
+            if p.stem in EXTERNAL or (data_root or config.data_dir()).joinpath(p.stem).exists()
         ]
     )
+    where = {"manifest_dir": manifest_dir}
     problems: list[str] = []
     for n in names:
         if n in EXTERNAL:
-            manifest_path(n)
+            manifest_path(n, **where)
             problems.extend(_verify_external(n))
             continue
-        manifest = read_manifest(n)
-        root = dataset_dir(n)
+        manifest = read_manifest(n, **where)
+        root = dataset_dir(n, **where, data_root=data_root)
         outputs = manifest.get("outputs", {})
         if not root.exists():
             problems.append(f"{root}: dataset '{n}' is not built (run `nao-fusion data build {n}`)")
             continue
         if not outputs:
-            problems.append(f"{manifest_path(n)}: no recorded checksums ([outputs] is empty)")
+            problems.append(
+                f"{manifest_path(n, **where)}: no recorded checksums ([outputs] is empty)"
+            )
             continue
         present = set(_files(root))
         for rel, expected in sorted(outputs.items()):
@@ -477,6 +495,8 @@ def build(
     *,
     force: bool = False,
     record: bool | None = None,
+    manifest_dir: Path | None = None,
+    data_root: Path | None = None,
 ) -> Path:
     """Build dataset ``name`` from its manifest into ``config.data_dir() / name``.
 
@@ -500,18 +520,24 @@ def build(
     Path
         The dataset directory.
 
+    manifest_dir, data_root : Path, optional
+        Other locations of the manifest and of the dataset (see :func:`manifest_path`).
+
     Raises
     ------
     DatasetError
         Existing files that do not verify (without ``force``), or a build that does not
         reproduce the recorded checksums (the fresh files stay in ``<name>.partial``).
     """
-    manifest = read_manifest(name)
-    root = dataset_dir(name)
+    where = {"manifest_dir": manifest_dir}
+    manifest = read_manifest(name, **where)
+    root = dataset_dir(name, **where, data_root=data_root)
     outputs = manifest.get("outputs", {})
     if root.exists():
         problems = (
-            verify(name) if outputs else [f"{root}: exists but the manifest has no checksums"]
+            verify(name, **where, data_root=data_root)
+            if outputs
+            else [f"{root}: exists but the manifest has no checksums"]
         )
         if not problems and not record:
             if progress:
@@ -545,7 +571,7 @@ def build(
             )
     if record or not outputs:
         manifest["outputs"] = fresh
-        _write_manifest(name, manifest)
+        _write_manifest(name, manifest, **where)
     os.replace(partial, root)
     if progress:
         print(f"build: {len(fresh)} files in {root}")

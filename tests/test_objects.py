@@ -146,7 +146,9 @@ def test_build_manifest_verify_and_tamper(tmp_path):
     man_path.write_text(TINY)
     root = tmp_path / "tiny"
     kw = {"manifest_path": man_path, "data_dir": root}
-    assert ob.verify_objects_dataset("tiny", **kw) == [f"{root}: dataset 'tiny' is not built"]
+    assert ob.verify_objects_dataset("tiny", **kw) == [
+        f"{root}: dataset 'tiny' is not built (run `nao-fusion data build tiny`)"
+    ]
     ob.build_objects_dataset("tiny", jobs=1, **kw)
     man = tomllib.loads(man_path.read_text())
     assert man["parameters"] == tomllib.loads(TINY)["parameters"]  # hand-written part kept

@@ -673,14 +673,6 @@ def _progress(total: int, enabled: bool, desc: str):
     return tqdm(total=total, desc=desc, unit="view")
 
 
-def _sha256(path: Path) -> str:
-    return "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _files(root: Path) -> list[str]:
-    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file())
-
-
 def _paths(name: str, manifest_path=None, data_dir=None) -> tuple[Path, Path]:
     from nao_fusion import config
 
@@ -705,31 +697,27 @@ def read_manifest(name: str = "objects", manifest_path=None) -> dict:
     return manifest
 
 
+def _locations(name: str, manifest_path=None, data_dir=None) -> dict:
+    """Keyword arguments of :func:`nao_fusion.datasets.build` / ``verify`` for these paths."""
+    man, root = _paths(name, manifest_path, data_dir)
+    if man.stem != name or root.name != name:
+        raise ValueError(
+            f"manifest_path, data_dir: expected '<folder>/{name}.toml' and '<folder>/{name}', "
+            f"got {man} and {root}"
+        )
+    return {"manifest_dir": man.parent, "data_root": root.parent}
+
+
 def verify_objects_dataset(name: str = "objects", manifest_path=None, data_dir=None) -> list[str]:
     """Check a built dataset against its manifest's SHA-256; one problem per line (empty = ok).
 
-    Same rules as :func:`nao_fusion.datasets.verify`: missing files, checksum mismatches and
-    unexpected files are each named.
+    :func:`nao_fusion.datasets.verify` at the given locations (default: ``data_manifests/``
+    and ``config.data_dir()``), after this module's own check of the manifest.
     """
-    manifest = read_manifest(name, manifest_path)
-    man, root = _paths(name, manifest_path, data_dir)
-    outputs = manifest.get("outputs", {})
-    if not root.exists():
-        return [f"{root}: dataset '{name}' is not built"]
-    if not outputs:
-        return [f"{man}: no recorded checksums ([outputs] is empty)"]
-    present = set(_files(root))
-    problems = []
-    for rel, expected in sorted(outputs.items()):
-        if rel not in present:
-            problems.append(f"{root / rel}: missing")
-        elif _sha256(root / rel) != expected:
-            problems.append(f"{root / rel}: SHA-256 mismatch")
-    problems += [
-        f"{root / rel}: unexpected file (not in the manifest)"
-        for rel in sorted(present - set(outputs))
-    ]
-    return problems
+    from nao_fusion import datasets
+
+    read_manifest(name, manifest_path)
+    return datasets.verify(name, **_locations(name, manifest_path, data_dir))
 
 
 def build_objects_dataset(
@@ -744,69 +732,29 @@ def build_objects_dataset(
 ) -> Path:
     """Build the dataset of ``data_manifests/<name>.toml`` (generator ``"objects"``).
 
-    The conventions of :func:`nao_fusion.datasets.build`: the manifest's ``seed``,
-    ``[parameters]`` and ``[split]`` are written by hand; the ``[outputs]`` table — the
-    SHA-256 of every file — is written by this function, never typed. Files are generated
-    into ``<name>.partial/`` (:func:`generate_objects`), checked against the recorded
-    checksums (or recorded when there are none, or with ``record=True``), then moved to
-    ``data_dir`` (default ``config.data_dir() / name``). An existing dataset that verifies
-    is left alone; one that does not is rebuilt only with ``force=True``. For the default
-    locations this is :func:`nao_fusion.datasets.build` (``nao-fusion data build objects``),
-    where the ``objects`` generator is registered; explicit ``manifest_path`` / ``data_dir``
-    (tests, experiments) use the same steps here.
+    :func:`nao_fusion.datasets.build` (``nao-fusion data build objects``), where the
+    ``objects`` generator (:func:`generate_objects`) is registered, at the given locations:
+    the ``[outputs]`` table — the SHA-256 of every file — is written by the build, never
+    typed; an existing dataset that verifies is left alone, one that does not is rebuilt
+    only with ``force=True``; fresh files that do not reproduce the recorded checksums stay
+    in ``<name>.partial/`` unless ``record=True``.
 
     Returns
     -------
     Path
         The dataset directory.
     """
-    import shutil
+    from nao_fusion import datasets
 
-    import tomli_w
-
-    if manifest_path is None and data_dir is None:
-        from nao_fusion import datasets
-
-        if "objects" in getattr(datasets, "GENERATORS", {}):  # the registered generator
-            return datasets.build(name, progress, jobs, force=force, record=record)
-    manifest = read_manifest(name, manifest_path)
-    man, root = _paths(name, manifest_path, data_dir)
-    outputs = manifest.get("outputs", {})
-    if root.exists():
-        problems = verify_objects_dataset(name, manifest_path, data_dir)
-        if not problems and not record:
-            return root
-        if not force:
-            raise RuntimeError(
-                f"build: {root} exists and does not verify ({len(problems)} problem(s), e.g. "
-                f"{problems[:3]}); inspect it or rebuild with force=True"
-            )
-        shutil.rmtree(root)
-    partial = root.with_name(root.name + ".partial")
-    if partial.exists():
-        shutil.rmtree(partial)
-    partial.mkdir(parents=True)
-    generate_objects(manifest, partial, jobs, progress)
-    fresh = {rel: _sha256(partial / rel) for rel in _files(partial)}
-    if outputs and not record:
-        diff = sorted(k for k in set(fresh) | set(outputs) if fresh.get(k) != outputs.get(k))
-        if diff:
-            raise RuntimeError(
-                f"build: the fresh files of {name!r} do not reproduce the recorded checksums "
-                f"({len(diff)} file(s), e.g. {diff[:3]}); they are left in {partial}"
-            )
-    if record or not outputs:
-        manifest["outputs"] = fresh
-        header = (
-            f"# Dataset manifest '{name}'. The [outputs] table (SHA-256 of every file) is written "
-            f"by\n# nao_fusion.sim.objects.build_objects_dataset('{name}') — never edit it by "
-            "hand.\n"
-        )
-        tmp = man.with_suffix(".toml.tmp")
-        tmp.write_text(header + tomli_w.dumps(manifest), encoding="utf-8")
-        os.replace(tmp, man)
-    os.replace(partial, root)
-    return root
+    read_manifest(name, manifest_path)
+    return datasets.build(
+        name,
+        progress,
+        jobs,
+        force=force,
+        record=record,
+        **_locations(name, manifest_path, data_dir),
+    )
 
 
 def load_objects_dataset(
