@@ -23,6 +23,7 @@ procedural textures are written as linear reflectance × 255. The 8-bit linear r
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import tempfile
@@ -564,12 +565,27 @@ class _World:
             self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
             self.pid = os.getpid()
             self.scene = None
+            atexit.register(self.close)
         key = (scene.balls, scene.room, scene.distractors, scene.objects)  # not the lighting
         if self.scene != key:
             self.client.resetSimulation()
             self.bodies = build_bodies(scene, self.client)
             self.scene = key
         return self.client, self.bodies
+
+    def close(self) -> None:
+        """Disconnect this process's client before interpreter shutdown.
+
+        Left to ``BulletClient.__del__``, the disconnect runs while pybullet is half torn
+        down and prints "TypeError: catching classes that do not inherit from BaseException".
+        """
+        import pybullet as p
+
+        client = self.client
+        if client is not None and self.pid == os.getpid() and client._client >= 0:
+            p.disconnect(physicsClientId=client._client)
+            client._client = -1  # nothing left for __del__ to do
+        self.client, self.pid, self.scene, self.bodies = None, None, None, {}
 
 
 _WORLD = _World()
