@@ -39,50 +39,6 @@ def _median_time(fn, repeats: int) -> float:
     return float(np.median(times))
 
 
-def _simpful_system(fis):
-    """The rule base in simpful (unit weights; circular hue sets split at 360° and OR-ed)."""
-    import simpful as sf
-
-    fs = sf.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
-    big = 1e6
-    wraps = set()
-    for var in fis.variables:
-        sets = []
-        for label, mf in var.terms.items():
-            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
-            if mf.kind == "triangle":
-                p = [p[0], p[1], p[1], p[2]]
-            if mf.kind == "circular_trapezoid":
-                a = p[0]
-                b, c, d = (a + ((v - a) % 360) for v in p[1:])
-                if d > 360:
-                    wraps.add((var.name, label))
-                    sets.append(
-                        sf.FuzzySet(function=sf.Trapezoidal_MF(a, b, c, d), term=label + "xa")
-                    )
-                    sets.append(
-                        sf.FuzzySet(
-                            function=sf.Trapezoidal_MF(a - 360, b - 360, c - 360, d - 360),
-                            term=label + "xb",
-                        )
-                    )
-                    continue
-                p = [a, b, c, d]
-            sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label))
-        fs.add_linguistic_variable(var.name, sf.LinguisticVariable(sets, concept=var.name))
-    for name, c in fis.scale.items():
-        fs.set_crisp_output_value(name, c)
-    rules = []
-    for r in fis.rules:
-        clauses = [
-            f"(({v} IS {lab}xa) OR ({v} IS {lab}xb))" if (v, lab) in wraps else f"({v} IS {lab})"
-            for v, lab in r.premise
-        ]
-        rules.append(f"IF {' AND '.join(clauses)} THEN (colour IS {r.colour})")
-    fs.add_rules(rules)
-    return fs
-
-
 def main(quick: bool = False) -> pd.DataFrame:
     """Time the colour map of one 640×480 frame; one row per method, ratio vs the LUT."""
     img = frame()
@@ -103,7 +59,7 @@ def main(quick: bool = False) -> pd.DataFrame:
         flat = x.reshape(-1, 3)
         sample = flat[rng.choice(flat.shape[0], n_simpful, replace=False)]
         with contextlib.redirect_stdout(io.StringIO()):
-            fs = _simpful_system(fis)
+            fs = fuzzy.to_simpful(fis)
         t0 = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()):
             for v in sample:

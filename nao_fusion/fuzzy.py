@@ -49,6 +49,7 @@ __all__ = [
     "circular_trapezoid",
     "colour_map",
     "parse_rule",
+    "to_simpful",
     "trapezoid",
     "triangle",
 ]
@@ -670,3 +671,68 @@ def colour_map(image, system: SugenoSystem | ColourLUT, *, order: str = "rgb") -
     if isinstance(system, SugenoSystem):
         return system.evaluate_rgb(image, order=order)
     raise TypeError(f"system: expected a SugenoSystem or ColourLUT, got {type(system).__name__}")
+
+
+def to_simpful(system: SugenoSystem, *, weighted: bool = False):
+    """The same rule base as a simpful ``FuzzySystem`` (for oracle tests and benchmarks).
+
+    Product AND and crisp outputs as in :class:`SugenoSystem`. simpful has no circular
+    universe: a circular trapezoid is unrolled onto ``[a, a + period)`` and, when it crosses
+    the period, cut into two plain trapezoids (``<label>xa`` and ``<label>xb``, shifted by one
+    period) that every rule OR-s. simpful evaluates the plain weighted average, so the two
+    systems agree only where the fired colours do not straddle the Cyan–Blue seam.
+
+    Parameters
+    ----------
+    system : SugenoSystem
+    weighted : bool
+        Pass the rule weights as simpful ``WEIGHT``s. simpful 2.12 multiplies the rule's
+        constant by its weight and leaves the weight out of the denominator, which is not
+        what a weighted rule means here; keep False for a like-for-like comparison (with unit
+        weights).
+
+    Raises
+    ------
+    ImportError
+        When simpful (a test extra) is not installed.
+    """
+    try:
+        import simpful as sf
+    except ImportError as error:  # pragma: no cover - simpful is a test extra
+        raise ImportError("to_simpful needs simpful: pip install simpful") from error
+
+    fs = sf.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
+    big = 1e6  # simpful's trapezoids need finite shoulders
+    split = set()
+    for var in system.variables:
+        sets = []
+        for label, mf in var.terms.items():
+            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
+            if mf.kind == "triangle":
+                p = [p[0], p[1], p[1], p[2]]
+            elif mf.kind == "circular_trapezoid":
+                a, period = p[0], mf.period
+                b, c, d = (a + ((v - a) % period) for v in p[1:])
+                p = [a, b, c, d]
+                if d > period:
+                    split.add((var.name, label))
+                    shifted = [v - period for v in p]
+                    sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label + "xa"))
+                    sets.append(
+                        sf.FuzzySet(function=sf.Trapezoidal_MF(*shifted), term=label + "xb")
+                    )
+                    continue
+            sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label))
+        fs.add_linguistic_variable(var.name, sf.LinguisticVariable(sets, concept=var.name))
+    for name, constant in system.scale.items():
+        fs.set_crisp_output_value(name, constant)
+    rules = []
+    for rule in system.rules:
+        clauses = [
+            f"(({v} IS {lab}xa) OR ({v} IS {lab}xb))" if (v, lab) in split else f"({v} IS {lab})"
+            for v, lab in rule.premise
+        ]
+        line = f"IF {' AND '.join(clauses)} THEN (colour IS {rule.colour})"
+        rules.append(f"{line} WEIGHT {rule.weight}" if weighted else line)
+    fs.add_rules(rules)
+    return fs

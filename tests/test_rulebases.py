@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_fusion import colours, naming, rulebases
-from nao_fusion.fuzzy import Rule, SugenoSystem
+from nao_fusion.fuzzy import Rule, SugenoSystem, to_simpful
 
 
 @pytest.fixture(scope="module", params=["hsv", "lab"])
@@ -86,56 +86,8 @@ def test_load_unknown_name():
 
 # ------------------------------------------------------------------ simpful oracle
 def _simpful(fis: SugenoSystem, *, weighted: bool = False) -> sf.FuzzySystem:
-    """The same rule base in simpful: product AND; circular sets split at 360° and OR-ed."""
-    fs = sf.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
-    big = 1e6
-    for var in fis.variables:
-        sets = []
-        for label, mf in var.terms.items():
-            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
-            if mf.kind == "triangle":
-                p = [p[0], p[1], p[1], p[2]]
-            if mf.kind == "circular_trapezoid":
-                a, b, c, d = p
-                # unroll onto [a, a + 360) and cut at 360 into at most two plain trapezoids
-                b, c, d = [a + ((v - a) % 360) for v in (b, c, d)]
-                if d <= 360:
-                    sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(a, b, c, d), term=label))
-                else:  # two plain trapezoids: unrolled on [a, 360) and shifted by -360°
-                    sets.append(
-                        sf.FuzzySet(function=sf.Trapezoidal_MF(a, b, c, d), term=label + "xa")
-                    )
-                    shifted = sf.Trapezoidal_MF(a - 360, b - 360, c - 360, d - 360)
-                    sets.append(sf.FuzzySet(function=shifted, term=label + "xb"))
-            else:
-                sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label))
-        fs.add_linguistic_variable(var.name, sf.LinguisticVariable(sets, concept=var.name))
-    for name, c in fis.scale.items():
-        fs.set_crisp_output_value(name, c)
-    rules = _rule_strings(fis)
-    if weighted:
-        rules = [f"{line} WEIGHT {r.weight}" for line, r in zip(rules, fis.rules, strict=True)]
-    fs.add_rules(rules)
-    return fs
-
-
-def _rule_strings(fis):
-    rules = []
-    for r in fis.rules:
-        clauses = []
-        for vname, label in r.premise:
-            mf = fis.variable(vname).terms[label]
-            if mf.kind == "circular_trapezoid" and _wraps(mf):
-                clauses.append(f"(({vname} IS {label}xa) OR ({vname} IS {label}xb))")
-            else:
-                clauses.append(f"({vname} IS {label})")
-        rules.append(f"IF {' AND '.join(clauses)} THEN (colour IS {r.colour})")
-    return rules
-
-
-def _wraps(mf):
-    a, d = mf.params[0], mf.params[-1]
-    return a + ((d - a) % 360) > 360
+    """The same rule base in simpful (:func:`nao_fusion.fuzzy.to_simpful`)."""
+    return to_simpful(fis, weighted=weighted)
 
 
 def _random_inputs(fis, n, seed):
