@@ -35,6 +35,8 @@ __all__ = [
     "SPACE_COLUMNS",
     "accuracy_table",
     "add_fuzzy_outputs",
+    "calibrate_rule_base",
+    "calibration_held_out",
     "camera_reliability",
     "claims_chapter2_3",
     "compare_camera_sets",
@@ -1006,3 +1008,55 @@ def recognise_frame(
         "betp": fused.pignistic(),
         "conflict": float(belief.conflict(discounted)),
     }
+
+
+def calibration_held_out(
+    obs: pd.DataFrame,
+    space: str,
+    eps: float,
+    *,
+    by: str = "lighting",
+    two: Sequence[str] = ("nao", "ip"),
+    three: Sequence[str] = ("nao", "ip", "webcam"),
+    rule: str = "dempster",
+) -> pd.DataFrame:
+    """:func:`calibrate_rule_base` tested on a condition its calibration never saw.
+
+    For each value of ``by`` (e.g. each lighting): re-fit the rule base and the camera
+    reliabilities on the calibration balls of the *other* values only, then measure every
+    single camera and the two- and three-camera fusions on the test balls of the held-out
+    value. This answers whether a rule base calibrated on camera images generalises to a
+    light (or distance) it was not calibrated under, which pooled calibration cannot show.
+
+    Returns
+    -------
+    DataFrame
+        One row per held-out value: ``space``, ``held_out`` (the value), ``n`` (test balls),
+        and the overall recognition rate of each camera and of ``<set>/<rule>``.
+    """
+    _check_observations(obs)
+    if by not in obs.columns:
+        raise ValueError(f"by: no column {by!r} in obs")
+    methods = [
+        *dict.fromkeys([*two, *three]),
+        f"{set_label(two)}/{rule}",
+        f"{set_label(three)}/{rule}",
+    ]
+    rows = []
+    for value in sorted(obs[by].unique()):
+        seen = obs[obs[by] != value]
+        system = calibrate_rule_base(seen, space)
+        scored = add_fuzzy_outputs(obs, [space], systems={space: system})
+        reliability = camera_reliability(scored[scored[by] != value], space, eps)
+        trials = compare_camera_sets(
+            scored[scored[by] == value],
+            [two, three],
+            space,
+            eps,
+            rules=[rule],
+            reliability=reliability,
+        )
+        acc = accuracy_table(trials, methods, n_boot=0)
+        rates = acc[acc["colour"] == "all"].set_index("method")["rate"]
+        rows.append({"space": space, "held_out": value, "n": len(trials), **rates.to_dict()})
+    return pd.DataFrame(rows)

@@ -261,3 +261,22 @@ def test_claims_variant_label(obs):
         variant_note="note",
     )
     assert all(r["claim_id"].endswith("_v2") and r["condition"].endswith("; note") for r in rows)
+
+
+def test_calibration_held_out_never_sees_the_held_out_condition(obs):
+    table = experiments.calibration_held_out(
+        obs, "hsv", 0.25, by="temperature_K", three=("nao", "ip", "web")
+    )
+    assert list(table["held_out"]) == [2700, 6500]
+    assert table["n"].sum() == obs.loc[obs["split"] == "test", "trial"].nunique()
+    rates = table[["nao", "ip", "web", "nao+ip/dempster", "nao+ip+web/dempster"]].to_numpy()
+    assert ((rates >= 0) & (rates <= 1)).all()
+    # the held-out lighting's own calibration balls are never used for its row: scrambling
+    # their labels leaves that row unchanged
+    moved = obs.copy()
+    held = (moved["temperature_K"] == 2700) & (moved["split"] == "calibration")
+    moved.loc[held, "truth"] = "cyan"
+    again = experiments.calibration_held_out(
+        moved, "hsv", 0.25, by="temperature_K", three=("nao", "ip", "web")
+    )
+    pd.testing.assert_series_equal(again.iloc[0], table.iloc[0])
