@@ -229,3 +229,26 @@ def lab_to_opencv8(lab) -> np.ndarray:
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ValueError(f"lab: expected an array of shape (..., 3), got shape {arr.shape}")
     return np.stack([arr[..., 0] * 255.0 / 100.0, arr[..., 1] + 128.0, arr[..., 2] + 128.0], -1)
+
+
+def circular_median_hue(h_deg) -> float:
+    """Median of hue angles on the circle, in degrees [0, 360).
+
+    The median of the signed differences to the circular mean, added back to that mean: a
+    robust centre that, unlike a plain median, treats 359° and 1° as neighbours.
+
+    Parameters
+    ----------
+    h_deg : array_like, shape (N,)
+        Hues in degrees, N ≥ 1.
+
+    Examples
+    --------
+    >>> round(circular_median_hue([350.0, 355.0, 5.0, 10.0, 20.0]), 6)
+    5.0
+    """
+    h = np.asarray(h_deg, dtype=float).ravel()
+    if h.size == 0 or not np.all(np.isfinite(h)):
+        raise ValueError("h_deg: expected at least one finite hue in degrees")
+    mean = np.rad2deg(np.angle(np.mean(np.exp(1j * np.deg2rad(h))))) % 360
+    return float(mean + np.median((h - mean + 180) % 360 - 180)) % 360

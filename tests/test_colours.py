@@ -97,3 +97,11 @@ def test_bad_input_is_named(image, message):
 
 def test_opencv8_units():
     np.testing.assert_allclose(colours.lab_to_opencv8([50.0, 0.0, -10.0]), [127.5, 128.0, 118.0])
+
+
+def test_circular_median_hue_across_zero():
+    # hues around red: the plain median of [350, 355, 5, 10, 20] would be 20°
+    assert colours.circular_median_hue([350.0, 355.0, 5.0, 10.0, 20.0]) == pytest.approx(5.0)
+    assert colours.circular_median_hue([100.0, 110.0, 120.0]) == pytest.approx(110.0)
+    with pytest.raises(ValueError, match="at least one finite hue"):
+        colours.circular_median_hue([])
