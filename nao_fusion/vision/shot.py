@@ -52,7 +52,7 @@ import numbers
 
 import numpy as np
 
-from nao_fusion.vision.pointcloud import _points
+from nao_fusion.vision.pointcloud import _points, _positive
 
 __all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "find_pcl_reference", "pcl_shot352", "shot352"]
 
@@ -63,15 +63,6 @@ MIN_NEIGHBOURS = 5  # PCL: fewer than 5 neighbours -> invalid frame / NaN descri
 # (keypoint, neighbour) pairs per chunk: bounds the memory and keeps the temporaries in cache
 # (50 000 pairs: ~30 % faster than one big batch of 750 000)
 _PAIR_CHUNK = 50_000
-
-
-def _as_radius(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value}")
-    return value
 
 
 def _keypoint_coords(points: np.ndarray, keypoints) -> np.ndarray:
@@ -313,8 +304,8 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     """
     pts = _points("points", points, allow_empty=False)
     nrm = _points("normals", normals, n=len(pts), allow_nan=True)
-    r = _as_radius("radius", radius)
-    r_lrf = r if lrf_radius is None else _as_radius("lrf_radius", lrf_radius)
+    r = _positive("radius", radius)
+    r_lrf = r if lrf_radius is None else _positive("lrf_radius", lrf_radius)
     centres = _keypoint_coords(pts, keypoints)
     k = len(centres)
     descriptors = np.full((k, SHOT_LENGTH), np.nan)
@@ -423,7 +414,7 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
 
     pts = _points("points", points, allow_empty=False)
     nrm = _points("normals", normals, n=len(pts), allow_nan=True)
-    r = _as_radius("radius", radius)
+    r = _positive("radius", radius)
     centres = _keypoint_coords(pts, keypoints)
     if not isinstance(threads, numbers.Integral) or threads < 0:
         raise ValueError(f"threads must be an integer >= 0, got {threads!r}")
@@ -442,7 +433,7 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
         cmd = [str(binary), str(tmp / "cloud.xyz"), str(tmp / "out.csv"), f"{r:.9g}"]
         cmd += ["--keypoints", str(tmp / "keypoints.xyz"), "--threads", str(int(threads))]
         if lrf_radius is not None:
-            cmd += ["--lrf-radius", f"{_as_radius('lrf_radius', lrf_radius):.9g}"]
+            cmd += ["--lrf-radius", f"{_positive('lrf_radius', lrf_radius):.9g}"]
         run = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if run.returncode != 0:
             raise RuntimeError(f"{binary} failed ({run.returncode}): {run.stderr.strip()[-2000:]}")
