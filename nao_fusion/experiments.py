@@ -39,6 +39,7 @@ __all__ = [
     "calibration_held_out",
     "camera_reliability",
     "claims_chapter2_3",
+    "combine_sources",
     "compare_camera_sets",
     "condition_accuracy",
     "condition_table",
@@ -242,6 +243,16 @@ def pignistic_decision(m: belief.MassFunction) -> np.ndarray:
     return np.asarray(belief.decide(m, "pignistic", ties="reject"))
 
 
+def combine_sources(sources: Sequence[belief.MassFunction], rule: str) -> belief.MassFunction:
+    """:func:`nao_fusion.belief.combine` as the experiments use it.
+
+    Dempster's rule on total conflict gives the vacuous mass (a trial with no decision)
+    instead of raising, so that one totally conflicting trial does not stop a batch.
+    """
+    options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
+    return belief.combine(list(sources), rule=rule, **options)
+
+
 def _trial_matrix(
     obs: pd.DataFrame, cameras: Sequence[str], ycol: str
 ) -> tuple[pd.DataFrame, np.ndarray]:
@@ -328,9 +339,7 @@ def fuse(
     discounted = belief.discount(per_camera, [float(reliability[c]) for c in cameras])
     out["conflict"] = belief.conflict(discounted)
     for rule in rules:
-        options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
-        fused = belief.combine(discounted, rule=rule, **options)
-        out[rule] = pignistic_decision(fused)
+        out[rule] = pignistic_decision(combine_sources(discounted, rule))
     return out
 
 
@@ -469,8 +478,7 @@ def worked_example(
     )
     fused = {}
     for rule in rules:
-        options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
-        fused[rule] = belief.combine(list(disc.values()), rule=rule, **options)
+        fused[rule] = combine_sources(disc.values(), rule)
     decisions = []
     for name, m in [*raw.items(), *fused.items()]:
         betp = m.pignistic()
@@ -999,8 +1007,7 @@ def recognise_frame(
         y[cam] = yc
         per_camera.append(masses.from_fuzzy_output(yc, eps, frame))
     discounted = belief.discount(per_camera, [float(reliability[c]) for c in images])
-    options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
-    fused = belief.combine(discounted, rule=rule, **options)
+    fused = combine_sources(discounted, rule)
     choice = int(pignistic_decision(fused))
     return {
         "y": y,
