@@ -1,4 +1,4 @@
-"""Batched Dempster–Shafer combination: nao_fusion.belief against pyds and evtools-dst.
+"""Batched Dempster–Shafer combination: nao_fusion.core.belief against pyds and evtools-dst.
 
 The thesis workload (DESIGN §4.6): on the 9-colour frame each camera's mass function has a
 singleton {k}, an adjacent pair {k, k±1} (the colour scale is a circle) and Ω, with random
@@ -19,7 +19,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from nao_fusion.belief import Frame, MassFunction, combine, florea_weights
+from nao_fusion.core.belief import Frame, MassFunction, combine, florea_weights
 
 COLOURS = ("blue", "purple", "pink", "red", "brown", "orange", "yellow", "green", "cyan")
 

@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from nao_fusion import fuzzy, rulebases
+from nao_fusion.core import fuzzy, rulebases
 
 FRAME = (480, 640)
 

@@ -3,7 +3,7 @@
 Issue 5 §5 target: ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
 real test frame of the ``balls_quick`` set (NAO, IP and web camera at the same moment);
 the ball is the one nearest to where the first ball of the scene truly is in each image
-(:func:`nao_fusion.experiments.recognise_frame`). Rows: each stage alone and the whole
+(:func:`nao_fusion.studies.colour_fusion.recognise_frame`). Rows: each stage alone and the whole
 chain, per frame, best of several repeats; one thread (OpenCV's thread pool set to 1).
 """
 
@@ -29,7 +29,8 @@ def _best_ms(fn, repeat: int) -> float:
 
 
 def main(quick: bool = False) -> pd.DataFrame:
-    from nao_fusion import datasets, experiments
+    from nao_fusion.data import registry as datasets
+    from nao_fusion.studies import colour_fusion as experiments
 
     cv2.setNumThreads(1)
     repeat = 3 if quick else 15
@@ -49,7 +50,8 @@ def main(quick: bool = False) -> pd.DataFrame:
 
 def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     """Stage and whole-chain timings of one colour space on one frame."""
-    from nao_fusion import belief, experiments, masses, rulebases
+    from nao_fusion.core import belief, masses, rulebases
+    from nao_fusion.studies import colour_fusion as experiments
     from nao_fusion.vision import balls as vb
 
     system = rulebases.load(space)

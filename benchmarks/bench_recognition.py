@@ -25,8 +25,8 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from nao_fusion import recognition as rec
 from nao_fusion.sim import objects
+from nao_fusion.studies import object_recognition as rec
 from nao_fusion.vision import features2d
 
 

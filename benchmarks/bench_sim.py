@@ -27,7 +27,7 @@ def _time(fn, repeat: int) -> float:
 def main(quick: bool = False) -> pd.DataFrame:
     import pybullet as p
 
-    from nao_fusion import colours
+    from nao_fusion.core import colours
     from nao_fusion.sim import cameras, lighting, scenes
     from nao_fusion.vision import balls as vb
 

@@ -15,7 +15,7 @@ from nao_fusion import config
 
 
 def _data(args: argparse.Namespace) -> int:
-    from nao_fusion import datasets
+    from nao_fusion.data import registry as datasets
 
     try:
         return _data_command(args, datasets)
@@ -70,7 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             progress_bar=False,
             kernel_name="python3",
         )
-    from nao_fusion import reporting
+    from nao_fusion.evaluation import claims as reporting
 
     if not args.only:
         reporting.merge_claims(figures)

@@ -6,7 +6,7 @@ line all see the same rules:
 ``NAO_FUSION_DATA``
     directory of built datasets (default: ``data/`` at the repository root).
 ``NAO_FUSION_FIGURES``
-    directory where :func:`nao_fusion.plotting.save_figure` and ``save_table`` write; unset
+    directory where :func:`nao_fusion.plotting.style.save_figure` and ``save_table`` write; unset
     means "do not write" (tests and quick runs must never overwrite the committed figures).
 ``NAO_FUSION_QUICK``
     ``1`` selects small sample sizes (used by ``make test``).

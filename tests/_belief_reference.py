@@ -2,7 +2,7 @@
 
 Nothing here is fast or clever on purpose: every function enumerates focal sets (or all
 subsets of Ω) with itertools and applies the textbook formula, so that it is an independent
-oracle for the vectorised bitmask code of ``nao_fusion.belief``. A mass function is a
+oracle for the vectorised bitmask code of ``nao_fusion.core.belief``. A mass function is a
 ``dict[frozenset[str], float]``; a frame is a tuple of labels.
 """
 
@@ -213,7 +213,7 @@ def random_mass(
 
 def random_sources(seed, n_sources, n_labels, n_focal, batch=3, allow_empty=False):
     """(frame labels, dicts[source][element], list of MassFunction batches of shape (batch,))."""
-    from nao_fusion.belief import Frame
+    from nao_fusion.core.belief import Frame
 
     rng = np.random.default_rng(seed)
     frame = tuple(f"l{i}" for i in range(n_labels))

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 from nao_fusion.sim import cameras, lighting, scenes
 from nao_fusion.vision import balls as vb
 from nao_fusion.vision import find_balls, mean_colour

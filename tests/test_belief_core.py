@@ -8,7 +8,7 @@ import _belief_reference as ref
 import numpy as np
 import pytest
 
-from nao_fusion.belief import (
+from nao_fusion.core.belief import (
     Frame,
     MassFunction,
     subset_mobius,

@@ -1,4 +1,4 @@
-"""Oracles: random masses combined by nao_fusion.belief, by pyds and by evtools-dst.
+"""Oracles: random masses combined by nao_fusion.core.belief, by pyds and by evtools-dst.
 
 pyds (py-dempster-shafer 0.7) implements the conjunctive (normalised or not) and
 disjunctive rules, bel/pl/q and the pignistic transform; evtools-dst implements CRC,
@@ -13,7 +13,7 @@ import _belief_reference as ref
 import numpy as np
 import pytest
 
-from nao_fusion.belief import Frame, combine, discount
+from nao_fusion.core.belief import Frame, combine, discount
 
 pyds = pytest.importorskip("pyds")
 evtools_comb = pytest.importorskip("evtools.combinations")

@@ -1,4 +1,4 @@
-"""Tables and bar charts of nao_fusion.plotting_belief (headless, Agg)."""
+"""Tables and bar charts of nao_fusion.plotting.belief (headless, Agg)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from nao_fusion.belief import Frame, combine
-from nao_fusion.plotting_belief import (
+from nao_fusion.core.belief import Frame, combine
+from nao_fusion.plotting.belief import (
     bar_bel_pl_betp,
     bar_rule_masses,
     decision_table,

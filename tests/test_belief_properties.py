@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion.belief import (
+from nao_fusion.core.belief import (
     RULES,
     Frame,
     MassFunction,

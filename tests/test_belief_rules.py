@@ -6,7 +6,7 @@ import _belief_reference as ref
 import numpy as np
 import pytest
 
-from nao_fusion.belief import (
+from nao_fusion.core.belief import (
     RULES,
     Frame,
     MassFunction,
@@ -268,7 +268,7 @@ def test_broadcast_scalar_source_over_batch(two_cameras):
 
 
 def test_chunked_batches_agree(monkeypatch):
-    import nao_fusion.belief as belief
+    import nao_fusion.core.belief as belief
 
     rng = np.random.default_rng(5)
     frame = tuple("abcd")
@@ -419,7 +419,7 @@ def test_many_sources_fold_matches_brute_force(rule):
 
 
 def test_fold_threshold_does_not_change_results(monkeypatch):
-    import nao_fusion.belief as belief
+    import nao_fusion.core.belief as belief
 
     _, _, masses = _random_sources(93, 3, 4, 3, batch=6)
     before = {

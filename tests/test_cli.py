@@ -19,7 +19,7 @@ def test_unknown_dataset_is_a_clear_error(capsys):
 
 
 def test_verify_reports_a_missing_file(tmp_path, monkeypatch, capsys):
-    from nao_fusion import datasets
+    from nao_fusion.data import registry as datasets
 
     monkeypatch.setenv("NAO_FUSION_DATA", str(tmp_path))
     root = datasets.dataset_dir("balls_quick")

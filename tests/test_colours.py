@@ -1,4 +1,4 @@
-"""Tests of nao_fusion.colours: units, batches, dtype traps, round trips, references."""
+"""Tests of nao_fusion.core.colours: units, batches, dtype traps, round trips, references."""
 
 import colorsys
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from skimage import color as skcolor
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 
 
 def test_scale_is_list_order_with_blue_one():

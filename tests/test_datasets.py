@@ -7,7 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from nao_fusion import config, datasets
+from nao_fusion import config
+from nao_fusion.data import registry as datasets
 from nao_fusion.vision import balls as vb
 
 NAME = "balls_quick"
@@ -170,7 +171,7 @@ def test_colour_spread_figure_plots_every_measured_ball(data_env):
     import matplotlib
 
     matplotlib.use("Agg")
-    from nao_fusion.sim import figures
+    from nao_fusion.plotting import rig as figures
 
     table = datasets.load_table(NAME)
     fig = figures.colour_spread_figure(table, "red")
@@ -186,7 +187,7 @@ def test_rig_figure_shows_every_camera_under_each_lighting():
     import matplotlib
 
     matplotlib.use("Agg")
-    from nao_fusion.sim import figures
+    from nao_fusion.plotting import rig as figures
 
     fig = figures.rig_figure("blue", ("daylight", "tungsten_dim"))
     images = [ax for ax in fig.axes if ax.images]
@@ -197,7 +198,7 @@ def test_rig_figure_shows_every_camera_under_each_lighting():
 
 
 def test_colour_spread_table_circular_statistics(data_env):
-    from nao_fusion.sim import figures
+    from nao_fusion.plotting import rig as figures
 
     table = datasets.load_table(NAME)
     spread = figures.colour_spread_table(table)

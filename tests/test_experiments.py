@@ -1,15 +1,16 @@
-"""nao_fusion.experiments on a synthetic observations table (cameras = colour + noise).
+"""nao_fusion.studies.colour_fusion on a synthetic observations table (cameras = colour + noise).
 
 The table is made here from known sRGB colours with seeded noise, so that the expected
 behaviour is clear: a noisier camera is less reliable, and fusion is checked against a
-direct, per-trial combination with nao_fusion.belief.
+direct, per-trial combination with nao_fusion.core.belief.
 """
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from nao_fusion import belief, colours, experiments, masses
+from nao_fusion.core import belief, colours, masses
+from nao_fusion.studies import colour_fusion as experiments
 
 NOISE = {"nao": 0.08, "ip": 0.05, "web": 0.12}
 
@@ -171,7 +172,7 @@ def test_condition_accuracy_agrees_with_condition_table(obs):
 def test_eps_tradeoff_is_paired_and_monotone(obs):
     t = experiments.eps_tradeoff(obs, "hsv", "nao", 0.1, 0.4, n_boot=200).set_index("metric")
     sub = obs[(obs.split == "test") & (obs.camera == "nao")]
-    from nao_fusion import threshold
+    from nao_fusion.core import threshold
 
     for eps, col in ((0.1, "rate_low"), (0.4, "rate_high")):
         ref = threshold.outcomes(sub["y_hsv"].to_numpy(), sub["truth"].to_numpy(), eps).mean()
@@ -208,7 +209,7 @@ def test_decoy_camera_keeps_marginals_and_loses_information(obs):
 
 
 def test_claims_rows(obs):
-    from nao_fusion import reporting
+    from nao_fusion.evaluation import claims as reporting
 
     rows = experiments.claims_chapter2_3(
         obs, two=("nao", "ip"), three=("nao", "ip", "web"), n_boot=200, spaces=("hsv",)

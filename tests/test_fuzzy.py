@@ -1,12 +1,12 @@
-"""Tests of nao_fusion.fuzzy: membership functions, the circular Sugeno system, the LUT."""
+"""Tests of nao_fusion.core.fuzzy: membership functions, the circular Sugeno system, the LUT."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion import colours, rulebases
-from nao_fusion.fuzzy import (
+from nao_fusion.core import colours, rulebases
+from nao_fusion.core.fuzzy import (
     ColourLUT,
     LinguisticVariable,
     MembershipFunction,

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion import colours, masses
-from nao_fusion.belief import Frame, combine
+from nao_fusion.core import colours, masses
+from nao_fusion.core.belief import Frame, combine
 
 FRAME = masses.colour_frame()
 

@@ -1,4 +1,4 @@
-"""Tests of nao_fusion.naming: head-noun rule, labelled set, manifest checksum, split, Munsell."""
+"""Tests of nao_fusion.data.naming: head-noun rule, labelled set, manifest checksum, split, Munsell."""
 
 import hashlib
 import tomllib
@@ -6,7 +6,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from nao_fusion import colours, naming
+from nao_fusion.core import colours
+from nao_fusion.data import naming
 
 
 @pytest.mark.parametrize(

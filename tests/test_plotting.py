@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 import pytest
 
-from nao_fusion import plotting
+from nao_fusion.plotting import style as plotting
 
 
 def _figure():

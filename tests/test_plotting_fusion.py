@@ -1,4 +1,4 @@
-"""nao_fusion.plotting_fusion on small tables built with the package (headless, Agg).
+"""nao_fusion.plotting.fusion on small tables built with the package (headless, Agg).
 
 The plots are checked through what they draw: the heights of the bars, the data of the lines
 and bands, the texts of the decisions — compared with the tables they were drawn from.
@@ -16,8 +16,9 @@ import pandas as pd
 import pytest
 from matplotlib.collections import PolyCollection
 
-from nao_fusion import colours, experiments, threshold
-from nao_fusion import plotting_fusion as pf
+from nao_fusion.core import colours, threshold
+from nao_fusion.plotting import fusion as pf
+from nao_fusion.studies import colour_fusion as experiments
 
 
 @pytest.fixture(autouse=True)

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from nao_fusion import datasets, experiments
+from nao_fusion.data import registry as datasets
+from nao_fusion.studies import colour_fusion as experiments
 
 
 @pytest.fixture(scope="module")

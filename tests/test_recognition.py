@@ -1,4 +1,4 @@
-"""Tests of nao_fusion.recognition: votes → masses → fusion → decision, tables, claims, and the
+"""Tests of nao_fusion.studies.object_recognition: votes → masses → fusion → decision, tables, claims, and the
 chapter-4 pipeline end to end on the quick objects dataset."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from nao_fusion import recognition as rec
-from nao_fusion.belief import combine
+from nao_fusion.core.belief import combine
+from nao_fusion.studies import object_recognition as rec
 
 FRAME = rec.object_frame()
 
@@ -190,7 +190,7 @@ def test_end_to_end_on_the_quick_set(quick):
     tab = quick.table(("nao", "ip", "xtion"))
     assert tab.object.tolist()[-1] == "overall" and len(tab) == 9
     cl = rec.claims(quick.decisions, quick.truth, n_boot=500)
-    from nao_fusion.reporting import CLAIM_COLUMNS
+    from nao_fusion.evaluation.claims import CLAIM_COLUMNS
 
     assert set(cl.columns) >= set(CLAIM_COLUMNS) | {"system_rate", "baseline_rate"}
     assert (cl.ci_low <= cl.value).all() and (cl.value <= cl.ci_high).all()

@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from nao_fusion import reporting
+from nao_fusion.evaluation import claims as reporting
 
 
 def test_claim_holds_when_interval_above_zero():

@@ -9,8 +9,9 @@ import simpful as sf
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion import colours, naming, rulebases
-from nao_fusion.fuzzy import Rule, SugenoSystem, to_simpful
+from nao_fusion.core import colours, rulebases
+from nao_fusion.core.fuzzy import Rule, SugenoSystem, to_simpful
+from nao_fusion.data import naming
 
 
 @pytest.fixture(scope="module", params=["hsv", "lab"])
@@ -25,7 +26,7 @@ def test_load_both_and_from_path(tmp_path):
     assert hsv.variable("H").circular
     from importlib import resources
 
-    text = resources.files("nao_fusion.rulebases").joinpath("hsv.toml").read_text()
+    text = resources.files("nao_fusion.core.rulebases").joinpath("hsv.toml").read_text()
     path = tmp_path / "copy.toml"
     path.write_text(text)
     again = rulebases.load(path)
@@ -37,7 +38,7 @@ def test_header_says_thesis_tables_are_not_available():
     from importlib import resources
 
     for name in ("hsv", "lab"):
-        text = resources.files("nao_fusion.rulebases").joinpath(f"{name}.toml").read_text()
+        text = resources.files("nao_fusion.core.rulebases").joinpath(f"{name}.toml").read_text()
         assert "not available" in text and "CALIBRATION" in text and "EVALUATION" in text
 
 
@@ -86,7 +87,7 @@ def test_load_unknown_name():
 
 # ------------------------------------------------------------------ simpful oracle
 def _simpful(fis: SugenoSystem, *, weighted: bool = False) -> sf.FuzzySystem:
-    """The same rule base in simpful (:func:`nao_fusion.fuzzy.to_simpful`)."""
+    """The same rule base in simpful (:func:`nao_fusion.core.fuzzy.to_simpful`)."""
     return to_simpful(fis, weighted=weighted)
 
 
@@ -204,7 +205,7 @@ def test_consequents_reproduce_from_calibration_except_overrides(fis):
     """The documented procedure on the calibration split gives the shipped rules (bar overrides)."""
     from importlib import resources
 
-    text = resources.files("nao_fusion.rulebases").joinpath(f"{fis.space}.toml").read_text()
+    text = resources.files("nao_fusion.core.rulebases").joinpath(f"{fis.space}.toml").read_text()
     n_override = text.count("# override")
     calibration, _ = naming.split()
     x = fis.inputs_from_rgb(naming.rgb_array(calibration))

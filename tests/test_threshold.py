@@ -1,4 +1,4 @@
-"""Tests of nao_fusion.threshold: the ε decision, the rates and their bootstrap CIs."""
+"""Tests of nao_fusion.core.threshold: the ε decision, the rates and their bootstrap CIs."""
 
 import numpy as np
 import pandas as pd
@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion import colours, threshold
-from nao_fusion.threshold import NO_COLOUR, decide, detection_rates, outcomes, risk_coverage
+from nao_fusion.core import colours, threshold
+from nao_fusion.core.threshold import NO_COLOUR, decide, detection_rates, outcomes, risk_coverage
 
 BLUE, PURPLE, PINK, RED, BROWN, ORANGE = 0, 1, 2, 3, 4, 5
 CYAN = 8
@@ -182,7 +182,7 @@ def test_bootstrap_ci_shapes_nan_columns_and_seed():
 
 
 def test_decision_rgb_colours():
-    from nao_fusion import plotting_colour
+    from nao_fusion.plotting import colour as plotting_colour
 
     lo, up, ok = decide(np.array([4.0, 4.5, np.nan]), 0.25)
     rgb = plotting_colour.decision_rgb(lo, up, ok)

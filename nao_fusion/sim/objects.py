@@ -633,7 +633,7 @@ def generate_objects(manifest: dict, out_dir, jobs: int | None = 2, progress: bo
     the object's mask 0/255 from the renderer's segmentation; Xtion depth as uint16
     millimetres, 0 = invalid). Each view has its own noise seed (:func:`view_plan`), so the
     bytes do not depend on ``jobs``; views are rendered by ``jobs`` spawned processes (each
-    its own pybullet client) with a tqdm bar. Signature of ``nao_fusion.datasets``' generators
+    its own pybullet client) with a tqdm bar. Signature of ``nao_fusion.data.registry``' generators
     (``manifest, out_dir, jobs, progress``).
     """
     out = Path(out_dir)
@@ -698,7 +698,7 @@ def read_manifest(name: str = "objects", manifest_path=None) -> dict:
 
 
 def _locations(name: str, manifest_path=None, data_dir=None) -> dict:
-    """Keyword arguments of :func:`nao_fusion.datasets.build` / ``verify`` for these paths."""
+    """Keyword arguments of :func:`nao_fusion.data.registry.build` / ``verify`` for these paths."""
     man, root = _paths(name, manifest_path, data_dir)
     if man.stem != name or root.name != name:
         raise ValueError(
@@ -711,10 +711,10 @@ def _locations(name: str, manifest_path=None, data_dir=None) -> dict:
 def verify_objects_dataset(name: str = "objects", manifest_path=None, data_dir=None) -> list[str]:
     """Check a built dataset against its manifest's SHA-256; one problem per line (empty = ok).
 
-    :func:`nao_fusion.datasets.verify` at the given locations (default: ``data_manifests/``
+    :func:`nao_fusion.data.registry.verify` at the given locations (default: ``data_manifests/``
     and ``config.data_dir()``), after this module's own check of the manifest.
     """
-    from nao_fusion import datasets
+    from nao_fusion.data import registry as datasets
 
     read_manifest(name, manifest_path)
     return datasets.verify(name, **_locations(name, manifest_path, data_dir))
@@ -732,7 +732,7 @@ def build_objects_dataset(
 ) -> Path:
     """Build the dataset of ``data_manifests/<name>.toml`` (generator ``"objects"``).
 
-    :func:`nao_fusion.datasets.build` (``nao-fusion data build objects``), where the
+    :func:`nao_fusion.data.registry.build` (``nao-fusion data build objects``), where the
     ``objects`` generator (:func:`generate_objects`) is registered, at the given locations:
     the ``[outputs]`` table — the SHA-256 of every file — is written by the build, never
     typed; an existing dataset that verifies is left alone, one that does not is rebuilt
@@ -744,7 +744,7 @@ def build_objects_dataset(
     Path
         The dataset directory.
     """
-    from nao_fusion import datasets
+    from nao_fusion.data import registry as datasets
 
     read_manifest(name, manifest_path)
     return datasets.build(

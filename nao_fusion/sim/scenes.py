@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 from nao_fusion.sim.cameras import Camera, Rig, apply_depth_sensor, apply_sensor
 from nao_fusion.sim.lighting import Lighting
 
@@ -111,7 +111,7 @@ class Ball:
     Parameters
     ----------
     colour : str
-        One of :data:`nao_fusion.colours.COLOURS`; its albedo is ``BALL_ALBEDO_SRGB[colour]``
+        One of :data:`nao_fusion.core.colours.COLOURS`; its albedo is ``BALL_ALBEDO_SRGB[colour]``
         unless ``albedo_srgb`` is given.
     position : (x, y)
         Floor position of the ball's centre (m, world frame: x forward from the robot,

@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 
 __all__ = [
     "HOUGH_DEFAULTS",
@@ -51,7 +51,7 @@ __all__ = [
 
 CHANNELS = ("saturation", "chroma", "value", "grey")
 
-#: The grid searched by ``nao_fusion.datasets.tune_detection("balls", TUNING_GRID,
+#: The grid searched by ``nao_fusion.data.registry.tune_detection("balls", TUNING_GRID,
 #: scene_step=3)`` (every third calibration scene of ``balls``: 90 images, 270 balls).
 TUNING_GRID: dict = {
     "channel": ["saturation", "chroma"],
@@ -302,7 +302,7 @@ def mean_colour(image, ball, space: str = "hsv", *, order: str = "rgb", **select
         HSV: H in degrees [0, 360) — the **circular** mean of the hues weighted by each
         pixel's S (a plain mean of 350° and 10° would give 180°, and grey pixels carry no
         hue) — and arithmetic means of S, V in [0, 1]. Lab: arithmetic means of L* [0, 100],
-        a*, b* (CIE units, D65), by :func:`nao_fusion.colours.to_lab`.
+        a*, b* (CIE units, D65), by :func:`nao_fusion.core.colours.to_lab`.
 
     Examples
     --------
@@ -437,7 +437,7 @@ def detection_rates(frames: pd.DataFrame, by=("camera", "lighting")) -> pd.DataF
         One row per image with integer columns ``n_visible`` (true balls a detector should
         find), ``n_detections`` (circles returned) and ``n_matched`` (true balls matched by
         :func:`match_detections`), plus the grouping columns — the ``frames`` table of a
-        ``balls`` dataset (:func:`nao_fusion.datasets.load_table` with ``"frames"``).
+        ``balls`` dataset (:func:`nao_fusion.data.registry.load_table` with ``"frames"``).
     by : sequence of str
         Grouping columns (default camera × lighting); ``()`` for one overall row.
 

@@ -283,7 +283,7 @@ class ClassMatches:
     @property
     def votes(self) -> np.ndarray:
         """``classes`` with both columns −1 where the match is not usable: the input of
-        :func:`nao_fusion.masses.from_votes` (−1 → a vote for Ω)."""
+        :func:`nao_fusion.core.masses.from_votes` (−1 → a vote for Ω)."""
         return np.where(self.usable[:, None], self.classes, -1)
 
 

@@ -7,7 +7,7 @@
   cameras and lightings in a dataset table (the uncertainty the thesis fights);
   :func:`colour_spread_table` gives the same spread as numbers.
 
-Call :func:`nao_fusion.plotting.use_style` first; every function returns the figure.
+Call :func:`nao_fusion.plotting.style.use_style` first; every function returns the figure.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.patches import Circle, Polygon
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 from nao_fusion.sim import cameras as _cameras
 from nao_fusion.sim import scenes as _scenes
 from nao_fusion.sim.lighting import LIGHTINGS
@@ -221,7 +221,7 @@ def colour_spread_figure(table: pd.DataFrame, colour: str = "red", *, measured: 
     Parameters
     ----------
     table : pandas.DataFrame
-        A ``balls`` dataset table (:func:`nao_fusion.datasets.load_table`).
+        A ``balls`` dataset table (:func:`nao_fusion.data.registry.load_table`).
     colour : str
         True colour of the balls shown.
     measured : {"detected", "true"}

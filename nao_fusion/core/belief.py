@@ -295,7 +295,7 @@ class Frame:
     Parameters
     ----------
     labels : sequence of str
-        Distinct labels, e.g. ``nao_fusion.colours.COLOURS``.
+        Distinct labels, e.g. ``nao_fusion.core.colours.COLOURS``.
 
     Raises
     ------

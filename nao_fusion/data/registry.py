@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours, config
+from nao_fusion.core import colours
+from nao_fusion import config
 
 __all__ = [
     "DatasetError",
@@ -71,8 +72,8 @@ FLOAT_FORMAT = "%.6g"
 #: ``f(manifest, out_dir, jobs, progress)`` writing every output file into ``out_dir``;
 #: and the function counting the scenes (or views) a manifest asks for.
 GENERATORS: dict[str, tuple[str, str]] = {
-    "balls": ("nao_fusion.datasets:_generate", "nao_fusion.datasets:_count_balls"),
-    "objects": ("nao_fusion.sim.objects:generate_objects", "nao_fusion.datasets:_count_objects"),
+    "balls": ("nao_fusion.data.registry:_generate", "nao_fusion.data.registry:_count_balls"),
+    "objects": ("nao_fusion.sim.objects:generate_objects", "nao_fusion.data.registry:_count_objects"),
 }
 
 
@@ -110,7 +111,7 @@ def manifest_path(name: str, *, manifest_dir: Path | None = None) -> Path:
 
 #: Manifests of data derived in memory by another module (nothing to build): name →
 #: (module, verifier returning a list of problems).
-EXTERNAL = {"xkcd_names": ("nao_fusion.naming", "verify_manifest")}
+EXTERNAL = {"xkcd_names": ("nao_fusion.data.naming", "verify_manifest")}
 
 
 def _verify_external(name: str) -> list[str]:

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from nao_fusion import colours
-from nao_fusion.belief import Frame, MassFunction
+from nao_fusion.core import colours
+from nao_fusion.core.belief import Frame, MassFunction
 
 __all__ = ["colour_frame", "from_fuzzy_output", "from_votes", "output_memberships"]
 
@@ -73,7 +73,7 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
 
     So ε = 0.5 gives only singletons and Ω, ε = 0 gives pairs except at the constants, and
     the focal pair is always two neighbours on the colour circle (Cyan–Blue included). The
-    zones are those of :func:`nao_fusion.threshold.decide`.
+    zones are those of :func:`nao_fusion.core.threshold.decide`.
 
     Parameters
     ----------
@@ -89,7 +89,7 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
     MassFunction
         Batch shape ``y.shape``, two focal slots per mass function.
     """
-    from nao_fusion import threshold
+    from nao_fusion.core import threshold
 
     frame = colour_frame() if frame is None else frame
     bits = _colour_bits(frame)

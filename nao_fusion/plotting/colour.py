@@ -1,8 +1,8 @@
 """Plot helpers for the colour notebooks (01 colour spaces, 02 Sugeno colour detection).
 
 Every function draws on a matplotlib Axes (created when not given) and returns it, or a
-Figure for multi-panel plots; data come from :mod:`nao_fusion.fuzzy`,
-:mod:`nao_fusion.threshold` and :mod:`nao_fusion.naming`.
+Figure for multi-panel plots; data come from :mod:`nao_fusion.core.fuzzy`,
+:mod:`nao_fusion.core.threshold` and :mod:`nao_fusion.data.naming`.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours, threshold
-from nao_fusion.fuzzy import LinguisticVariable, SugenoSystem
+from nao_fusion.core import colours, threshold
+from nao_fusion.core.fuzzy import LinguisticVariable, SugenoSystem
 
 __all__ = [
     "decision_rgb",

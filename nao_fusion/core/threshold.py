@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 
 __all__ = [
     "METRICS",
@@ -87,7 +87,7 @@ def decide(y, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Returns
     -------
     lower, upper : ndarray of int, shape of ``y``
-        Indices into :data:`nao_fusion.colours.COLOURS`. Certain: ``lower == upper == k``.
+        Indices into :data:`nao_fusion.core.colours.COLOURS`. Certain: ``lower == upper == k``.
         Hesitation: ``lower`` is the constant just below y going round the circle and
         ``upper`` the one just above (y = 9.3 → lower = cyan, upper = blue). No colour: both
         :data:`NO_COLOUR` (−1).
@@ -245,7 +245,7 @@ def bootstrap_ci(
     return lo, hi
 
 
-#: Former private name, kept because ``nao_fusion.experiments`` calls it.
+#: Former private name, kept because ``nao_fusion.studies.colour_fusion`` calls it.
 _boot = bootstrap_ci
 
 
@@ -266,7 +266,7 @@ def detection_rates(
     y : array_like, shape (N,)
         Sugeno outputs (NaN = no colour).
     truth : array_like, shape (N,)
-        True colours: indices into :data:`nao_fusion.colours.COLOURS` or their names.
+        True colours: indices into :data:`nao_fusion.core.colours.COLOURS` or their names.
     eps : float or sequence of float
         Threshold(s) in [0, 0.5]; one block of rows per value.
     by : array_like, shape (N,), optional

@@ -1,6 +1,6 @@
 """Plot helpers of chapter 4 (notebook 07): object gallery, keypoints, matches, point clouds,
 SHOT descriptors, confusion matrices and recognition rates. Pure matplotlib / OpenCV drawing
-of arrays computed by :mod:`nao_fusion.recognition`."""
+of arrays computed by :mod:`nao_fusion.studies.object_recognition`."""
 
 from __future__ import annotations
 

@@ -21,7 +21,7 @@ Membership functions are trapezoids, triangles and circular trapezoids (hue wrap
 all vectorised over arrays of any shape. :class:`ColourLUT` tabulates a system over the
 quantised uint8 RGB cube so that :func:`colour_map` labels a 640×480 frame in about 2 ms
 (``benchmarks/bench_colour.py``); rule bases are data files read by
-:mod:`nao_fusion.rulebases`.
+:mod:`nao_fusion.core.rulebases`.
 
 Note on simpful 2.12's rule weights: its Sugeno output is Σ wᵢ·weightᵢ·zᵢ / Σ wᵢ (the weight
 scales the constant, not the firing strength; ``simpful.py`` ``mediate``). Our weights enter
@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours
+from nao_fusion.core import colours
 
 __all__ = [
     "ColourLUT",
@@ -320,7 +320,7 @@ class SugenoSystem:
     rules : sequence of Rule or str
         Rules; strings are parsed with :func:`parse_rule`.
     scale : mapping colour -> constant
-        Rule constants (default :data:`nao_fusion.colours.SCALE`, Blue 1 … Cyan 9).
+        Rule constants (default :data:`nao_fusion.core.colours.SCALE`, Blue 1 … Cyan 9).
     period : float
         Length of the scale circle (default 9: Cyan is next to Blue).
     name, space : str
@@ -502,7 +502,7 @@ class SugenoSystem:
         -------
         ndarray of float64
             y in [0.5, 9.5) on the colour scale (Blue 1 … Cyan 9); NaN where no rule fires
-            ("no colour"; :func:`nao_fusion.threshold.decide` maps it to the no-colour code).
+            ("no colour"; :func:`nao_fusion.core.threshold.decide` maps it to the no-colour code).
         """
         arr = self._prepare(x)
         flat = arr.reshape(-1, self.n_inputs)
@@ -590,7 +590,7 @@ class ColourLUT:
     """Lookup table of a Sugeno system over the quantised uint8 RGB cube.
 
     Each channel is quantised to ``bits`` bits (cells of 2^(8−bits) grey levels); the system
-    is evaluated once at the centre of every cell (converted with :mod:`nao_fusion.colours`
+    is evaluated once at the centre of every cell (converted with :mod:`nao_fusion.core.colours`
     to the system's HSV or Lab units), and a frame is mapped by one gather. Agreement with
     direct evaluation: exact at cell centres; elsewhere within the change of y across one
     cell (tested in ``tests/test_fuzzy.py``). Our choice, not the thesis's (which evaluates

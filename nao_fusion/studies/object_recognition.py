@@ -20,8 +20,8 @@ Pipeline (each step a plain function, batched over views and parallel over proce
 2. :func:`learning_base` — the descriptors of every learning view, labelled by object.
 3. :func:`camera_votes` — two best matches per query point with the class-aware ratio test
    (:func:`~nao_fusion.vision.features2d.match_to_classes`) → votes (N, 2).
-4. :func:`sensor_masses` — :func:`nao_fusion.masses.from_votes` per view (DESIGN.md §4.10).
-5. :func:`fuse_and_decide` — :func:`nao_fusion.belief.combine` (Dempster; Yager and Florea as
+4. :func:`sensor_masses` — :func:`nao_fusion.core.masses.from_votes` per view (DESIGN.md §4.10).
+5. :func:`fuse_and_decide` — :func:`nao_fusion.core.belief.combine` (Dempster; Yager and Florea as
    extra rows) and maximum pignistic probability.
 6. :func:`recognition_table`, :func:`confusion_matrix`, :func:`claims` — tables like 4.6–4.8
    and the chapter's claims with paired bootstrap intervals.
@@ -47,8 +47,8 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from nao_fusion import masses as masses_mod
-from nao_fusion.belief import Frame, MassFunction, combine, conflict
+from nao_fusion.core import masses as masses_mod
+from nao_fusion.core.belief import Frame, MassFunction, combine, conflict
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d, pointcloud, shot
 
@@ -381,7 +381,7 @@ def camera_votes(
 def sensor_masses(votes: list[np.ndarray], frame: Frame | None = None) -> MassFunction:
     """Mass functions (batch (V,)) of one sensor from the votes (N_v, 2) of V views.
 
-    :func:`nao_fusion.masses.from_votes` per view (the views have different numbers of
+    :func:`nao_fusion.core.masses.from_votes` per view (the views have different numbers of
     points), stacked into one batch.
     """
     frame = frame or object_frame()
@@ -436,7 +436,7 @@ def fuse_and_decide(
     combinations : dict, optional
         name → cameras (default :data:`COMBINATIONS`). Single cameras are not combined.
     rules : tuple of str
-        Rules of :func:`nao_fusion.belief.combine`.
+        Rules of :func:`nao_fusion.core.belief.combine`.
 
     Returns
     -------
@@ -598,10 +598,10 @@ def claims(
     Each row compares a fused system with a baseline on the same test views: ``value`` is the
     difference of recognition rates (system − baseline) with a paired bootstrap 95 %
     interval (:func:`bootstrap_difference`) and ``holds`` = the interval lies above 0 (rows
-    of :func:`nao_fusion.reporting.claim`, plus ``system``, ``baseline``, ``system_rate``,
+    of :func:`nao_fusion.evaluation.claims.claim`, plus ``system``, ``baseline``, ``system_rate``,
     ``baseline_rate``).
     """
-    from nao_fusion import reporting
+    from nao_fusion.evaluation import claims as reporting
 
     source = "§4.4.2 and Résumé: fusing heterogeneous sensors raises the recognition rate"
     tests = [

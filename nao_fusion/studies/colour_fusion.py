@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from nao_fusion import belief, colours, masses, rulebases, threshold
+from nao_fusion.core import belief, colours, masses, rulebases, threshold
 
 __all__ = [
     "CLAIMS_CH2_3",
@@ -72,7 +72,7 @@ OBSERVATION_COLUMNS: tuple[str, ...] = (
 SPLITS = ("calibration", "test")
 
 
-#: Columns of a ``balls`` dataset table (``nao_fusion.datasets``) → observation columns.
+#: Columns of a ``balls`` dataset table (``nao_fusion.data.registry``) → observation columns.
 _BALLS_COLOUR_COLUMNS = {
     "h": "hsv_h",
     "s": "hsv_s",
@@ -115,7 +115,7 @@ def observations_from_balls(table: pd.DataFrame) -> pd.DataFrame:
 
 def load_observations(name: str = "balls", spaces: Sequence[str] = ("hsv", "lab")) -> pd.DataFrame:
     """Observations of a built (or, if missing, freshly built) balls dataset, with y columns."""
-    from nao_fusion import datasets
+    from nao_fusion.data import registry as datasets
 
     return add_fuzzy_outputs(observations_from_balls(datasets.load_table(name)), spaces)
 
@@ -192,7 +192,7 @@ def single_camera_rates(
 ) -> pd.DataFrame:
     """Gross / reliable detection rates of each camera alone versus ε (Tables 2.5, 2.6).
 
-    Returns :func:`nao_fusion.threshold.detection_rates` with ``group`` renamed ``camera``
+    Returns :func:`nao_fusion.core.threshold.detection_rates` with ``group`` renamed ``camera``
     and a ``space`` column.
     """
     ycol = f"y_{_check_space(space)}"
@@ -244,7 +244,7 @@ def pignistic_decision(m: belief.MassFunction) -> np.ndarray:
 
 
 def combine_sources(sources: Sequence[belief.MassFunction], rule: str) -> belief.MassFunction:
-    """:func:`nao_fusion.belief.combine` as the experiments use it.
+    """:func:`nao_fusion.core.belief.combine` as the experiments use it.
 
     Dempster's rule on total conflict gives the vacuous mass (a trial with no decision)
     instead of raising, so that one totally conflicting trial does not stop a batch.
@@ -294,9 +294,9 @@ def fuse(
         The camera set, e.g. ``("nao", "ip")`` or ``("nao", "ip", "web")``.
     space : {"hsv", "lab"}
     eps : float
-        Threshold ε of the mass construction (:func:`nao_fusion.masses.from_fuzzy_output`).
+        Threshold ε of the mass construction (:func:`nao_fusion.core.masses.from_fuzzy_output`).
     rules : sequence of str
-        Combination rules of :func:`nao_fusion.belief.combine`. Dempster on total conflict
+        Combination rules of :func:`nao_fusion.core.belief.combine`. Dempster on total conflict
         falls back to the vacuous mass (``on_total_conflict="vacuous"``): no decision.
     reliability : Series or dict, optional
         Camera → reliability in [0, 1]; default :func:`camera_reliability` on the
@@ -469,7 +469,7 @@ def worked_example(
         plus ``conflict`` of the discounted sources), ``"decisions"`` (per camera and per rule:
         BetP of every colour and the decision).
     """
-    from nao_fusion.plotting_belief import mass_table
+    from nao_fusion.plotting.belief import mass_table
 
     frame = masses.colour_frame()
     raw = {c: masses.from_fuzzy_output(v, eps, frame) for c, v in y.items()}
@@ -611,7 +611,7 @@ def eps_tradeoff(
 
     Thesis §2.5.1: ε trades certainty for reliability (thesis_facts.md §2.7); the values of
     ε tested are not available. Each trial is scored at both thresholds
-    (:func:`nao_fusion.threshold.outcomes`) and the change ``rate(eps_high) − rate(eps_low)``
+    (:func:`nao_fusion.core.threshold.outcomes`) and the change ``rate(eps_high) − rate(eps_low)``
     gets a paired percentile bootstrap interval over trials.
 
     Returns
@@ -734,8 +734,8 @@ def _claim_row(
     holds=None,
     suffix="",
 ):
-    """Append one :func:`nao_fusion.reporting.claim` row of :data:`CLAIMS_CH2_3` to ``rows``."""
-    from nao_fusion import reporting
+    """Append one :func:`nao_fusion.evaluation.claims.claim` row of :data:`CLAIMS_CH2_3` to ``rows``."""
+    from nao_fusion.evaluation import claims as reporting
 
     text, source = CLAIMS_CH2_3[key]
     chapter = 2 if key.startswith(("single", "eps")) else 3
@@ -799,7 +799,7 @@ def claims_chapter2_3(
     Returns
     -------
     list of dict
-        Rows of :func:`nao_fusion.reporting.claim`.
+        Rows of :func:`nao_fusion.evaluation.claims.claim`.
     """
     from functools import partial
 
@@ -902,7 +902,7 @@ def calibrate_rule_base(
     rule bases are tuned on human colour naming (xkcd), where a dimly lit cyan or yellow
     ball, seen as dark cyan or olive, is named blue or brown. Our extension: keep the
     shipped membership functions, re-choose each cell's colour by the class-balanced
-    Wang–Mendel vote of :func:`nao_fusion.rulebases.fit_consequents` on the calibration
+    Wang–Mendel vote of :func:`nao_fusion.core.rulebases.fit_consequents` on the calibration
     observations of every camera (never the test split), and keep the shipped rule of each
     cell the calibration data do not reach (vote below ``min_support``).
 
@@ -921,7 +921,7 @@ def calibrate_rule_base(
     SugenoSystem
         Named ``"<space>-balls"``.
     """
-    from nao_fusion.fuzzy import parse_rule
+    from nao_fusion.core.fuzzy import parse_rule
 
     _check_observations(obs)
     base = base or rulebases.load(_check_space(space))
@@ -957,7 +957,7 @@ def recognise_frame(
 
     Per camera: :func:`nao_fusion.vision.balls.find_balls` → the ball → mean colour
     (:func:`~nao_fusion.vision.balls.mean_colour`) → Sugeno y → mass
-    (:func:`nao_fusion.masses.from_fuzzy_output`); then Shafer discounting by
+    (:func:`nao_fusion.core.masses.from_fuzzy_output`); then Shafer discounting by
     ``reliability``, combination by ``rule`` and the max-pignistic decision.
 
     Which detection is "the ball": the one nearest to ``near[camera]`` (a pixel position,
@@ -975,7 +975,7 @@ def recognise_frame(
     reliability : dict
         Camera → reliability in [0, 1].
     rule : str
-        Combination rule of :func:`nao_fusion.belief.combine`.
+        Combination rule of :func:`nao_fusion.core.belief.combine`.
     system : SugenoSystem, optional
         Default the shipped rule base of ``space``.
     near : dict, optional

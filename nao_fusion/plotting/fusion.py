@@ -1,11 +1,11 @@
 """Plot helpers for the chapter 2–3 reproduction notebooks (03 ε trade-off, 05–06 fusion).
 
-Presentation only: every number comes from :mod:`nao_fusion.threshold` and
-:mod:`nao_fusion.experiments` (tidy DataFrames); these helpers draw them. Each function draws
+Presentation only: every number comes from :mod:`nao_fusion.core.threshold` and
+:mod:`nao_fusion.studies.colour_fusion` (tidy DataFrames); these helpers draw them. Each function draws
 on a matplotlib Axes (created when not given) and returns it, or returns a Figure for
-multi-panel plots. The colour-scale drawing reuses :mod:`nao_fusion.plotting_colour`
+multi-panel plots. The colour-scale drawing reuses :mod:`nao_fusion.plotting.colour`
 (display colours, hesitation/no-colour rendering) and the risk–coverage curve is
-:func:`nao_fusion.plotting_colour.plot_risk_coverage`.
+:func:`nao_fusion.plotting.colour.plot_risk_coverage`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from nao_fusion import colours, threshold
-from nao_fusion.plotting_colour import decision_rgb
+from nao_fusion.core import colours, threshold
+from nao_fusion.plotting.colour import decision_rgb
 
 __all__ = [
     "METHOD_STYLE",
@@ -90,8 +90,8 @@ def plot_rates_vs_eps(
     Parameters
     ----------
     rates : DataFrame
-        Tidy rates of :func:`nao_fusion.threshold.detection_rates` or
-        :func:`nao_fusion.experiments.single_camera_rates` (columns ``eps``, ``colour``,
+        Tidy rates of :func:`nao_fusion.core.threshold.detection_rates` or
+        :func:`nao_fusion.studies.colour_fusion.single_camera_rates` (columns ``eps``, ``colour``,
         ``metric``, ``value``, ``ci_low``, ``ci_high`` and the ``hue`` column).
     metrics : sequence of str
         Metrics to draw; line style per metric (gross solid, reliable dashed, error dotted,
@@ -140,7 +140,7 @@ def plot_accuracy_bars(
     Parameters
     ----------
     table : DataFrame
-        :func:`nao_fusion.experiments.accuracy_table` (``method``, ``colour``, ``rate``,
+        :func:`nao_fusion.studies.colour_fusion.accuracy_table` (``method``, ``colour``, ``rate``,
         ``ci_low``, ``ci_high``) — the analogue of thesis Tables 3.11–3.14.
     methods : sequence of str, optional
         Bars and their order (default: order of appearance).
@@ -195,7 +195,7 @@ def plot_condition(
     Parameters
     ----------
     table : DataFrame
-        :func:`nao_fusion.experiments.condition_accuracy` (``<by>``, ``method``, ``rate``,
+        :func:`nao_fusion.studies.colour_fusion.condition_accuracy` (``<by>``, ``method``, ``rate``,
         ``ci_low``, ``ci_high``).
     by : str
         Condition column (``"lighting"``, ``"temperature_k"``, ``"strength"``,
@@ -247,7 +247,7 @@ def plot_eps_decisions(
 
     Each constant c_k carries a coloured band [c_k − ε, c_k + ε] (certain decision {k});
     between bands the robot hesitates. Each example is a row: a marker at its y, filled in
-    its true colour, and the decision of :func:`nao_fusion.threshold.decide` written beside it
+    its true colour, and the decision of :func:`nao_fusion.core.threshold.decide` written beside it
     (✓ certain and right, ✗ certain and wrong, ? hesitation, — no colour).
 
     Parameters
@@ -325,7 +325,7 @@ def plot_eps_grid(
         One panel per value.
     rates : DataFrame, optional
         Overall rates per ε (``eps``, ``metric``, ``value``, e.g. from
-        :func:`nao_fusion.threshold.detection_rates` with ``colour == "all"``); when given,
+        :func:`nao_fusion.core.threshold.detection_rates` with ``colour == "all"``); when given,
         the gross / reliable / coverage values are written in each panel's title.
 
     Returns
@@ -367,7 +367,7 @@ def plot_worked_example(example: dict[str, pd.DataFrame], *, title: str | None =
     Parameters
     ----------
     example : dict of DataFrame
-        :func:`nao_fusion.experiments.worked_example` (``masses``, ``discounted``,
+        :func:`nao_fusion.studies.colour_fusion.worked_example` (``masses``, ``discounted``,
         ``combined``, ``decisions``).
 
     Returns
@@ -441,7 +441,7 @@ def plot_paired_differences(
     ----------
     diffs : DataFrame
         One row per comparison: ``label`` column, ``value``, ``ci_low``, ``ci_high`` (e.g.
-        :func:`nao_fusion.experiments.paired_difference` results, or claim rows). An interval
+        :func:`nao_fusion.studies.colour_fusion.paired_difference` results, or claim rows). An interval
         entirely right of 0 is drawn filled (the better method wins), else open.
     """
     _need(diffs, [label, "value", "ci_low", "ci_high"], "diffs")

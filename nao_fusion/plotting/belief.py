@@ -1,6 +1,6 @@
 """Tables and bar charts of mass functions, for the belief-function notebooks.
 
-Presentation only: every number comes from :mod:`nao_fusion.belief` (masses, bel, pl,
+Presentation only: every number comes from :mod:`nao_fusion.core.belief` (masses, bel, pl,
 BetP, decisions); these helpers lay them out as pandas tables and matplotlib bars.
 """
 
@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from nao_fusion.belief import MassFunction, decide
+from nao_fusion.core.belief import MassFunction, decide
 
 __all__ = [
     "bar_bel_pl_betp",
@@ -83,7 +83,7 @@ def decision_table(
 ) -> pd.DataFrame:
     """For each mass function: decided label, its bel / BetP / pl, and m(∅), m(Ω).
 
-    The decision is :func:`nao_fusion.belief.decide` with ``criterion`` (the thesis decides
+    The decision is :func:`nao_fusion.core.belief.decide` with ``criterion`` (the thesis decides
     by maximum pignistic probability, §3.3.1).
     """
     res = _check_results(results)

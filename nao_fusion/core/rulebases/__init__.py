@@ -14,7 +14,7 @@
     circular = true
     terms.red = ["circular_trapezoid", 335, 350, 10, 20]
 
-    [scale]                            # optional; default nao_fusion.colours.SCALE
+    [scale]                            # optional; default nao_fusion.core.colours.SCALE
     blue = 1
 
     [rules]
@@ -35,7 +35,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from nao_fusion.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
 
 __all__ = ["available", "load", "loads"]
 
@@ -72,7 +72,7 @@ def load(name_or_path: str | Path) -> SugenoSystem:
 
 
 def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
-    """Build a :class:`~nao_fusion.fuzzy.SugenoSystem` from the TOML text of a rule base."""
+    """Build a :class:`~nao_fusion.core.fuzzy.SugenoSystem` from the TOML text of a rule base."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -185,7 +185,7 @@ def fit_consequents(
     x : array_like, shape (N, n_variables)
         Inputs in the variables' units.
     truth : array_like of int, shape (N,)
-        Indices into :data:`nao_fusion.colours.COLOURS`.
+        Indices into :data:`nao_fusion.core.colours.COLOURS`.
     min_support : float
         Minimum Σ firing for a cell to get a rule.
     skip : callable(dict label-by-variable) -> bool, optional
@@ -206,7 +206,7 @@ def fit_consequents(
 
     import numpy as np
 
-    from nao_fusion import colours
+    from nao_fusion.core import colours
 
     if weights not in ("one", "purity"):
         raise ValueError(f"weights: expected 'one' or 'purity', got {weights!r}")
