@@ -16,7 +16,8 @@ import pandas as pd
 import pytest
 from matplotlib.collections import PolyCollection
 
-from nao_fusion.core import colours, threshold
+from nao_fusion.core import colours
+from nao_fusion.evaluation.rates import detection_rates
 from nao_fusion.plotting import fusion as pf
 from nao_fusion.studies import colour_fusion as experiments
 
@@ -79,9 +80,7 @@ def test_rates_vs_eps_lines_and_bands(obs):
     bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
     assert len(bands) == 6
     # one colour subset, no hue column
-    rates1 = threshold.detection_rates(
-        obs.y_hsv.to_numpy(), obs.truth.to_numpy(), [0.1, 0.3], n_boot=0
-    )
+    rates1 = detection_rates(obs.y_hsv.to_numpy(), obs.truth.to_numpy(), [0.1, 0.3], n_boot=0)
     ax = pf.plot_rates_vs_eps(rates1, hue=None, colour="red", metrics=("coverage",))
     assert [ln.get_label() for ln in ax.lines] == ["coverage"] and ax.get_title() == "red"
 
@@ -140,7 +139,7 @@ def test_eps_decisions_texts():
 def test_eps_grid_one_panel_per_eps(obs):
     sub = obs[(obs.camera == "nao") & (obs.split == "test")].head(6)
     eps = [0.1, 0.25, 0.4]
-    rates = threshold.detection_rates(sub.y_hsv.to_numpy(), sub.truth.to_numpy(), eps, n_boot=0)
+    rates = detection_rates(sub.y_hsv.to_numpy(), sub.truth.to_numpy(), eps, n_boot=0)
     fig = pf.plot_eps_grid(sub.y_hsv, sub.truth, eps, rates=rates)
     assert len(fig.axes) == 3
     first = fig.axes[0].get_title()

@@ -7,7 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_fusion.core import colours, threshold
-from nao_fusion.core.threshold import NO_COLOUR, decide, detection_rates, outcomes, risk_coverage
+from nao_fusion.core.threshold import NO_COLOUR, decide, outcomes
+from nao_fusion.evaluation.rates import detection_rates, risk_coverage
+from nao_fusion.evaluation.statistics import bootstrap_interval
 
 BLUE, PURPLE, PINK, RED, BROWN, ORANGE = 0, 1, 2, 3, 4, 5
 CYAN = 8
@@ -168,17 +170,17 @@ def test_risk_coverage_monotone():
 def test_bootstrap_ci_shapes_nan_columns_and_seed():
     rng = np.random.default_rng(0)
     ind = np.column_stack([rng.random(50) < 0.3, np.full(50, np.nan)]).astype(float)
-    lo, hi = threshold.bootstrap_ci(ind, 300, np.random.default_rng(1), 0.05)
+    lo, hi = bootstrap_interval(ind, n_boot=300, seed=np.random.default_rng(1))
     assert lo.shape == hi.shape == (2,)
     assert lo[0] < ind[:, 0].mean() < hi[0] and np.isnan(lo[1]) and np.isnan(hi[1])
-    again = threshold.bootstrap_ci(ind, 300, np.random.default_rng(1), 0.05)
+    again = bootstrap_interval(ind, n_boot=300, seed=np.random.default_rng(1))
     np.testing.assert_array_equal(lo, again[0])
     # many samples: resampled in blocks, same result as the documented quantiles of means
     big = (rng.random((20000, 1)) < 0.5).astype(float)
-    lo_b, hi_b = threshold.bootstrap_ci(big, 400, np.random.default_rng(2), 0.05)
+    lo_b, hi_b = bootstrap_interval(big, n_boot=400, seed=2)
     assert hi_b[0] - lo_b[0] == pytest.approx(2 * 1.96 * np.sqrt(0.25 / 20000), rel=0.2)
-    with pytest.raises(ValueError, match=r"ind: expected shape \(n, M\)"):
-        threshold.bootstrap_ci(np.zeros(3), 10, np.random.default_rng(0), 0.05)
+    with pytest.raises(ValueError, match=r"indicators: expected shape \(n, M\)"):
+        bootstrap_interval(np.zeros(3), n_boot=10)
 
 
 def test_decision_rgb_colours():

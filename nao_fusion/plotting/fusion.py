@@ -90,7 +90,7 @@ def plot_rates_vs_eps(
     Parameters
     ----------
     rates : DataFrame
-        Tidy rates of :func:`nao_fusion.core.threshold.detection_rates` or
+        Tidy rates of :func:`nao_fusion.evaluation.rates.detection_rates` or
         :func:`nao_fusion.studies.colour_fusion.single_camera_rates` (columns ``eps``, ``colour``,
         ``metric``, ``value``, ``ci_low``, ``ci_high`` and the ``hue`` column).
     metrics : sequence of str
@@ -325,7 +325,7 @@ def plot_eps_grid(
         One panel per value.
     rates : DataFrame, optional
         Overall rates per ε (``eps``, ``metric``, ``value``, e.g. from
-        :func:`nao_fusion.core.threshold.detection_rates` with ``colour == "all"``); when given,
+        :func:`nao_fusion.evaluation.rates.detection_rates` with ``colour == "all"``); when given,
         the gross / reliable / coverage values are written in each panel's title.
 
     Returns

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import belief, colours, masses, rulebases, threshold
+from nao_fusion.evaluation import rates, statistics
 
 __all__ = [
     "CLAIMS_CH2_3",
@@ -192,13 +193,13 @@ def single_camera_rates(
 ) -> pd.DataFrame:
     """Gross / reliable detection rates of each camera alone versus ε (Tables 2.5, 2.6).
 
-    Returns :func:`nao_fusion.core.threshold.detection_rates` with ``group`` renamed ``camera``
+    Returns :func:`nao_fusion.evaluation.rates.detection_rates` with ``group`` renamed ``camera``
     and a ``space`` column.
     """
     ycol = f"y_{_check_space(space)}"
     _check_observations(obs, ycol)
     sub = obs[obs["split"] == _check_split(split)]
-    rates = threshold.detection_rates(
+    table = rates.detection_rates(
         sub[ycol].to_numpy(),
         sub["truth"].to_numpy(),
         eps,
@@ -206,7 +207,7 @@ def single_camera_rates(
         n_boot=n_boot,
         seed=seed,
     )
-    return rates.rename(columns={"group": "camera"}).assign(space=space)
+    return table.rename(columns={"group": "camera"}).assign(space=space)
 
 
 def camera_reliability(
@@ -382,7 +383,7 @@ def accuracy_table(
             continue
         value = ind[mask].mean(axis=0)
         lo, hi = (
-            threshold.bootstrap_ci(ind[mask], n_boot, rng, 1 - ci)
+            statistics.bootstrap_interval(ind[mask], n_boot=n_boot, seed=rng, level=ci)
             if n_boot
             else (value * np.nan,) * 2
         )
@@ -433,7 +434,7 @@ def paired_difference(
     ind = _indicators(trials, [better, baseline])
     diff = ind[:, :1] - ind[:, 1:]
     rng = np.random.default_rng(seed)
-    lo, hi = threshold.bootstrap_ci(diff, n_boot, rng, 1 - ci)
+    lo, hi = statistics.bootstrap_interval(diff, n_boot=n_boot, seed=rng, level=ci)
     return {
         "value": float(diff.mean()),
         "ci_low": float(lo[0]),
@@ -637,7 +638,7 @@ def eps_tradeoff(
     low = threshold.outcomes(y, truth, eps_low)[list(metrics)].to_numpy()
     high = threshold.outcomes(y, truth, eps_high)[list(metrics)].to_numpy()
     diff = high - low
-    lo, hi = threshold.bootstrap_ci(diff, n_boot, np.random.default_rng(seed), 1 - ci)
+    lo, hi = statistics.bootstrap_interval(diff, n_boot=n_boot, seed=seed, level=ci)
     return pd.DataFrame(
         {
             "metric": list(metrics),

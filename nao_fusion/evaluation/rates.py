@@ -1,0 +1,141 @@
+"""Detection rates of the ε decision, with bootstrap intervals, and the risk–coverage curve.
+
+Thesis §2.5.1 (Figs 2.16–2.19) and §2.5.3 (Tables 2.5–2.6: gross and reliable detection
+rates). The per-trial outcomes are :func:`nao_fusion.core.threshold.outcomes`; this module
+averages them per colour and group and gives each rate its interval
+(:func:`nao_fusion.evaluation.statistics.bootstrap_interval`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import colours, threshold
+from nao_fusion.evaluation.statistics import bootstrap_interval, nanmean_columns
+
+__all__ = ["detection_rates", "risk_coverage"]
+
+
+def detection_rates(
+    y,
+    truth,
+    eps: float | Sequence[float],
+    *,
+    by=None,
+    n_boot: int = 1000,
+    seed: int | np.random.Generator = 0,
+    ci: float = 0.95,
+) -> pd.DataFrame:
+    """Gross / reliable detection, error, coverage … per colour and overall, with bootstrap CIs.
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        Sugeno outputs (NaN = no colour).
+    truth : array_like, shape (N,)
+        True colours: indices into :data:`nao_fusion.core.colours.COLOURS` or their names.
+    eps : float or sequence of float
+        Threshold(s) in [0, 0.5]; one block of rows per value.
+    by : array_like, shape (N,), optional
+        Extra grouping (e.g. camera, lighting): rates per group × colour and per group overall.
+    n_boot : int
+        Bootstrap resamples (0 = no CIs). Resampling is within each row's subset of samples.
+    seed : int or numpy Generator
+    ci : float
+        Confidence level of the percentile interval.
+
+    Returns
+    -------
+    DataFrame (tidy)
+        Columns ``eps``, [``group``], ``colour`` (a term or ``"all"``), ``metric`` (one of
+        :data:`nao_fusion.core.threshold.METRICS`), ``value``, ``ci_low``, ``ci_high``, ``n`` (samples in the subset;
+        for ``selective_risk`` the value is over the certain ones only).
+    """
+    arr = threshold.check_outputs(y)
+    if arr.ndim != 1:
+        raise ValueError(f"y: expected a 1-D array of outputs, got shape {arr.shape}")
+    t = threshold.check_truth(truth, arr.shape)
+    eps_list = [eps] if np.ndim(eps) == 0 else list(eps)
+    if not eps_list:
+        raise ValueError("eps: expected at least one threshold")
+    eps_list = [threshold.check_eps(e) for e in eps_list]
+    if not isinstance(n_boot, int | np.integer) or n_boot < 0:
+        raise ValueError(f"n_boot: expected an integer ≥ 0, got {n_boot!r}")
+    if not 0 < ci < 1:
+        raise ValueError(f"ci: expected a number in (0, 1), got {ci}")
+    groups = None
+    if by is not None:
+        groups = np.asarray(by)
+        if groups.shape != arr.shape:
+            raise ValueError(f"by: expected shape {arr.shape} (the shape of y), got {groups.shape}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rows = []
+    group_values = [None] if groups is None else list(pd.unique(groups))
+    for e in eps_list:
+        ind_all = threshold.outcomes(arr, t, e)[list(threshold.METRICS)].to_numpy()
+        for g in group_values:
+            gmask = np.ones(arr.shape, bool) if g is None else groups == g
+            subsets = [("all", gmask)]
+            subsets += [(name, gmask & (t == k)) for k, name in enumerate(colours.COLOURS)]
+            for name, mask in subsets:
+                n = int(mask.sum())
+                if n == 0:
+                    continue
+                ind = ind_all[mask]
+                value = nanmean_columns(ind)
+                if n_boot:
+                    lo, hi = bootstrap_interval(ind, n_boot=int(n_boot), seed=rng, level=ci)
+                else:
+                    lo = hi = np.full(len(threshold.METRICS), np.nan)
+                for m, metric in enumerate(threshold.METRICS):
+                    row = {"eps": e}
+                    if groups is not None:
+                        row["group"] = g
+                    row.update(
+                        colour=name,
+                        metric=metric,
+                        value=value[m],
+                        ci_low=lo[m],
+                        ci_high=hi[m],
+                        n=n if metric != "selective_risk" else int(np.sum(~np.isnan(ind[:, m]))),
+                    )
+                    rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def risk_coverage(y, truth, eps_grid=None) -> pd.DataFrame:
+    """The certainty/reliability compromise over ε (thesis Figs 2.17–2.19, Table 2.4).
+
+    Parameters
+    ----------
+    y, truth : see :func:`detection_rates`
+    eps_grid : sequence of float, optional
+        Thresholds in [0, 0.5] (default 51 values from 0 to 0.5).
+
+    Returns
+    -------
+    DataFrame
+        One row per ε: ``eps``, ``coverage``, ``selective_risk``, ``reliable``, ``gross``,
+        ``error``, ``hesitation``, ``no_colour`` (overall rates, no CIs).
+    """
+    arr = threshold.check_outputs(y)
+    t = threshold.check_truth(truth, arr.shape)
+    grid = np.linspace(0.0, 0.5, 51) if eps_grid is None else np.asarray(eps_grid, dtype=float)
+    if grid.ndim != 1 or grid.size == 0:
+        raise ValueError(f"eps_grid: expected a non-empty 1-D sequence, got shape {grid.shape}")
+    rows = []
+    for e in grid:
+        means = nanmean_columns(
+            threshold.outcomes(arr, t, float(e))[list(threshold.METRICS)].to_numpy()
+        )
+        rows.append(
+            {
+                "eps": float(e),
+                **{m: float(v) for m, v in zip(threshold.METRICS, means, strict=True)},
+            }
+        )
+    cols = ["eps", "coverage", "selective_risk", "reliable", "gross", "error", "hesitation"]
+    return pd.DataFrame(rows)[[*cols, "no_colour"]]

@@ -1,0 +1,190 @@
+"""Intervals for rates: one percentile bootstrap, and its paired difference.
+
+Every interval this project reports comes from :func:`bootstrap_interval`, and every
+comparison of two systems on the same trials from :func:`paired_difference`. Both resample the
+trials (rows) with replacement, the same draw for every column, so that systems scored on the
+same trials keep their pairing.
+
+References
+----------
+.. [1] B. Efron and R. J. Tibshirani, *An Introduction to the Bootstrap*, Chapman & Hall,
+   1993, ch. 13 (percentile intervals).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["PairedDifference", "bootstrap_interval", "nanmean_columns", "paired_difference"]
+
+#: Resampled values held in memory at once (rows × resamples); bounds the peak memory.
+_BLOCK_VALUES = 4_000_000
+
+
+def _check_level(level) -> float:
+    if isinstance(level, bool) or not isinstance(level, int | float | np.floating):
+        raise TypeError(f"level: expected a number in (0, 1), got {type(level).__name__}")
+    if not 0 < level < 1:
+        raise ValueError(f"level: expected a number in (0, 1), got {level}")
+    return float(level)
+
+
+def _check_n_boot(n_boot) -> int:
+    if isinstance(n_boot, bool) or not isinstance(n_boot, int | np.integer) or n_boot < 0:
+        raise ValueError(f"n_boot: expected an integer ≥ 0, got {n_boot!r}")
+    return int(n_boot)
+
+
+def _generator(seed) -> np.random.Generator:
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise TypeError(f"seed: expected an int or a numpy Generator, got {type(seed).__name__}")
+    return np.random.default_rng(int(seed))
+
+
+def nanmean_columns(indicators: np.ndarray) -> np.ndarray:
+    """Column means ignoring NaN; NaN for a column with no counted row (and no warning).
+
+    Parameters
+    ----------
+    indicators : ndarray, shape (n, M)
+
+    Returns
+    -------
+    ndarray, shape (M,)
+    """
+    ind = np.asarray(indicators, dtype=np.float64)
+    valid = ~np.isnan(ind)
+    den = valid.sum(axis=0)
+    num = np.where(valid, ind, 0.0).sum(axis=0)
+    return np.where(den > 0, num / np.maximum(den, 1), np.nan)
+
+
+def bootstrap_interval(
+    indicators,
+    *,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator = 0,
+    level: float = 0.95,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile bootstrap interval of the column means of ``indicators``, NaN-aware.
+
+    Parameters
+    ----------
+    indicators : array_like, shape (n, M)
+        Per-trial values, one column per rate (1 = counted success, 0 = counted failure,
+        NaN = not counted, e.g. the selective risk of a trial without a certain decision).
+    n_boot : int
+        Number of resamples; 0 gives NaN intervals.
+    seed : int or numpy Generator
+        The resampling draws; the same seed gives the same interval.
+    level : float
+        Confidence level; the interval is the [(1 − level)/2, (1 + level)/2] quantile range.
+
+    Returns
+    -------
+    (low, high) : two ndarrays of shape (M,)
+        NaN for a column with no counted trial.
+    """
+    ind = np.asarray(indicators, dtype=np.float64)
+    if ind.ndim != 2:
+        raise ValueError(f"indicators: expected shape (n, M), got {ind.shape}")
+    n_boot = _check_n_boot(n_boot)
+    alpha = 1.0 - _check_level(level)
+    rng = _generator(seed)
+    n, n_columns = ind.shape
+    low = np.full(n_columns, np.nan)
+    high = np.full(n_columns, np.nan)
+    if n == 0 or n_boot == 0:
+        return low, high
+    valid = ~np.isnan(ind)
+    values = np.where(valid, ind, 0.0)
+    num = np.zeros((n_boot, n_columns))
+    den = np.zeros((n_boot, n_columns))
+    block = max(1, _BLOCK_VALUES // n)
+    for start in range(0, n_boot, block):  # blocks of resamples, not trials
+        b = min(block, n_boot - start)
+        rows = rng.integers(0, n, size=(b, n))
+        for col in range(n_columns):
+            num[start : start + b, col] = values[rows, col].sum(axis=1)
+            den[start : start + b, col] = valid[rows, col].sum(axis=1)
+    means = np.where(den > 0, num / np.maximum(den, 1), np.nan)
+    for col in range(n_columns):
+        resampled = means[:, col]
+        resampled = resampled[~np.isnan(resampled)]
+        if resampled.size:
+            low[col], high[col] = np.quantile(resampled, [alpha / 2, 1 - alpha / 2])
+    return low, high
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """rate(a) − rate(b) on the same trials, with its paired bootstrap interval.
+
+    Attributes
+    ----------
+    value : float
+        The observed difference of the two rates.
+    ci_low, ci_high : float
+        Percentile bootstrap interval of the difference.
+    n : int
+        Number of paired trials.
+    rate_a, rate_b : float
+        The two rates.
+    """
+
+    value: float
+    ci_low: float
+    ci_high: float
+    n: int
+    rate_a: float
+    rate_b: float
+
+    def as_dict(self) -> dict:
+        """The fields as a plain dict (one row of a table)."""
+        return asdict(self)
+
+
+def paired_difference(
+    a,
+    b,
+    *,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator = 0,
+    level: float = 0.95,
+) -> PairedDifference:
+    """Paired bootstrap of ``mean(a) − mean(b)``: both systems decided on the same trials.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n,)
+        Per-trial indicators of the two systems (1 = correct, 0 = wrong), in the same trial
+        order.
+    n_boot, seed, level
+        As in :func:`bootstrap_interval`; the resample is the same for ``a`` and ``b``.
+
+    Returns
+    -------
+    PairedDifference
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 1 or a.shape != b.shape or a.size == 0:
+        raise ValueError(
+            f"a, b: expected two non-empty 1-D arrays of one length, got {a.shape}, {b.shape}"
+        )
+    if np.isnan(a).any() or np.isnan(b).any():
+        raise ValueError("a, b: expected indicators without NaN (every trial scored)")
+    diff = (a - b)[:, None]
+    low, high = bootstrap_interval(diff, n_boot=n_boot, seed=seed, level=level)
+    return PairedDifference(
+        value=float(diff.mean()),
+        ci_low=float(low[0]),
+        ci_high=float(high[0]),
+        n=int(a.size),
+        rate_a=float(a.mean()),
+        rate_b=float(b.mean()),
+    )
