@@ -11,13 +11,8 @@ import numpy as np
 import pytest
 
 from nao_fusion.core.belief import Frame, combine
-from nao_fusion.plotting.belief import (
-    bar_bel_pl_betp,
-    bar_rule_masses,
-    decision_table,
-    focal_set_name,
-    mass_table,
-)
+from nao_fusion.evaluation.tables import decision_table, focal_set_name, mass_table
+from nao_fusion.plotting.belief import bar_bel_pl_betp, bar_rule_masses
 
 F = Frame(["pink", "red", "brown"])
 

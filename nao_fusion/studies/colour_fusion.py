@@ -470,7 +470,7 @@ def worked_example(
         plus ``conflict`` of the discounted sources), ``"decisions"`` (per camera and per rule:
         BetP of every colour and the decision).
     """
-    from nao_fusion.plotting.belief import mass_table
+    from nao_fusion.evaluation.tables import mass_table
 
     frame = masses.colour_frame()
     raw = {c: masses.from_fuzzy_output(v, eps, frame) for c, v in y.items()}
