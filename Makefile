@@ -41,7 +41,7 @@ format: venv
 	$(VENV)/bin/ruff format .
 
 unit: venv
-	$(PY) -m pytest -n $(PYTEST_WORKERS) tests
+	$(PY) -m pytest -n $(PYTEST_WORKERS) --doctest-modules nao_fusion tests
 
 notebooks: venv
 	NAO_FUSION_QUICK=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks

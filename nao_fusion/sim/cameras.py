@@ -39,6 +39,11 @@ Khoshelham & Elberink (2012, Sensors 12:1437): disparity d = f·b/Z, Gaussian di
 σ_d, quantisation to 1/8 pixel, back to Z = f·b/d — hence σ_Z ≈ Z²·σ_d/(f·b), growing with the
 square of distance; invalid (0) beyond ``max_m`` and below ``min_m``, on depth discontinuities
 and at a small random dropout rate; output rounded to millimetres (OpenNI's uint16 mm).
+
+References
+----------
+.. [Khoshelham2012] K. Khoshelham, S. O. Elberink, "Accuracy and resolution of Kinect depth
+   data for indoor mapping applications", Sensors 12(2), 1437–1454, 2012.
 """
 
 from __future__ import annotations

@@ -22,6 +22,12 @@ pybullet's TinyRenderer multiplies only the direct (diffuse + specular) term by 
 lamp's colour too, so we render with a white light and multiply the whole linear radiance by
 :func:`light_rgb` × ``strength`` afterwards (:func:`nao_fusion.sim.scenes.raster`). Direction,
 ambient, diffuse and specular coefficients and shadows are passed to ``getCameraImage``.
+
+References
+----------
+.. [Kang2002] B. Kang, O. Moon, C. Hong, H. Lee, B. Cho, Y. Kim, "Design of advanced color
+   temperature control system for HDTV applications", Journal of the Korean Physical Society
+   41(6), 865–871, 2002.
 """
 
 from __future__ import annotations

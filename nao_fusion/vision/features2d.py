@@ -18,6 +18,15 @@ ratio test. The thesis does not say whether a distance test discards poor matche
 (thesis_facts.md §4.3: NOT FOUND); ours is a parameter (:func:`match_to_classes`).
 
 Images are RGB ``uint8`` (the convention of :mod:`nao_fusion.sim`) or grey ``uint8``.
+
+References
+----------
+.. [Lowe2004] D. G. Lowe, "Distinctive image features from scale-invariant keypoints",
+   International Journal of Computer Vision 60(2), 91–110, 2004.
+.. [Bay2008] H. Bay, A. Ess, T. Tuytelaars, L. Van Gool, "Speeded-up robust features (SURF)",
+   Computer Vision and Image Understanding 110(3), 346–359, 2008.
+.. [Rublee2011] E. Rublee, V. Rabaud, K. Konolige, G. Bradski, "ORB: an efficient alternative
+   to SIFT or SURF", ICCV 2011, 2564–2571.
 """
 
 from __future__ import annotations

@@ -12,6 +12,15 @@ checked against Open3D's ``create_from_depth_image`` in the tests) and :func:`un
 Conventions: camera frame of OpenCV / Open3D — x to the right, y down, z forward (the optical
 axis), metres; a pixel (row v, column u) with depth z maps to ``((u − cx) z / fx, (v − cy) z /
 fy, z)``. Arrays are float64 ``(N, 3)``.
+
+References
+----------
+.. [Zhou2018] Q.-Y. Zhou, J. Park, V. Koltun, "Open3D: a modern library for 3D data
+   processing", arXiv:1801.09847, 2018.
+.. [Rusu2009] R. B. Rusu, N. Blodow, M. Beetz, "Fast point feature histograms (FPFH) for 3D
+   registration", ICRA 2009, 3212–3217.
+.. [Zhong2009] Y. Zhong, "Intrinsic shape signatures: a shape descriptor for 3D object
+   recognition", ICCV Workshops 2009, 689–696.
 """
 
 from __future__ import annotations

@@ -44,6 +44,14 @@ Checked against PCL 1.13's ``SHOTEstimationOMP`` (Debian 12's ``libpcl-features1
 includes the interpolation fix of PCL PR #1859, merged in 2017; we follow the 1.13 source and agree with its output to ~1e-6 per bin, NaN rows identical), built by
 ``tools/pcl_shot_reference/build.sh``: see ``tests/test_shot.py`` and
 ``benchmarks/bench_shot.py``.
+
+References
+----------
+.. [Tombari2010] F. Tombari, S. Salti, L. Di Stefano, "Unique signatures of histograms for
+   local surface description", ECCV 2010, LNCS 6313, 356–369.
+.. [Salti2014] S. Salti, F. Tombari, L. Di Stefano, "SHOT: unique signatures of histograms for
+   surface and texture description", Computer Vision and Image Understanding 125, 251–264,
+   2014.
 """
 
 from __future__ import annotations
