@@ -67,6 +67,7 @@ __all__ = [
     "combine",
     "conflict",
     "decide",
+    "decide_set",
     "discount",
     "florea_weights",
     "normalize",
@@ -1489,6 +1490,62 @@ def _pignistic(m: MassFunction, if_empty: str) -> np.ndarray:
 _CRITERIA = ("pignistic", "belief", "plausibility")
 
 
+def _singleton_bel_pl(m: MassFunction) -> tuple[np.ndarray, np.ndarray]:
+    """bel({ω}) = m({ω}) and pl({ω}) for every label ω: two arrays of shape (..., n)."""
+    bits = m.frame.singletons()
+    bel = np.stack([np.sum(m.mass * (m.focal == b), axis=-1) for b in bits], axis=-1)
+    pl = np.stack([np.sum(m.mass * ((m.focal & b) != 0), axis=-1) for b in bits], axis=-1)
+    return bel, pl
+
+
+def decide_set(m: MassFunction) -> Any:
+    """The set-valued decision by interval dominance: the labels no other label dominates.
+
+    Label y dominates label x when bel({y}) > pl({x}): every probability compatible with
+    ``m`` gives y more than x. The decision is the set of non-dominated labels,
+    {x : pl({x}) ≥ max_y bel({y})}, never empty for a mass with m(∅) < 1. It is a single
+    label when one label's belief exceeds every other label's plausibility (a *certain*
+    decision), a larger set otherwise (hesitation or ignorance) — the set-valued analogue of
+    the single-camera ε decision. Thesis: not available (the thesis decides by maximum
+    BetP only); our choice, after [Denoeux2019]_ and [Troffaes2007]_.
+
+    Parameters
+    ----------
+    m : MassFunction
+        Any batch shape; subnormal masses (m(∅) > 0) use the unnormalised bel and pl.
+
+    Returns
+    -------
+    ndarray of uint32, shape = batch shape (a numpy integer for batch shape ())
+        Bitmask of the non-dominated labels; 0 where m(∅) = 1 (nothing to decide on).
+
+    References
+    ----------
+    .. [Troffaes2007] M. C. M. Troffaes, "Decision making under uncertainty using imprecise
+       probabilities", International Journal of Approximate Reasoning 45(1), 17–29, 2007.
+    .. [Denoeux2019] T. Denœux, "Decision-making with belief functions: a review",
+       International Journal of Approximate Reasoning 109, 87–110, 2019.
+
+    Examples
+    --------
+    >>> f = Frame(["red", "pink", "blue"])
+    >>> m = f.mass({("red",): 0.4, ("red", "pink"): 0.4, f.labels: 0.2})
+    >>> f.to_labels(int(decide_set(m)))  # bel(red) = 0.4 ≤ pl(pink) = 0.6; pl(blue) = 0.2
+    ('red', 'pink')
+    """
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    bel, pl = _singleton_bel_pl(m)
+    best_belief = np.max(bel, axis=-1, keepdims=True)
+    # 1e-12: a label whose plausibility equals the best belief up to rounding is kept
+    keep = pl >= best_belief - 1e-12
+    weights = np.uint32(1) << np.arange(m.frame.n, dtype=np.uint32)
+    mask = np.sum(np.where(keep, weights, np.uint32(0)), axis=-1, dtype=np.uint64)
+    nothing = np.sum(np.where(m.focal != 0, m.mass, 0.0), axis=-1) <= 0.0
+    mask = np.where(nothing, 0, mask).astype(np.uint32)
+    return _scalar_or_array(np.asarray(mask.reshape(m.batch_shape)))
+
+
 def decide(
     m: MassFunction,
     criterion: str = "pignistic",
@@ -1531,13 +1588,11 @@ def decide(
     if ties not in ("first", "reject"):
         raise ValueError(f"ties: expected 'first' or 'reject', got {ties!r}")
     n = m.frame.n
-    bits = m.frame.singletons()
     if criterion == "pignistic":
         scores = _pignistic(m, "uniform")
-    elif criterion == "belief":
-        scores = np.stack([np.sum(m.mass * (m.focal == b), axis=-1) for b in bits], axis=-1)
     else:
-        scores = np.stack([np.sum(m.mass * ((m.focal & b) != 0), axis=-1) for b in bits], axis=-1)
+        bel, pl = _singleton_bel_pl(m)
+        scores = bel if criterion == "belief" else pl
     scores = scores.reshape((*m.batch_shape, n))
     choice = np.argmax(scores, axis=-1).astype(np.int64)
     best = np.max(scores, axis=-1)
