@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from nao_fusion.evaluation import statistics, tables
+from nao_fusion.evaluation import calibration, statistics, tables
 
 
 def test_paired_difference_matches_a_brute_force_resample():
@@ -77,3 +77,49 @@ def test_confusion_matrix_counts_no_decision():
     assert cm.loc["b"].tolist() == [0, 1, 1]
     with pytest.raises(ValueError, match="class indices"):
         tables.confusion_matrix([0, 5], [0, 1], ["a", "b"])
+
+
+def test_verdict_and_minimum_detectable_difference():
+    assert statistics.verdict(0.01, 0.05) == "holds"
+    assert statistics.verdict(-0.05, -0.01) == "does not hold"
+    assert statistics.verdict(-0.015, 0.012) == "does not hold"  # inside ±2 points
+    assert statistics.verdict(-0.03, 0.09) == "inconclusive"
+    assert statistics.minimum_detectable_difference(-0.03, 0.09) == pytest.approx(0.06)
+    with pytest.raises(ValueError, match="interval"):
+        statistics.verdict(0.1, -0.1)
+    with pytest.raises(ValueError, match="margin"):
+        statistics.verdict(0.0, 0.1, margin=0)
+
+
+def test_risk_coverage_counts_by_hand():
+    score = np.array([0.9, 0.8, 0.6, 0.4])
+    correct = np.array([True, False, True, False])
+    rc = calibration.risk_coverage(score, correct, [0.0, 0.5, 0.85, 0.95])
+    assert rc.coverage.tolist() == [1.0, 0.75, 0.25, 0.0]
+    np.testing.assert_allclose(rc.risk.to_numpy()[:3], [0.5, 1 / 3, 0.0])
+    assert np.isnan(rc.risk.iloc[3])
+    with pytest.raises(TypeError, match="correct"):
+        calibration.risk_coverage(score, [1, 0, 1, 0])
+
+
+def test_calibration_of_a_calibrated_score_is_small():
+    rng = np.random.default_rng(0)
+    conf = rng.uniform(0.2, 1.0, 20000)
+    correct = rng.random(20000) < conf  # right with probability = confidence
+    assert calibration.expected_calibration_error(conf, correct) < 0.02
+    over = calibration.expected_calibration_error(np.minimum(conf + 0.2, 1.0), correct)
+    assert over > 0.15
+    table = calibration.calibration_table(conf, correct, n_bins=4)
+    assert table.n.sum() == 20000 and table.bin_low.tolist() == [0.0, 0.25, 0.5, 0.75]
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        calibration.calibration_table([1.2], [True])
+
+
+def test_auroc_matches_pairwise_count():
+    rng = np.random.default_rng(1)
+    score = rng.integers(0, 5, 200).astype(float)  # many ties
+    positive = rng.random(200) < 0.3 + 0.1 * score
+    pos, neg = score[positive], score[~positive]
+    brute = ((pos[:, None] > neg[None, :]) + 0.5 * (pos[:, None] == neg[None, :])).mean()
+    assert calibration.auroc(score, positive) == pytest.approx(brute)
+    assert np.isnan(calibration.auroc(score, np.zeros(200, bool)))

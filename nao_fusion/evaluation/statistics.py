@@ -17,7 +17,16 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["PairedDifference", "bootstrap_interval", "nanmean_columns", "paired_difference"]
+__all__ = [
+    "PRACTICAL_MARGIN",
+    "VERDICTS",
+    "PairedDifference",
+    "bootstrap_interval",
+    "minimum_detectable_difference",
+    "nanmean_columns",
+    "paired_difference",
+    "verdict",
+]
 
 #: Resampled values held in memory at once (rows × resamples); bounds the peak memory.
 _BLOCK_VALUES = 4_000_000
@@ -188,3 +197,48 @@ def paired_difference(
         rate_a=float(a.mean()),
         rate_b=float(b.mean()),
     )
+
+
+#: Verdicts of a claim stated as "a difference is positive".
+VERDICTS = ("holds", "does not hold", "inconclusive")
+
+#: Smallest difference of rates that matters (2 percentage points): a difference whose whole
+#: interval lies inside ±this margin is "no effect worth the name". Our choice.
+PRACTICAL_MARGIN = 0.02
+
+
+def minimum_detectable_difference(ci_low: float, ci_high: float) -> float:
+    """Half-width of a difference's interval: the smallest effect that would exclude 0.
+
+    An observed difference of this size, with an interval of the same width, would have its
+    lower end at 0: below it, the comparison at this n cannot tell an effect from none.
+    """
+    if not (np.isfinite(ci_low) and np.isfinite(ci_high)) or ci_high < ci_low:
+        raise ValueError(f"ci_low, ci_high: expected a finite interval, got [{ci_low}, {ci_high}]")
+    return float((ci_high - ci_low) / 2)
+
+
+def verdict(ci_low: float, ci_high: float, margin: float = PRACTICAL_MARGIN) -> str:
+    """The verdict on "the difference is positive", from its interval.
+
+    * ``"holds"`` — the whole interval lies above 0;
+    * ``"does not hold"`` — the whole interval lies below 0 (the opposite is shown), or
+      inside ``(−margin, margin)`` (an equivalence test: no difference that matters);
+    * ``"inconclusive"`` — the interval holds 0 and reaches beyond the margin: too wide to
+      tell at this n (see :func:`minimum_detectable_difference`).
+
+    Parameters
+    ----------
+    ci_low, ci_high : float
+        The interval of the difference (claimed direction: positive).
+    margin : float
+        The smallest difference that matters, > 0.
+    """
+    if isinstance(margin, bool) or not isinstance(margin, int | float) or not margin > 0:
+        raise ValueError(f"margin: expected a positive number, got {margin!r}")
+    minimum_detectable_difference(ci_low, ci_high)  # validates the interval
+    if ci_low > 0:
+        return "holds"
+    if ci_high < 0 or (ci_low > -margin and ci_high < margin):
+        return "does not hold"
+    return "inconclusive"
