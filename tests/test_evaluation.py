@@ -123,3 +123,20 @@ def test_auroc_matches_pairwise_count():
     brute = ((pos[:, None] > neg[None, :]) + 0.5 * (pos[:, None] == neg[None, :])).mean()
     assert calibration.auroc(score, positive) == pytest.approx(brute)
     assert np.isnan(calibration.auroc(score, np.zeros(200, bool)))
+
+
+def test_set_outcomes_by_hand():
+    from nao_fusion.evaluation.rates import set_outcomes
+
+    sets = np.array([0b001, 0b010, 0b011, 0b111, 0])
+    truth = np.array([0, 0, 0, 2, 1])
+    o = set_outcomes(sets, truth, 3)
+    assert o.gross.tolist() == [1, 0, 1, 1, 0]
+    assert o.reliable.tolist() == [1, 0, 0, 0, 0]
+    assert o.error.tolist() == [0, 1, 0, 0, 0]
+    assert o.hesitation.tolist() == [0, 0, 1, 0, 0]
+    assert o.ignorance.tolist() == [0, 0, 0, 1, 0]
+    assert o.no_decision.tolist() == [0, 0, 0, 0, 1]
+    assert o.selective_risk.tolist()[:2] == [0, 1] and o.selective_risk.isna().sum() == 3
+    with pytest.raises(ValueError, match="below 2"):
+        set_outcomes(np.array([8]), np.array([0]), 3)

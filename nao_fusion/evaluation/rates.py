@@ -16,7 +16,7 @@ import pandas as pd
 from nao_fusion.core import colours, threshold
 from nao_fusion.evaluation.statistics import bootstrap_interval, nanmean_columns
 
-__all__ = ["detection_rates", "risk_coverage"]
+__all__ = ["SET_METRICS", "detection_rates", "risk_coverage", "set_outcomes"]
 
 
 def detection_rates(
@@ -139,3 +139,76 @@ def risk_coverage(y, truth, eps_grid=None) -> pd.DataFrame:
         )
     cols = ["eps", "coverage", "selective_risk", "reliable", "gross", "error", "hesitation"]
     return pd.DataFrame(rows)[[*cols, "no_colour"]]
+
+
+#: Per-trial indicators of a set-valued decision, in table order (:func:`set_outcomes`).
+SET_METRICS: tuple[str, ...] = (
+    "gross",
+    "reliable",
+    "error",
+    "coverage",
+    "hesitation",
+    "ignorance",
+    "no_decision",
+    "selective_risk",
+)
+
+
+def set_outcomes(sets, truth, n_labels: int) -> pd.DataFrame:
+    """Per-trial outcomes of set-valued decisions, as the ε decision's :func:`outcomes`.
+
+    The set-valued decision of a fused mass (e.g. :func:`nao_fusion.core.belief.decide_set`)
+    read as one camera's ε decision is read (docs/glossary.md): *certain* when it is one
+    label, *hesitation* between two labels, *ignorance* for three or more, *no decision*
+    for the empty set.
+
+    Parameters
+    ----------
+    sets : array_like of int, shape (n,)
+        Bitmasks of the decided labels (bit i = label i).
+    truth : array_like of int, shape (n,)
+        Index of the true label of each trial, in ``0 … n_labels − 1``.
+    n_labels : int
+        Size of the frame.
+
+    Returns
+    -------
+    DataFrame, shape (n, len(SET_METRICS))
+        0/1 indicators: ``gross`` (truth ∈ set), ``reliable`` (set = {truth}), ``error``
+        (certain and wrong), ``coverage`` (certain), ``hesitation``, ``ignorance``,
+        ``no_decision``; ``selective_risk`` is NaN where the decision is not certain.
+    """
+    s = np.asarray(sets)
+    t = np.asarray(truth)
+    if s.ndim != 1 or not np.issubdtype(s.dtype, np.integer):
+        raise TypeError(f"sets: expected a 1-D integer array of bitmasks, got {s.dtype} {s.shape}")
+    if t.shape != s.shape or not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(
+            f"truth: expected integer indices of shape {s.shape}, got {t.dtype} {t.shape}"
+        )
+    if isinstance(n_labels, bool) or not isinstance(n_labels, int) or not 1 <= n_labels <= 20:
+        raise ValueError(f"n_labels: expected an integer in 1…20, got {n_labels!r}")
+    if t.size and (t.min() < 0 or t.max() >= n_labels):
+        raise ValueError(f"truth: indices must lie in 0…{n_labels - 1}")
+    s = s.astype(np.uint64)
+    if s.size and int(s.max()) >= 1 << n_labels:
+        raise ValueError(f"sets: bitmasks must lie below 2**{n_labels}")
+    size = np.zeros(s.shape, dtype=np.int64)
+    for i in range(n_labels):  # one vectorised pass per label, not per trial
+        size += ((s >> np.uint64(i)) & np.uint64(1)).astype(np.int64)
+    contains = ((s >> t.astype(np.uint64)) & np.uint64(1)).astype(bool)
+    certain = size == 1
+    reliable = certain & contains
+    wrong = certain & ~contains
+    return pd.DataFrame(
+        {
+            "gross": contains.astype(float),
+            "reliable": reliable.astype(float),
+            "error": wrong.astype(float),
+            "coverage": certain.astype(float),
+            "hesitation": (size == 2).astype(float),
+            "ignorance": (size >= 3).astype(float),
+            "no_decision": (size == 0).astype(float),
+            "selective_risk": np.where(certain, wrong, np.nan).astype(float),
+        }
+    )
