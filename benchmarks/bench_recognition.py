@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from nao_fusion.data import registry
 from nao_fusion.sim import objects
 from nao_fusion.studies import object_recognition as rec
 from nao_fusion.vision import features2d
@@ -62,7 +63,8 @@ def _rates(res: rec.RecognitionResult, camera: str) -> tuple[float, float]:
 
 def main(quick: bool = False) -> pd.DataFrame:
     name = "objects_quick" if quick else "objects"
-    views, root = objects.load_objects_dataset(name, jobs=2)
+    views = registry.load_table(name, "views", jobs=2, progress=False)
+    root = registry.dataset_dir(name)
     sample = views.groupby("split").head(8 if quick else 24).to_dict("records")
     sift, orb = rec.RecognitionConfig(), rec.RecognitionConfig(method_2d="orb")
     shot_cfg, fpfh_cfg = sift, rec.RecognitionConfig(descriptor_3d="fpfh")

@@ -1,13 +1,15 @@
-"""Datasets: the quick balls set builds reproducibly, verifies, refuses corrupted data, loads;
-Hough recall on its NAO images."""
+"""The registry and the balls kind: the quick balls set builds reproducibly, verifies, refuses
+corrupted data, loads; Hough recall on its NAO images; the layout of the data layer."""
 
 import hashlib
+import importlib
 import shutil
 
 import numpy as np
 import pytest
 
 from nao_fusion import config
+from nao_fusion.data import balls
 from nao_fusion.data import registry as datasets
 from nao_fusion.vision import balls as vb
 
@@ -49,9 +51,9 @@ def test_manifest_records_every_output(data_env):
 
 def test_one_scene_rebuilt_in_process_gives_the_recorded_bytes(data_env, tmp_path):
     manifest = datasets.read_manifest(NAME)
-    task = datasets._plan(manifest)[3]
+    task = balls.plan(manifest)[3]
     (tmp_path / "images").mkdir()
-    _, _, hashes = datasets._scene_rows(task, str(tmp_path))
+    _, _, hashes = balls.scene_rows(task, str(tmp_path))
     assert hashes and all(manifest["outputs"][k] == v for k, v in hashes.items())
 
 
@@ -153,7 +155,7 @@ def test_unknown_names_are_refused():
         datasets.read_manifest("nope")
     with pytest.raises(ValueError, match="name: expected a manifest name"):
         datasets.dataset_dir("../x")
-    with pytest.raises(ValueError, match="table: expected 'balls' or 'frames'"):
+    with pytest.raises(ValueError, match=r"table: expected one of \('balls', 'frames'\)"):
         datasets.load_table(NAME, "images")
     assert config.MANIFEST_DIR.joinpath(f"{NAME}.toml").exists()
 
@@ -209,3 +211,59 @@ def test_colour_spread_table_circular_statistics(data_env):
     assert (spread["H_std"] >= 0).all() and spread["n"].sum() == int(table["found"].sum())
     one = table[table["found"]].iloc[[0, 0]]
     assert figures.colour_spread_table(one)["H_std"].iloc[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_png_round_trip_and_errors(tmp_path):
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (5, 7, 3), dtype=np.uint8)
+    depth = rng.integers(0, 5000, (5, 7), dtype=np.uint16)
+    for image in (rgb, depth):
+        path = tmp_path / f"{image.dtype}.png"
+        path.write_bytes(datasets.encode_png(image, 3))
+        np.testing.assert_array_equal(datasets.read_png(path), image)
+    with pytest.raises(ValueError, match="image: expected uint8 or uint16"):
+        datasets.encode_png(rgb.astype(float), 3)
+    with pytest.raises(ValueError, match="image: expected"):
+        datasets.encode_png(rng.integers(0, 9, (4, 4, 4), dtype=np.uint8), 3)
+    with pytest.raises(ValueError, match="compression: expected an int"):
+        datasets.encode_png(rgb, 10)
+    with pytest.raises(datasets.DatasetError, match="missing"):
+        datasets.read_png(tmp_path / "none.png")
+
+
+def test_run_jobs_keeps_order_and_refuses_bad_jobs():
+    out = datasets.run_jobs(abs, [-3, 1, -2], jobs=1, progress=False, desc="", unit="x")
+    assert out == [3, 1, 2]
+    with pytest.raises(ValueError, match="jobs: expected a positive number"):
+        datasets.run_jobs(abs, [1], jobs=0, progress=False, desc="", unit="x")
+
+
+def test_every_generator_is_a_data_module_with_the_kind_protocol():
+    for generator, module_name in datasets.GENERATORS.items():
+        assert module_name.startswith("nao_fusion.data."), generator
+        module = importlib.import_module(module_name)
+        assert callable(module.generate) and callable(module.count)
+        assert module.TABLES and all(isinstance(t, str) for t in module.TABLES)
+
+
+def test_the_simulator_holds_no_dataset_logic():
+    import ast
+
+    from nao_fusion.sim import objects as sim_objects
+
+    for path in sorted((config.REPO_ROOT / "nao_fusion" / "sim").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | {
+            a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names
+        }
+        assert not any(str(m).startswith("nao_fusion.data") for m in imported), path.name
+    for gone in (
+        "build_objects_dataset",
+        "verify_objects_dataset",
+        "load_objects_dataset",
+        "read_manifest",
+        "read_view",
+        "generate_objects",
+        "plan_from_manifest",
+    ):
+        assert not hasattr(sim_objects, gone), gone

@@ -1,9 +1,8 @@
-"""Tests of nao_fusion.sim.objects: object set, prints, meshes, views, dataset manifest."""
+"""Tests of nao_fusion.sim.objects: object set, prints, meshes, rendered views, view plan."""
 
 from __future__ import annotations
 
 import hashlib
-import tomllib
 
 import numpy as np
 import pytest
@@ -123,63 +122,3 @@ def test_view_plan_errors():
         ob.view_plan(test_distance_m=(0.1, 0.5))
     with pytest.raises(ValueError, match="lighting: expected one of"):
         ob.object_scene(_view("cube_dots", lighting="candle"))
-
-
-TINY = """name = "tiny"
-description = "test"
-generator = "objects"
-generator_version = 3
-seed = 4
-
-[parameters]
-n_learn_yaws = 1
-n_test_per_object = 1
-objects = ["duck_stars"]
-
-[split]
-method = "learn / test"
-"""
-
-
-def test_build_manifest_verify_and_tamper(tmp_path):
-    man_path = tmp_path / "tiny.toml"
-    man_path.write_text(TINY)
-    root = tmp_path / "tiny"
-    kw = {"manifest_path": man_path, "data_dir": root}
-    assert ob.verify_objects_dataset("tiny", **kw) == [
-        f"{root}: dataset 'tiny' is not built (run `nao-fusion data build tiny`)"
-    ]
-    ob.build_objects_dataset("tiny", jobs=1, **kw)
-    man = tomllib.loads(man_path.read_text())
-    assert man["parameters"] == tomllib.loads(TINY)["parameters"]  # hand-written part kept
-    # 2 views × (3 RGB + 3 masks + 1 depth) + views.csv + cameras.csv, hashed by the code
-    assert len(man["outputs"]) == 2 * 7 + 2
-    for rel, digest in man["outputs"].items():
-        assert digest == "sha256:" + hashlib.sha256((root / rel).read_bytes()).hexdigest()
-    assert ob.verify_objects_dataset("tiny", **kw) == []
-    assert ob.build_objects_dataset("tiny", **kw) == root  # verifies: left alone
-    views, root2 = ob.load_objects_dataset("tiny", **kw)
-    assert list(views.split) == ["learn", "test"] and root2 == root
-    img = ob.read_view(root, views.view_id[0], "xtion")
-    assert img["rgb"].shape == (480, 640, 3) and img["mask"].any()
-    assert 0.4 < np.median(img["depth_m"][img["mask"] & (img["depth_m"] > 0)]) < 1.5
-    first = sorted(man["outputs"])[0]
-    (root / first).write_bytes(b"tampered")
-    (root / "extra.txt").write_text("x")
-    problems = ob.verify_objects_dataset("tiny", **kw)
-    assert any("SHA-256 mismatch" in p and first in p for p in problems)
-    assert any("unexpected file" in p for p in problems)
-    with pytest.raises(RuntimeError, match="does not verify"):
-        ob.build_objects_dataset("tiny", jobs=1, **kw)
-
-
-def test_manifest_errors(tmp_path):
-    bad = tmp_path / "bad.toml"
-    bad.write_text(TINY.replace('generator = "objects"', 'generator = "balls"'))
-    with pytest.raises(ValueError, match="generator must be 'objects'"):
-        ob.read_manifest("bad", bad)
-    bad.write_text(TINY.replace("n_learn_yaws = 1", "n_learn_yaws = 1\ncolour = 3"))
-    with pytest.raises(ValueError, match="parameters: unknown keys"):
-        ob.plan_from_manifest(ob.read_manifest("bad", bad))
-    with pytest.raises(FileNotFoundError, match="name: no manifest"):
-        ob.read_manifest("nope", tmp_path / "nope.toml")

@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from nao_fusion.data import objects as objects_data
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d
 
@@ -49,7 +50,7 @@ def plot_gallery(
     for j, name in enumerate(objs):
         vid = learn[learn.object == name].view_id.iloc[0]
         for i, cam in enumerate(cameras):
-            img = objects_mod.read_view(root, vid, cam)
+            img = objects_data.read_view(root, vid, cam)
             ax = axes[i, j]
             if cam == "xtion" and "depth_m" in img:
                 crop, _ = crop_to_mask(img["depth_m"], img["mask"], size)

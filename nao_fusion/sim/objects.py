@@ -1,4 +1,4 @@
-"""Chapter 4's object set, its printed textures, the recognition scenes and the objects dataset.
+"""Chapter 4's object set, its printed textures and the recognition views (scene, rig, render).
 
 Thesis §4.1 and §4.4.1: NAO recognises an object placed in front of it, seen at the same
 moment by its own camera and by an IP camera (2D) and an ASUS Xtion (3D) on its two sides;
@@ -24,20 +24,14 @@ with one :class:`~nao_fusion.sim.scenes.MeshObject`, seen by
 :func:`~nao_fusion.sim.cameras.rig_chapter4` (NAO camera, IP camera, Xtion) through
 :func:`~nao_fusion.sim.scenes.render_rig`.
 
-The dataset (:func:`build_objects_dataset`, manifests ``data_manifests/objects.toml`` and
-``objects_quick.toml``, generator ``"objects"``): a *learning* split (each object at a few known
-yaw angles, one distance, daylight) and a *test* split (other yaws — at least
-``min_yaw_gap_deg`` from every learned one — other distances and the named lightings of
-:data:`nao_fusion.sim.lighting.LIGHTINGS`). Every output file's SHA-256 goes into the
-manifest, computed by the code that wrote it.
+The views of a dataset are planned by :func:`view_plan` (learning views at known yaws, test
+views turned away from them); the dataset itself — its manifest, files and loading — is
+:mod:`nao_fusion.data.objects`.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
-import tomllib
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,18 +49,14 @@ __all__ = [
     "ObjectSpec",
     "ObjectView",
     "ShapeSpec",
-    "build_objects_dataset",
-    "generate_objects",
-    "load_objects_dataset",
     "object_mesh",
     "object_scene",
     "object_table",
     "print_png",
     "print_texture",
-    "read_view",
     "render_view",
-    "verify_objects_dataset",
     "view_plan",
+    "view_rig",
 ]
 
 #: Version of the meshes/prints generators; part of every cache file name.
@@ -548,248 +538,3 @@ def view_plan(
     return df[
         ["view_id", "split", "object", "yaw_deg", "distance_m", "lighting", "seed", "yaw_gap_deg"]
     ].reset_index(drop=True)
-
-
-# --------------------------------------------------------------------------------------------
-# Dataset: build, verify, load
-# --------------------------------------------------------------------------------------------
-
-_VIEW_FIELDS = ("view_id", "split", "object", "yaw_deg", "distance_m", "lighting", "seed")
-
-#: Parameters a manifest of the ``objects`` generator may set (the defaults of :func:`view_plan`).
-PARAMETERS = (
-    "n_learn_yaws",
-    "n_test_per_object",
-    "learn_distance_m",
-    "test_distance_m",
-    "test_lightings",
-    "min_yaw_gap_deg",
-    "objects",
-)
-
-
-def _png(image: np.ndarray) -> bytes:
-    ok, buf = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 6])
-    if not ok:  # pragma: no cover - OpenCV failure
-        raise RuntimeError("PNG encoding failed")
-    return buf.tobytes()
-
-
-def _render_job(args) -> None:
-    """Render one view and write its PNGs into ``out_dir/views``."""
-    row, out_dir = args
-    view = ObjectView(**{k: row[k] for k in _VIEW_FIELDS})
-    for cam, item in render_view(view).items():
-        base = Path(out_dir) / "views" / f"{view.view_id}_{cam}"
-        Path(f"{base}_rgb.png").write_bytes(_png(item["rgb"][..., ::-1]))
-        Path(f"{base}_mask.png").write_bytes(_png(item["mask"].astype(np.uint8) * 255))
-        if "depth_mm" in item:
-            Path(f"{base}_depth.png").write_bytes(_png(item["depth_mm"]))
-
-
-def _camera_table(plan: pd.DataFrame) -> pd.DataFrame:
-    rows = []
-    for row in plan.to_dict("records"):
-        view = ObjectView(**{k: row[k] for k in _VIEW_FIELDS})
-        for cam in view_rig(view).cameras:
-            k = cam.intrinsics
-            x, y, z = cam.pose.position
-            rows.append(
-                {
-                    "view_id": view.view_id,
-                    "camera": cam.name,
-                    "fx": k.fx,
-                    "fy": k.fy,
-                    "cx": k.cx,
-                    "cy": k.cy,
-                    "width": k.width,
-                    "height": k.height,
-                    "depth": cam.depth is not None,
-                    "x_m": x,
-                    "y_m": y,
-                    "z_m": z,
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def plan_from_manifest(manifest: dict) -> pd.DataFrame:
-    """:func:`view_plan` of a manifest's ``seed`` and ``[parameters]`` (unknown keys refused)."""
-    par = dict(manifest.get("parameters", {}))
-    unknown = sorted(set(par) - set(PARAMETERS))
-    if unknown:
-        raise ValueError(f"parameters: unknown keys {unknown} (known: {list(PARAMETERS)})")
-    for key in ("test_distance_m", "test_lightings", "objects"):
-        if key in par:
-            par[key] = tuple(par[key])
-    return view_plan(seed=int(manifest["seed"]), **par)
-
-
-def generate_objects(manifest: dict, out_dir, jobs: int | None = 2, progress: bool = False) -> None:
-    """The ``objects`` generator: render every view of a manifest into ``out_dir``.
-
-    Writes ``views.csv`` (the :func:`view_plan`), ``cameras.csv`` (intrinsics and position of
-    each camera of each view) and ``views/<view_id>_<camera>_{rgb,mask[,depth]}.png`` (RGB;
-    the object's mask 0/255 from the renderer's segmentation; Xtion depth as uint16
-    millimetres, 0 = invalid). Each view has its own noise seed (:func:`view_plan`), so the
-    bytes do not depend on ``jobs``; views are rendered by ``jobs`` spawned processes (each
-    its own pybullet client) with a tqdm bar. Signature of ``nao_fusion.data.registry``' generators
-    (``manifest, out_dir, jobs, progress``).
-    """
-    out = Path(out_dir)
-    plan = plan_from_manifest(manifest)
-    (out / "views").mkdir(parents=True, exist_ok=True)
-    for rel, df in (("views.csv", plan), ("cameras.csv", _camera_table(plan))):
-        (out / rel).write_bytes(
-            df.to_csv(index=False, float_format="%.6g", lineterminator="\n").encode()
-        )
-    for obj in OBJECTS:  # write the cached meshes and prints once, before the workers start
-        object_mesh(obj.shape)
-        print_png(obj.print)
-    jobs_list = [(row, str(out)) for row in plan.to_dict("records")]
-    n_jobs = jobs or os.cpu_count() or 1
-    bar = _progress(len(jobs_list), progress, f"render {manifest.get('name', '')}")
-    try:
-        if n_jobs == 1:
-            for job in jobs_list:
-                _render_job(job)
-                bar.update() if bar else None
-        else:
-            from multiprocessing import get_context
-
-            with ProcessPoolExecutor(n_jobs, mp_context=get_context("spawn")) as pool:
-                for _ in pool.map(_render_job, jobs_list, chunksize=2):
-                    bar.update() if bar else None
-    finally:
-        if bar:
-            bar.close()
-
-
-def _progress(total: int, enabled: bool, desc: str):
-    if not enabled:
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, unit="view")
-
-
-def _paths(name: str, manifest_path=None, data_dir=None) -> tuple[Path, Path]:
-    from nao_fusion import config
-
-    if not isinstance(name, str) or not name or "/" in name:
-        raise ValueError(f"name: expected a dataset name such as 'objects', got {name!r}")
-    man = Path(manifest_path) if manifest_path is not None else config.MANIFEST_DIR / f"{name}.toml"
-    if not man.exists():
-        raise FileNotFoundError(f"name: no manifest {man}")
-    root = Path(data_dir) if data_dir is not None else config.data_dir() / name
-    return man, root
-
-
-def read_manifest(name: str = "objects", manifest_path=None) -> dict:
-    """The parsed manifest (``generator`` must be ``"objects"``)."""
-    man, _ = _paths(name, manifest_path)
-    manifest = tomllib.loads(man.read_text())
-    for key in ("name", "generator", "seed", "parameters", "split"):
-        if key not in manifest:
-            raise ValueError(f"{man.name}: missing key {key!r}")
-    if manifest["generator"] != "objects":
-        raise ValueError(f"{man.name}: generator must be 'objects', got {manifest['generator']!r}")
-    return manifest
-
-
-def _locations(name: str, manifest_path=None, data_dir=None) -> dict:
-    """Keyword arguments of :func:`nao_fusion.data.registry.build` / ``verify`` for these paths."""
-    man, root = _paths(name, manifest_path, data_dir)
-    if man.stem != name or root.name != name:
-        raise ValueError(
-            f"manifest_path, data_dir: expected '<folder>/{name}.toml' and '<folder>/{name}', "
-            f"got {man} and {root}"
-        )
-    return {"manifest_dir": man.parent, "data_root": root.parent}
-
-
-def verify_objects_dataset(name: str = "objects", manifest_path=None, data_dir=None) -> list[str]:
-    """Check a built dataset against its manifest's SHA-256; one problem per line (empty = ok).
-
-    :func:`nao_fusion.data.registry.verify` at the given locations (default: ``data_manifests/``
-    and ``config.data_dir()``), after this module's own check of the manifest.
-    """
-    from nao_fusion.data import registry as datasets
-
-    read_manifest(name, manifest_path)
-    return datasets.verify(name, **_locations(name, manifest_path, data_dir))
-
-
-def build_objects_dataset(
-    name: str = "objects",
-    manifest_path=None,
-    data_dir=None,
-    *,
-    jobs: int | None = 2,
-    progress: bool = False,
-    force: bool = False,
-    record: bool | None = None,
-) -> Path:
-    """Build the dataset of ``data_manifests/<name>.toml`` (generator ``"objects"``).
-
-    :func:`nao_fusion.data.registry.build` (``nao-fusion data build objects``), where the
-    ``objects`` generator (:func:`generate_objects`) is registered, at the given locations:
-    the ``[outputs]`` table — the SHA-256 of every file — is written by the build, never
-    typed; an existing dataset that verifies is left alone, one that does not is rebuilt
-    only with ``force=True``; fresh files that do not reproduce the recorded checksums stay
-    in ``<name>.partial/`` unless ``record=True``.
-
-    Returns
-    -------
-    Path
-        The dataset directory.
-    """
-    from nao_fusion.data import registry as datasets
-
-    read_manifest(name, manifest_path)
-    return datasets.build(
-        name,
-        progress,
-        jobs,
-        force=force,
-        record=record,
-        **_locations(name, manifest_path, data_dir),
-    )
-
-
-def load_objects_dataset(
-    name: str = "objects",
-    manifest_path=None,
-    data_dir=None,
-    *,
-    build: bool = True,
-    jobs: int | None = 2,
-    progress: bool = False,
-) -> tuple[pd.DataFrame, Path]:
-    """The view table and the directory of a built dataset (built first if ``build``).
-
-    Images are read with :func:`read_view`.
-    """
-    _, root = _paths(name, manifest_path, data_dir)
-    if build:
-        build_objects_dataset(name, manifest_path, data_dir, jobs=jobs, progress=progress)
-    if not (root / "views.csv").exists():
-        raise FileNotFoundError(
-            f"dataset {name!r} is not built in {root}; build it with "
-            f"nao_fusion.sim.objects.build_objects_dataset({name!r})"
-        )
-    return pd.read_csv(root / "views.csv"), root
-
-
-def read_view(root, view_id: str, camera: str) -> dict[str, np.ndarray]:
-    """Read one camera's images of a view: {"rgb" (H, W, 3) uint8, "mask" (H, W) bool
-    [, "depth_m" (H, W) float32, 0 = invalid]}."""
-    base = Path(root) / "views" / f"{view_id}_{camera}"
-    rgb = cv2.imread(f"{base}_rgb.png", cv2.IMREAD_COLOR)
-    if rgb is None:
-        raise FileNotFoundError(f"view_id, camera: no image {base}_rgb.png")
-    out = {"rgb": rgb[..., ::-1].copy(), "mask": cv2.imread(f"{base}_mask.png", 0) > 0}
-    depth = Path(f"{base}_depth.png")
-    if depth.exists():
-        out["depth_m"] = cv2.imread(str(depth), cv2.IMREAD_UNCHANGED).astype(np.float32) / 1000
-    return out

@@ -49,6 +49,8 @@ import pandas as pd
 
 from nao_fusion.core import masses as masses_mod
 from nao_fusion.core.belief import Frame, MassFunction, combine, conflict
+from nao_fusion.data import objects as objects_data
+from nao_fusion.data import registry
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d, pointcloud, shot
 
@@ -276,14 +278,13 @@ def features_3d(
 
 def view_cameras(view: dict) -> dict:
     """Camera name → :class:`~nao_fusion.sim.cameras.Camera` of a view (a ``views.csv`` row)."""
-    v = objects_mod.ObjectView(**{k: view[k] for k in objects_mod._VIEW_FIELDS})
-    return {c.name: c for c in objects_mod.view_rig(v).cameras}
+    return {c.name: c for c in objects_mod.view_rig(objects_data.view_from_row(view)).cameras}
 
 
 def view_features(root, view: dict, camera: str, cfg: RecognitionConfig):
     """Features of one camera of one view: :class:`~nao_fusion.vision.features2d.Features`
     (2D cameras) or :class:`Features3D` (Xtion)."""
-    img = objects_mod.read_view(root, view["view_id"], camera)
+    img = objects_data.read_view(root, view["view_id"], camera)
     if CAMERAS[camera] == "2d":
         return features_2d(img["rgb"], img["mask"], cfg)
     cam = view_cameras(view)[camera]
@@ -801,14 +802,13 @@ def run(
 ) -> RecognitionResult:
     """Chapter 4 end to end from a dataset manifest.
 
-    Builds the dataset if needed (:func:`nao_fusion.sim.objects.build_objects_dataset`),
+    Builds the dataset if needed (:func:`nao_fusion.data.registry.load_table`),
     extracts the features of every view (parallel), builds each camera's learning base,
     matches and votes, makes the masses, fuses and decides.
     """
     cfg = cfg or RecognitionConfig()
-    views, root = objects_mod.load_objects_dataset(
-        name, build=build, jobs=workers, progress=progress
-    )
+    views = registry.load_table(name, "views", build_missing=build, jobs=workers, progress=progress)
+    root = registry.dataset_dir(name)
     feats = extract_all(views, root, cfg, workers, progress)
     frame = object_frame()
     test = views[views.split == "test"].reset_index(drop=True)

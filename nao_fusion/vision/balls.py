@@ -51,7 +51,7 @@ __all__ = [
 
 CHANNELS = ("saturation", "chroma", "value", "grey")
 
-#: The grid searched by ``nao_fusion.data.registry.tune_detection("balls", TUNING_GRID,
+#: The grid searched by ``nao_fusion.data.balls.tune_detection("balls", TUNING_GRID,
 #: scene_step=3)`` (every third calibration scene of ``balls``: 90 images, 270 balls).
 TUNING_GRID: dict = {
     "channel": ["saturation", "chroma"],
