@@ -267,3 +267,14 @@ def test_the_simulator_holds_no_dataset_logic():
         "plan_from_manifest",
     ):
         assert not hasattr(sim_objects, gone), gone
+
+
+def test_tune_detection_on_the_calibration_split(data_env):
+    grid = {"channel": ["saturation"], "blur": [2.0], "param1": [150.0], "param2": [0.85, 0.95]}
+    table = balls.tune_detection(NAME, grid, scene_step=2)
+    assert len(table) == 2 and {"recall", "precision", "f1"} <= set(table.columns)
+    assert table["recall"].between(0, 1).all()
+    with pytest.raises(ValueError, match="scene_step: expected a positive int"):
+        balls.tune_detection(NAME, grid, scene_step=0)
+    with pytest.raises(ValueError, match="split: no rows with split 'train'"):
+        balls.tune_detection(NAME, grid, split="train")

@@ -73,7 +73,7 @@ OBSERVATION_COLUMNS: tuple[str, ...] = (
 SPLITS = ("calibration", "test")
 
 
-#: Columns of a ``balls`` dataset table (``nao_fusion.data.registry``) → observation columns.
+#: Columns of a ``balls`` dataset table (``nao_fusion.data.balls``) → observation columns.
 _BALLS_COLOUR_COLUMNS = {
     "h": "hsv_h",
     "s": "hsv_s",
