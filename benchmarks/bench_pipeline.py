@@ -3,8 +3,8 @@
 Issue 5 §5 target: ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
 real test frame of the ``balls_quick`` set (NAO, IP and web camera at the same moment);
 the ball is the one nearest to where the first ball of the scene truly is in each image
-(:func:`nao_fusion.studies.colour_fusion.recognise_frame`). Rows: each stage alone and the whole
-chain, per frame, best of several repeats; one thread (OpenCV's thread pool set to 1).
+(:func:`nao_fusion.studies.frame_pipeline.recognise_frame`). Rows: each stage alone and the
+whole chain, per frame, best of several repeats; one thread (OpenCV's thread pool set to 1).
 """
 
 from __future__ import annotations
@@ -30,12 +30,12 @@ def _best_ms(fn, repeat: int) -> float:
 
 def main(quick: bool = False) -> pd.DataFrame:
     from nao_fusion.data import registry as datasets
-    from nao_fusion.studies import colour_fusion as experiments
+    from nao_fusion.studies.colour_observations import load_observations
 
     cv2.setNumThreads(1)
     repeat = 3 if quick else 15
     table = datasets.load_table("balls_quick")
-    obs = experiments.load_observations("balls_quick")
+    obs = load_observations("balls_quick")
     first = table[(table["split"] == "test") & (table["ball"] == 0)]
     scene = first["scene_id"].iloc[0]
     rows = first[first["scene_id"] == scene].set_index("camera")
@@ -51,11 +51,12 @@ def main(quick: bool = False) -> pd.DataFrame:
 def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     """Stage and whole-chain timings of one colour space on one frame."""
     from nao_fusion.core import belief, masses, rulebases
-    from nao_fusion.studies import colour_fusion as experiments
+    from nao_fusion.studies.colour_observations import camera_reliability
+    from nao_fusion.studies.frame_pipeline import recognise_frame
     from nao_fusion.vision import balls as vb
 
     system = rulebases.load(space)
-    rel = experiments.camera_reliability(obs, space, 0.25).to_dict()
+    rel = camera_reliability(obs, space, 0.25).to_dict()
     found = {c: vb.find_balls(images[c]) for c in cams}
     ball = {c: found[c][0] for c in cams}
     colour = {c: vb.mean_colour(images[c], ball[c], space) for c in cams}
@@ -66,14 +67,16 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
         "mean_colour x3": lambda: [vb.mean_colour(images[c], ball[c], space) for c in cams],
         "Sugeno x3": lambda: [system.evaluate(colour[c]) for c in cams],
         "masses x3": lambda: [masses.from_fuzzy_output(y, 0.25) for y in ys],
-        "discount + Dempster + BetP": lambda: experiments.pignistic_decision(
-            belief.combine(belief.discount(ms, [rel[c] for c in cams]), rule="dempster")
+        "discount + Dempster + BetP": lambda: belief.decide(
+            belief.combine(belief.discount(ms, [rel[c] for c in cams]), rule="dempster"),
+            "pignistic",
+            ties="reject",
         ),
-        "whole frame (recognise_frame)": lambda: experiments.recognise_frame(
+        "whole frame (recognise_frame)": lambda: recognise_frame(
             images, space, 0.25, rel, system=system, near=near
         ),
     }
-    decision = experiments.recognise_frame(images, space, 0.25, rel, system=system, near=near)
+    decision = recognise_frame(images, space, 0.25, rel, system=system, near=near)
     out = []
     for name, fn in stages.items():
         t = _best_ms(fn, repeat)

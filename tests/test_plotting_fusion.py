@@ -19,7 +19,7 @@ from matplotlib.collections import PolyCollection
 from nao_fusion.core import colours
 from nao_fusion.evaluation.rates import detection_rates
 from nao_fusion.plotting import fusion as pf
-from nao_fusion.studies import colour_fusion as experiments
+from nao_fusion.studies import colour_fusion, colour_observations
 
 
 @pytest.fixture(autouse=True)
@@ -58,7 +58,7 @@ def obs():
 
 @pytest.fixture(scope="module")
 def trials(obs):
-    return experiments.compare_camera_sets(
+    return colour_fusion.compare_camera_sets(
         obs, [("nao", "ip"), ("nao", "ip", "webcam")], "hsv", 0.25
     )
 
@@ -70,7 +70,7 @@ def test_method_colour():
 
 
 def test_rates_vs_eps_lines_and_bands(obs):
-    rates = experiments.single_camera_rates(obs, "hsv", [0.0, 0.2, 0.4], n_boot=50)
+    rates = colour_observations.single_camera_rates(obs, "hsv", [0.0, 0.2, 0.4], n_boot=50)
     ax = pf.plot_rates_vs_eps(rates, metrics=("gross", "reliable"))
     assert len(ax.lines) == 3 * 2
     ip_rel = rates[(rates.camera == "ip") & (rates.colour == "all") & (rates.metric == "reliable")]
@@ -88,7 +88,7 @@ def test_rates_vs_eps_lines_and_bands(obs):
 def test_rates_vs_eps_bad_input(obs):
     with pytest.raises(ValueError, match=r"rates: missing column\(s\) \['ci_low', 'ci_high'\]"):
         pf.plot_rates_vs_eps(pd.DataFrame(columns=["eps", "colour", "metric", "value"]))
-    rates = experiments.single_camera_rates(obs, "hsv", 0.2, n_boot=0)
+    rates = colour_observations.single_camera_rates(obs, "hsv", 0.2, n_boot=0)
     with pytest.raises(ValueError, match="no rows for colour 'mauve'"):
         pf.plot_rates_vs_eps(rates, colour="mauve")
     with pytest.raises(TypeError, match="rates: expected a pandas DataFrame"):
@@ -97,7 +97,7 @@ def test_rates_vs_eps_bad_input(obs):
 
 def test_accuracy_bars_heights_are_rates(trials):
     methods = ["nao", "ip", "nao+ip/dempster", "nao+ip+webcam/dempster"]
-    table = experiments.accuracy_table(trials, methods, n_boot=50)
+    table = colour_fusion.recognition_table(trials, methods, n_boot=50)
     ax = pf.plot_accuracy_bars(table, methods=methods)
     groups = ["all", *colours.COLOURS]
     assert [t.get_text() for t in ax.get_xticklabels()] == groups
@@ -113,7 +113,7 @@ def test_accuracy_bars_heights_are_rates(trials):
 
 def test_condition_plot(trials):
     methods = ["nao", "nao+ip/dempster"]
-    table = experiments.condition_accuracy(trials, methods, "lighting", n_boot=50)
+    table = colour_fusion.rates_by_condition(trials, methods, "lighting", n_boot=50)
     ax = pf.plot_condition(table, "lighting", methods=methods)
     assert [t.get_text() for t in ax.get_xticklabels()] == ["cold", "warm"]
     assert ax.get_xlabel() == "lighting"
@@ -150,11 +150,11 @@ def test_eps_grid_one_panel_per_eps(obs):
 
 
 def test_worked_example_panels():
-    ex = experiments.worked_example({"ip": 4.4, "nao": 2.8}, 0.25, {"ip": 0.8, "nao": 0.6})
+    ex = colour_fusion.worked_example({"ip": 4.4, "nao": 2.8}, 0.25, {"ip": 0.8, "nao": 0.6})
     fig = pf.plot_worked_example(ex, title="two cameras")
     assert len(fig.axes) == 3
     raw_heights = [p.get_height() for p in fig.axes[0].patches]
-    assert max(raw_heights) == pytest.approx(0.8)  # m_ip({red, brown}) (see test_experiments)
+    assert max(raw_heights) == pytest.approx(0.8)  # m_ip({red, brown}) (see test_colour_fusion)
     legend = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
     decisions = ex["decisions"].set_index("source")["decision"]
     assert legend == [f"{s} → {d}" for s, d in decisions.items()]

@@ -1,10 +1,11 @@
-"""experiments.recognise_frame: the whole chapter-3 chain on one real three-camera frame."""
+"""frame_pipeline.recognise_frame: the whole chapter-3 chain on one real three-camera frame."""
 
 import numpy as np
 import pytest
 
 from nao_fusion.data import registry as datasets
-from nao_fusion.studies import colour_fusion as experiments
+from nao_fusion.studies.colour_observations import load_observations
+from nao_fusion.studies.frame_pipeline import recognise_frame
 
 
 @pytest.fixture(scope="module")
@@ -19,11 +20,11 @@ def frame():
 
 def test_frame_chain_matches_the_table_pipeline(frame):
     images, near, rows = frame
-    out = experiments.recognise_frame(images, "hsv", 0.25, dict.fromkeys(images, 0.8), near=near)
+    out = recognise_frame(images, "hsv", 0.25, dict.fromkeys(images, 0.8), near=near)
     assert set(out["y"]) == set(images)
     assert out["betp"].shape == (9,) and out["betp"].sum() == pytest.approx(1.0)
     # the per-camera y equals the rule base on the dataset's mean colour of that ball (found again)
-    obs = experiments.load_observations("balls_quick")
+    obs = load_observations("balls_quick")
     trial = f"{rows['scene_id'].iloc[0]}:0"
     ref = obs[obs["trial"] == trial].set_index("camera")["y_hsv"]
     for cam, y in out["y"].items():
@@ -34,5 +35,5 @@ def test_frame_chain_matches_the_table_pipeline(frame):
 def test_blind_cameras_give_no_decision(frame):
     images, _, _ = frame
     blank = {c: np.zeros_like(im) for c, im in images.items()}
-    out = experiments.recognise_frame(blank, "lab", 0.25, dict.fromkeys(blank, 0.8))
+    out = recognise_frame(blank, "lab", 0.25, dict.fromkeys(blank, 0.8))
     assert out["decision"] is None and all(np.isnan(v) for v in out["y"].values())

@@ -1,9 +1,10 @@
 """Plot helpers for the chapter 2–3 reproduction notebooks (03 ε trade-off, 05–06 fusion).
 
-Presentation only: every number comes from :mod:`nao_fusion.core.threshold` and
-:mod:`nao_fusion.studies.colour_fusion` (tidy DataFrames); these helpers draw them. Each function draws
-on a matplotlib Axes (created when not given) and returns it, or returns a Figure for
-multi-panel plots. The colour-scale drawing reuses :mod:`nao_fusion.plotting.colour`
+Presentation only: every number comes from :mod:`nao_fusion.core.threshold` and the chapter
+2–3 studies (:mod:`nao_fusion.studies.colour_observations`, :mod:`~nao_fusion.studies.colour_fusion`,
+:mod:`~nao_fusion.studies.number_of_sources`: tidy DataFrames); these helpers draw them. Each
+function draws on a matplotlib Axes (created when not given) and returns it, or returns a
+Figure for multi-panel plots. The colour-scale drawing reuses :mod:`nao_fusion.plotting.colour`
 (display colours, hesitation/no-colour rendering) and the risk–coverage curve is
 :func:`nao_fusion.plotting.colour.plot_risk_coverage`.
 """
@@ -91,7 +92,7 @@ def plot_rates_vs_eps(
     ----------
     rates : DataFrame
         Tidy rates of :func:`nao_fusion.evaluation.rates.detection_rates` or
-        :func:`nao_fusion.studies.colour_fusion.single_camera_rates` (columns ``eps``, ``colour``,
+        :func:`nao_fusion.studies.colour_observations.single_camera_rates` (columns ``eps``, ``colour``,
         ``metric``, ``value``, ``ci_low``, ``ci_high`` and the ``hue`` column).
     metrics : sequence of str
         Metrics to draw; line style per metric (gross solid, reliable dashed, error dotted,
@@ -140,7 +141,7 @@ def plot_accuracy_bars(
     Parameters
     ----------
     table : DataFrame
-        :func:`nao_fusion.studies.colour_fusion.accuracy_table` (``method``, ``colour``, ``rate``,
+        :func:`nao_fusion.studies.colour_fusion.recognition_table` (``method``, ``colour``, ``rate``,
         ``ci_low``, ``ci_high``) — the analogue of thesis Tables 3.11–3.14.
     methods : sequence of str, optional
         Bars and their order (default: order of appearance).
@@ -195,7 +196,7 @@ def plot_condition(
     Parameters
     ----------
     table : DataFrame
-        :func:`nao_fusion.studies.colour_fusion.condition_accuracy` (``<by>``, ``method``, ``rate``,
+        :func:`nao_fusion.studies.colour_fusion.rates_by_condition` (``<by>``, ``method``, ``rate``,
         ``ci_low``, ``ci_high``).
     by : str
         Condition column (``"lighting"``, ``"temperature_k"``, ``"strength"``,
@@ -441,8 +442,8 @@ def plot_paired_differences(
     ----------
     diffs : DataFrame
         One row per comparison: ``label`` column, ``value``, ``ci_low``, ``ci_high`` (e.g.
-        :func:`nao_fusion.studies.colour_fusion.paired_difference` results, or claim rows). An interval
-        entirely right of 0 is drawn filled (the better method wins), else open.
+        :func:`nao_fusion.studies.colour_fusion.paired_difference` results, or claim rows).
+        An interval entirely right of 0 is drawn filled (the better method wins), else open.
     """
     _need(diffs, [label, "value", "ci_low", "ci_high"], "diffs")
     ax = _ax(ax, figsize=(7, 0.42 * len(diffs) + 1.0))
