@@ -105,3 +105,18 @@ def test_circular_median_hue_across_zero():
     assert colours.circular_median_hue([100.0, 110.0, 120.0]) == pytest.approx(110.0)
     with pytest.raises(ValueError, match="at least one finite hue"):
         colours.circular_median_hue([])
+
+
+def test_circular_mean_and_std_of_hue_across_zero():
+    assert colours.circular_mean_hue([350.0, 10.0]) == pytest.approx(0.0, abs=1e-9)
+    assert colours.circular_mean_hue([80.0, 100.0]) == pytest.approx(90.0)
+    assert colours.circular_std_hue([42.0, 42.0, 42.0]) == 0.0
+    # a circular spread, not a linear one: 350° and 10° are 20° apart, not 340°
+    assert colours.circular_std_hue([350.0, 10.0]) == pytest.approx(
+        colours.circular_std_hue([80.0, 100.0])
+    )
+    # small spreads agree with the linear standard deviation
+    h = np.random.default_rng(0).normal(200.0, 3.0, 500)
+    assert colours.circular_std_hue(h) == pytest.approx(np.std(h), rel=0.01)
+    with pytest.raises(ValueError, match="h_deg"):
+        colours.circular_std_hue([np.nan])

@@ -247,8 +247,49 @@ def circular_median_hue(h_deg) -> float:
     >>> round(circular_median_hue([350.0, 355.0, 5.0, 10.0, 20.0]), 6)
     5.0
     """
+    mean = circular_mean_hue(h_deg)
+    h = np.asarray(h_deg, dtype=float).ravel()
+    return float(mean + np.median((h - mean + 180) % 360 - 180)) % 360
+
+
+def _hue_resultant(h_deg) -> complex:
     h = np.asarray(h_deg, dtype=float).ravel()
     if h.size == 0 or not np.all(np.isfinite(h)):
         raise ValueError("h_deg: expected at least one finite hue in degrees")
-    mean = np.rad2deg(np.angle(np.mean(np.exp(1j * np.deg2rad(h))))) % 360
-    return float(mean + np.median((h - mean + 180) % 360 - 180)) % 360
+    return complex(np.mean(np.exp(1j * np.deg2rad(h))))
+
+
+def circular_mean_hue(h_deg) -> float:
+    """Circular mean of hue angles, in degrees [0, 360): the direction of the mean resultant.
+
+    Parameters
+    ----------
+    h_deg : array_like, shape (N,)
+        Hues in degrees, N ≥ 1.
+
+    Examples
+    --------
+    >>> round(circular_mean_hue([350.0, 10.0]), 6)
+    0.0
+    """
+    return float(np.rad2deg(np.angle(_hue_resultant(h_deg))) % 360) % 360
+
+
+def circular_std_hue(h_deg) -> float:
+    """Circular standard deviation of hue angles, √(−2 ln R) in degrees (R: mean resultant length).
+
+    The spread of hues that, unlike a plain standard deviation, treats 359° and 1° as
+    neighbours (Mardia & Jupp, *Directional Statistics*, 2000, §2.3.4); 0 for equal hues.
+
+    Parameters
+    ----------
+    h_deg : array_like, shape (N,)
+        Hues in degrees, N ≥ 1.
+
+    Examples
+    --------
+    >>> round(circular_std_hue([350.0, 10.0]), 3)
+    10.026
+    """
+    r = min(abs(_hue_resultant(h_deg)), 1.0)  # rounding can put R a hair above 1
+    return float(np.rad2deg(np.sqrt(0.0 - 2.0 * np.log(r)))) if r > 0 else float("inf")

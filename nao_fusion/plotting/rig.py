@@ -251,7 +251,7 @@ def colour_spread_figure(table: pd.DataFrame, colour: str = "red", *, measured: 
     if rows.empty:
         raise ValueError(f"table: no measured rows for colour {colour!r}")
     h = rows[prefix + "hsv_h"].to_numpy()
-    centre = np.degrees(np.angle(np.exp(1j * np.radians(h)).mean()))
+    centre = (colours.circular_mean_hue(h) + 180) % 360 - 180  # in [-180, 180): red near 0°
     h_unwrapped = (h - centre + 180) % 360 - 180 + centre
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 4.0))
     norm = plt.Normalize(2700, 6500)
@@ -317,14 +317,14 @@ def colour_spread_table(
         raise ValueError(f"table: missing column(s) {sorted(missing)}")
     rows = []
     for key, grp in table.dropna(subset=cols).groupby(list(by), sort=True):
-        z = np.exp(1j * np.radians(grp[p + "hsv_h"].to_numpy())).mean()
+        h = grp[p + "hsv_h"].to_numpy()
         a, b = grp[p + "lab_a"].to_numpy(), grp[p + "lab_b"].to_numpy()
         rows.append(
             {
                 **dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True)),
                 "n": len(grp),
-                "H_mean": float(np.degrees(np.angle(z)) % 360),
-                "H_std": float(np.degrees(np.sqrt(-2 * np.log(min(abs(z), 1.0))))),
+                "H_mean": colours.circular_mean_hue(h),
+                "H_std": colours.circular_std_hue(h),
                 "S_mean": grp[p + "hsv_s"].mean(),
                 "S_std": grp[p + "hsv_s"].std(ddof=0),
                 "V_mean": grp[p + "hsv_v"].mean(),
