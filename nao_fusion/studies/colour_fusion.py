@@ -47,10 +47,21 @@ __all__ = [
 
 
 def combine_sources(sources: Sequence[belief.MassFunction], rule: str) -> belief.MassFunction:
-    """:func:`nao_fusion.core.belief.combine` as the experiments use it.
+    """:func:`nao_fusion.core.belief.combine` as the chapter-3 studies use it (the one place).
 
     Dempster's rule on total conflict gives the vacuous mass (a trial with no decision)
     instead of raising, so that one totally conflicting trial does not stop a batch.
+
+    Parameters
+    ----------
+    sources : sequence of MassFunction
+        Discounted masses of the cameras, one batch shape.
+    rule : str
+        A rule of :func:`nao_fusion.core.belief.combine`.
+
+    Returns
+    -------
+    MassFunction
     """
     options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
     return belief.combine(list(sources), rule=rule, **options)
