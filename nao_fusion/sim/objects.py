@@ -67,6 +67,7 @@ __all__ = [
     "render_view",
     "verify_objects_dataset",
     "view_plan",
+    "yaw_gap",
 ]
 
 #: Version of the meshes/prints generators; part of every cache file name.
@@ -468,7 +469,29 @@ def render_view(view: ObjectView) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
-def _yaw_gap(yaw: np.ndarray, learned: np.ndarray) -> np.ndarray:
+def yaw_gap(yaw, learned) -> np.ndarray:
+    """Angular distance of each yaw to the nearest of the ``learned`` yaws (degrees, 0–180).
+
+    Thesis §4.4.1: the test objects are turned to orientations different from the learned
+    ones; this is how far (the ``yaw_gap_deg`` of :func:`view_plan`).
+
+    Parameters
+    ----------
+    yaw : array_like of float, shape (n,)
+        Yaws (degrees, any turn: 350° is 10° from 0°).
+    learned : array_like of float, shape (m,), m ≥ 1
+        The learned yaws (degrees).
+
+    Returns
+    -------
+    ndarray of float, shape (n,)
+    """
+    yaw = np.asarray(yaw, dtype=float)
+    learned = np.asarray(learned, dtype=float)
+    if yaw.ndim != 1:
+        raise ValueError(f"yaw: expected a 1-D array of degrees, got shape {yaw.shape}")
+    if learned.ndim != 1 or learned.size == 0:
+        raise ValueError(f"learned: expected a non-empty 1-D array of degrees, got {learned.shape}")
     d = np.abs((yaw[:, None] - learned[None, :] + 180) % 360 - 180)
     return d.min(axis=1)
 
@@ -525,7 +548,7 @@ def view_plan(
         yaws = np.empty(0)
         while yaws.size < n_test_per_object:  # rejection sampling, vectorised per batch
             cand = rng.uniform(0, 360, 4 * n_test_per_object)
-            yaws = np.concatenate([yaws, cand[_yaw_gap(cand, learned) >= min_yaw_gap_deg]])
+            yaws = np.concatenate([yaws, cand[yaw_gap(cand, learned) >= min_yaw_gap_deg]])
         yaws = yaws[:n_test_per_object]
         dists = rng.uniform(lo, hi, n_test_per_object)
         lights = rng.choice(np.array(test_lightings), n_test_per_object)
@@ -544,7 +567,7 @@ def view_plan(
         )
         for k, i, s in zip(df.k, df.i, df.split, strict=True)
     ]
-    df["yaw_gap_deg"] = _yaw_gap(df["yaw_deg"].to_numpy(), learned).round(2)
+    df["yaw_gap_deg"] = yaw_gap(df["yaw_deg"].to_numpy(), learned).round(2)
     return df[
         ["view_id", "split", "object", "yaw_deg", "distance_m", "lighting", "seed", "yaw_gap_deg"]
     ].reset_index(drop=True)
