@@ -13,8 +13,9 @@ Rows (``objects_quick`` with ``--quick``, else ``objects``; built first if neede
   results, time per test view.
 
 Times are wall-clock medians over views in this process (single thread of Python; OpenCV
-and Open3D may use their own threads). Recognition rates come from :func:`recognition.run`
-with the alternative configuration; nothing is asserted.
+and Open3D may use their own threads). Recognition rates come from
+:func:`nao_fusion.studies.object_recognition.run` with the alternative configuration; nothing
+is asserted.
 """
 
 from __future__ import annotations
@@ -26,7 +27,9 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.sim import objects
+from nao_fusion.studies import object_features as of
 from nao_fusion.studies import object_recognition as rec
+from nao_fusion.studies import object_results as rr
 from nao_fusion.vision import features2d
 
 
@@ -53,10 +56,9 @@ def _bf_per_class(query, train, labels, n_classes):
 
 
 def _rates(res: rec.RecognitionResult, camera: str) -> tuple[float, float]:
-    d = res.decisions[res.decisions.combination == camera].decision.to_numpy()
-    shapes = np.array([o.shape for o in objects.OBJECTS])
-    exact = float((d == res.truth).mean())
-    shape = float(((d >= 0) & (shapes[np.maximum(d, 0)] == shapes[res.truth])).mean())
+    d = res.decisions[res.decisions.combination == camera].sort_values("view").decision
+    exact = float((d.to_numpy() == res.truth).mean())
+    shape = float(rr.shape_correct(d.to_numpy(), res.truth).mean())
     return exact, shape
 
 
@@ -64,14 +66,14 @@ def main(quick: bool = False) -> pd.DataFrame:
     name = "objects_quick" if quick else "objects"
     views, root = objects.load_objects_dataset(name, jobs=2)
     sample = views.groupby("split").head(8 if quick else 24).to_dict("records")
-    sift, orb = rec.RecognitionConfig(), rec.RecognitionConfig(method_2d="orb")
-    shot_cfg, fpfh_cfg = sift, rec.RecognitionConfig(descriptor_3d="fpfh")
+    sift, orb = of.RecognitionConfig(), of.RecognitionConfig(method_2d="orb")
+    shot_cfg, fpfh_cfg = sift, of.RecognitionConfig(descriptor_3d="fpfh")
     rows = []
 
-    t_sift, f_sift = _median_time(lambda v: rec.view_features(root, v, "nao", sift), sample)
-    t_orb, f_orb = _median_time(lambda v: rec.view_features(root, v, "nao", orb), sample)
-    t_shot, f_shot = _median_time(lambda v: rec.view_features(root, v, "xtion", shot_cfg), sample)
-    t_fpfh, f_fpfh = _median_time(lambda v: rec.view_features(root, v, "xtion", fpfh_cfg), sample)
+    t_sift, f_sift = _median_time(lambda v: of.view_features(root, v, "nao", sift), sample)
+    t_orb, f_orb = _median_time(lambda v: of.view_features(root, v, "nao", orb), sample)
+    t_shot, f_shot = _median_time(lambda v: of.view_features(root, v, "xtion", shot_cfg), sample)
+    t_fpfh, f_fpfh = _median_time(lambda v: of.view_features(root, v, "xtion", fpfh_cfg), sample)
 
     base_res = rec.run(name, sift, workers=2, progress=False)
     orb_res = rec.run(name, orb, workers=2, progress=False)
@@ -120,9 +122,21 @@ def main(quick: bool = False) -> pd.DataFrame:
             "n_test": len(base_res.truth),
         }
     )
-    fused_orb = orb_res.rates().set_index(["combination", "rule"]).recognition_rate
-    fused_sift = base_res.rates().set_index(["combination", "rule"]).recognition_rate
-    fused_fpfh = fpfh_res.rates().set_index(["combination", "rule"]).recognition_rate
+    fused_orb = (
+        rr.overall_rates(orb_res.decisions, orb_res.truth)
+        .set_index(["combination", "rule"])
+        .recognition_rate
+    )
+    fused_sift = (
+        rr.overall_rates(base_res.decisions, base_res.truth)
+        .set_index(["combination", "rule"])
+        .recognition_rate
+    )
+    fused_fpfh = (
+        rr.overall_rates(fpfh_res.decisions, fpfh_res.truth)
+        .set_index(["combination", "rule"])
+        .recognition_rate
+    )
     rows.append(
         {
             "component": "NAO + IP + Xtion (Dempster)",

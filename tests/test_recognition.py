@@ -1,5 +1,6 @@
-"""Tests of nao_fusion.studies.object_recognition: votes → masses → fusion → decision, tables, claims, and the
-chapter-4 pipeline end to end on the quick objects dataset."""
+"""Tests of nao_fusion.studies.object_recognition: votes → masses → fusion → decision, the
+worked example, and chapter 4 end to end on the quick objects dataset (with the tables,
+claims and cross-validation of nao_fusion.studies.object_results)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,10 @@ import pandas as pd
 import pytest
 
 from nao_fusion.core.belief import combine
+from nao_fusion.sim import objects
+from nao_fusion.studies import object_features as of
 from nao_fusion.studies import object_recognition as rec
+from nao_fusion.studies import object_results as rr
 
 FRAME = rec.object_frame()
 
@@ -80,89 +84,52 @@ def test_dempster_fusion_equals_brute_force_on_vote_masses():
             assert d.decision.iloc[v] == int(np.argmax(_brute_betp(ref)))
 
 
-def test_decide_pignistic_ties_and_total_conflict_are_no_decision():
-    vac = FRAME.vacuous(3)
-    assert (rec.decide_pignistic(vac) == -1).all()
+def test_ties_and_total_conflict_are_no_decision():
+    vac = FRAME.stack([FRAME.vacuous(), FRAME.vacuous()])
     pair = FRAME.mass({(FRAME.labels[1], FRAME.labels[2]): 1.0})
-    assert rec.decide_pignistic(pair) == -1
     one = FRAME.mass({(FRAME.labels[4],): 0.6, FRAME.labels: 0.4})
-    assert rec.decide_pignistic(one) == 4
+    single = rec.fuse_and_decide(
+        {"nao": vac, "ip": FRAME.stack([pair, one])}, {"nao": ("nao",), "ip": ("ip",)}
+    )
+    assert single.decision.tolist() == [-1, -1, -1, 4]  # vacuous, vacuous, a tie, label 4
     a = rec.sensor_masses([np.array([[0, 0]])])
     b = rec.sensor_masses([np.array([[1, 1]])])
     dec = rec.fuse_and_decide({"nao": a, "ip": b, "xtion": a}, {"nao+ip": ("nao", "ip")})
     demp = dec[dec.rule == "dempster"]
+    # total conflict: Dempster gives the vacuous mass, a tie, so no decision
     assert demp.decision.iloc[0] == -1 and demp.conflict.iloc[0] == pytest.approx(1.0)
     # Yager sends the conflict to Ω: vacuous, a tie, no decision either
     assert dec[dec.rule == "yager"].decision.iloc[0] == -1
+    with pytest.raises(ValueError, match="sensor: no masses for camera"):
+        rec.fuse_and_decide({"nao": a}, {"nao+ip": ("nao", "ip")})
 
 
-def test_recognition_table_and_confusion():
-    truth = np.array([0, 0, 1, 1, 2])
-    decisions = pd.concat(
-        [
-            pd.DataFrame(
-                {
-                    "combination": "nao",
-                    "rule": "none",
-                    "view": range(5),
-                    "decision": [0, 1, 1, 1, -1],
-                    "conflict": 0.0,
-                }
-            ),
-            pd.DataFrame(
-                {
-                    "combination": "ip",
-                    "rule": "none",
-                    "view": range(5),
-                    "decision": [0, 0, 0, 1, 2],
-                    "conflict": 0.0,
-                }
-            ),
-            pd.DataFrame(
-                {
-                    "combination": "nao+ip",
-                    "rule": "dempster",
-                    "view": range(5),
-                    "decision": [0, 0, 1, 1, 2],
-                    "conflict": 0.1,
-                }
-            ),
-        ]
+def test_yaw_gap_and_nearest_learning_view():
+    gap = objects.yaw_gap(np.array([350.0, 10.0, 185.0, 90.0]), np.array([0.0, 180.0]))
+    np.testing.assert_allclose(gap, [10.0, 10.0, 5.0, 90.0])
+    with pytest.raises(ValueError, match="learned: expected a non-empty"):
+        objects.yaw_gap(np.array([1.0]), np.array([]))
+    with pytest.raises(ValueError, match="yaw: expected a 1-D"):
+        objects.yaw_gap(np.zeros((2, 2)), np.array([0.0]))
+    views = pd.DataFrame(
+        {
+            "view_id": ["l0", "l1", "l2", "m0", "t0"],
+            "split": ["learn", "learn", "learn", "learn", "test"],
+            "object": ["a", "a", "a", "b", "a"],
+            "yaw_deg": [0.0, 120.0, 240.0, 350.0, 350.0],
+        }
     )
-    tab = rec.recognition_table(decisions, truth, ("nao", "ip"), rules=("dempster",))
-    row = tab.set_index("object")
-    assert row.loc[FRAME.labels[0], "nao"] == 0.5 and row.loc[FRAME.labels[1], "ip"] == 0.5
-    assert row.loc["overall", "nao"] == pytest.approx(3 / 5)
-    assert row.loc["overall", "nao+ip (dempster)"] == 1.0
-    assert np.isnan(row.loc[FRAME.labels[7], "nao"]) and row.loc[FRAME.labels[7], "n"] == 0
-    cm = rec.confusion_matrix(np.array([0, 1, 1, 1, -1]), truth)
-    assert cm.values.sum() == 5 and cm.loc[FRAME.labels[2], "none"] == 1
-    assert cm.loc[FRAME.labels[0], FRAME.labels[1]] == 1
-
-
-def test_bootstrap_difference():
-    a = np.array([1, 1, 1, 0] * 10, bool)
-    diff, lo, hi = rec.bootstrap_difference(a, a)
-    assert diff == lo == hi == 0
-    b = np.array([0, 0, 1, 0] * 10, bool)
-    diff, lo, hi = rec.bootstrap_difference(a, b, seed=1)
-    assert diff == pytest.approx(0.5) and 0 < lo < 0.5 < hi
-    assert rec.bootstrap_difference(a, b, seed=1) == (diff, lo, hi)
-    with pytest.raises(ValueError, match="correct_a, correct_b: expected equal 1-D"):
-        rec.bootstrap_difference(a, b[:3])
-
-
-def test_features_errors():
-    cfg = rec.RecognitionConfig()
-    with pytest.raises(ValueError, match="mask: expected shape"):
-        rec.features_2d(np.zeros((40, 40, 3), np.uint8), np.zeros((4, 4), bool), cfg)
-    with pytest.raises(ValueError, match="mask: expected shape"):
-        rec.features_3d(np.zeros((40, 40)), np.zeros((4, 4), bool), {}, cfg)
-    empty = rec.features_3d(np.zeros((40, 40)), np.zeros((40, 40), bool), {}, cfg)
-    assert empty.descriptors.shape == (0, 352)
+    assert rec.nearest_learning_view(views, views.iloc[4]).view_id == "l0"  # across 0°
+    assert rec.nearest_learning_view(views, {"object": "a", "yaw_deg": 200.0}).view_id == "l2"
+    with pytest.raises(ValueError, match="views: no learning view of object 'c'"):
+        rec.nearest_learning_view(views, {"object": "c", "yaw_deg": 0.0})
 
 
 # ------------------------------------------------------------------------------ end to end
+
+
+def rec_key(combination):
+    return combination, "none" if "+" not in combination else "dempster"
 
 
 @pytest.fixture(scope="module")
@@ -174,7 +141,11 @@ def quick():
 def test_end_to_end_on_the_quick_set(quick):
     n = len(quick.truth)
     assert n == 16 and set(quick.truth) == set(range(8))
-    rates = quick.rates().set_index(["combination", "rule"]).recognition_rate
+    rates = (
+        rr.overall_rates(quick.decisions, quick.truth)
+        .set_index(["combination", "rule"])
+        .recognition_rate
+    )
     chance = 1 / 8
     for combo in ("nao", "ip", "nao+ip+xtion"):
         rule = "none" if "+" not in combo else "dempster"
@@ -184,65 +155,47 @@ def test_end_to_end_on_the_quick_set(quick):
         d = quick.features[v]["xtion"]
         assert len(d) > 20 and np.isfinite(d).all()
     # the learning base holds every object for every camera
-    for cam in rec.CAMERAS:
+    for cam in of.CAMERAS:
         assert set(np.unique(quick.bases[cam].labels)) == set(range(8))
     # tables and claims have the documented shape
-    tab = quick.table(("nao", "ip", "xtion"))
+    tab = rr.rate_table(quick.decisions, quick.truth, ("nao", "ip", "xtion"))
     assert tab.object.tolist()[-1] == "overall" and len(tab) == 9
-    cl = rec.claims(quick.decisions, quick.truth, n_boot=500)
+    assert list(tab.columns) == [
+        "object",
+        "n",
+        "nao",
+        "ip",
+        "xtion",
+        *(f"nao+ip+xtion ({r})" for r in rec.RULES),
+    ]
+    cl = rr.claims(quick.decisions, quick.truth, n_boot=500)
     from nao_fusion.evaluation.claims import CLAIM_COLUMNS
 
     assert set(cl.columns) >= set(CLAIM_COLUMNS) | {"system_rate", "baseline_rate"}
     assert (cl.ci_low <= cl.value).all() and (cl.value <= cl.ci_high).all()
     np.testing.assert_allclose(cl.value, cl.system_rate - cl.baseline_rate)
     assert (cl.holds == (cl.ci_low > 0)).all()
-    ex = rec.worked_example({c: quick.matches[c][0] for c in rec.CAMERAS}, quick.sensor, 0)
+    ex = rec.worked_example({c: quick.matches[c][0] for c in of.CAMERAS}, quick.sensor, 0)
     assert set(ex) == {"matches", "votes", "masses", "fused"}
-    for cam in rec.CAMERAS:
+    fused = ex["fused"].set_index("sensors").decision
+    d = quick.decisions[quick.decisions.view == 0].set_index(["combination", "rule"]).decision
+    for name, label in fused.items():
+        k = d[rec_key(name)]
+        assert label == (FRAME.labels[k] if k >= 0 else "none"), name
+    light = rr.rates_by_condition(quick, "lighting")
+    assert list(light.columns[:2]) == ["lighting", "n"] and light.n.sum() == n
+    assert "xtion (shape)" in light.columns
+    for cam in of.CAMERAS:
         assert ex["masses"][ex["masses"].camera == cam]["mass"].sum() == pytest.approx(1)
 
 
 @pytest.mark.slow
 def test_leave_one_yaw_out_on_learning_views(quick):
-    cv = rec.learning_cross_validation(quick.features, quick.views, "nao")
+    cv = rr.learning_cross_validation(quick.features, quick.views, "nao")
     assert len(cv) == 24 and cv.yaw_deg.nunique() == 3
     assert cv.correct.mean() > 2 / 8  # well above chance (1/8)
-    cv3 = rec.learning_cross_validation(quick.features, quick.views, "xtion")
+    cv3 = rr.learning_cross_validation(quick.features, quick.views, "xtion")
     assert (cv3.correct | cv3.same_shape).mean() > 0.5  # 3D finds the shape
     one = quick.views[quick.views.yaw_deg == 0]
     with pytest.raises(ValueError, match="at least 2 learned yaws"):
-        rec.learning_cross_validation(quick.features, one, "nao")
-
-
-@pytest.mark.slow
-def test_features_are_deterministic(quick):
-    view = quick.test.iloc[3].to_dict()
-    cfg = rec.RecognitionConfig()
-    for cam in rec.CAMERAS:
-        a = rec.view_features(quick.root, view, cam, cfg).descriptors
-        b = rec.view_features(quick.root, view, cam, cfg).descriptors
-        np.testing.assert_array_equal(a, b)
-        np.testing.assert_array_equal(a, quick.features[view["view_id"]][cam])  # = the pool's
-
-
-def test_config_errors():
-    with pytest.raises(ValueError, match="descriptor_3d: expected 'shot' or 'fpfh'"):
-        rec.RecognitionConfig(descriptor_3d="spin")
-    with pytest.raises(ValueError, match="method_2d: expected one of"):
-        rec.RecognitionConfig(method_2d="akaze")
-    with pytest.raises(ValueError, match="by: expected a column"):
-        rec.rates_by_condition(
-            rec.RecognitionResult(
-                pd.DataFrame(),
-                pd.DataFrame({"a": []}),
-                np.zeros(0),
-                {},
-                {},
-                {},
-                {},
-                pd.DataFrame(),
-                rec.RecognitionConfig(),
-                None,
-            ),
-            "lighting",
-        )
+        rr.learning_cross_validation(quick.features, one, "nao")

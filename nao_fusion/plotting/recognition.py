@@ -1,6 +1,7 @@
 """Plot helpers of chapter 4 (notebook 07): object gallery, keypoints, matches, point clouds,
 SHOT descriptors, confusion matrices and recognition rates. Pure matplotlib / OpenCV drawing
-of arrays computed by :mod:`nao_fusion.studies.object_recognition`."""
+of arrays computed by :mod:`nao_fusion.studies.object_features`,
+:mod:`nao_fusion.studies.object_recognition` and :mod:`nao_fusion.studies.object_results`."""
 
 from __future__ import annotations
 
@@ -196,7 +197,8 @@ def plot_confusion(ax, cm: pd.DataFrame, title: str = "") -> None:
 
 def plot_rates(ax, rates: pd.DataFrame, rule: str = "dempster") -> None:
     """Bar chart of the overall recognition rate of each sensor set (single cameras and the
-    fusions under ``rule``)."""
+    fusions under ``rule``); ``rates`` is
+    :func:`nao_fusion.studies.object_results.overall_rates`."""
     sel = rates[(rates.rule == "none") | (rates.rule == rule)]
     colours = ["#4c72b0" if r == "none" else "#dd8452" for r in sel.rule]
     ax.bar(sel.combination, sel.recognition_rate, color=colours)

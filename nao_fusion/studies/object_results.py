@@ -1,0 +1,401 @@
+"""Chapter 4's results: recognition tables (thesis Tables 4.6–4.8), claims and analyses.
+
+Everything here reads the decisions of :func:`nao_fusion.studies.object_recognition.run`
+(the long table of :func:`~nao_fusion.studies.object_recognition.fuse_and_decide`) with the
+verbs of chapters 2–3: a per-view **correct** table
+(:func:`nao_fusion.evaluation.tables.correct_table`), rates per object and overall
+(:func:`rate_table`, on :func:`nao_fusion.evaluation.tables.rate_table`) or per condition
+(:func:`rates_by_condition`), paired comparisons
+(:func:`nao_fusion.evaluation.statistics.paired_difference`) in the rows of
+:func:`nao_fusion.evaluation.claims.claim` (:func:`claims`). Two analyses read the errors in
+terms of the object set's design (:func:`error_breakdown`) and check the parameters on the
+learning views only (:func:`learning_cross_validation`, leave-one-yaw-out); the test split is
+used once, for the tables and claims.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import masses as masses_mod
+from nao_fusion.core.belief import decide
+from nao_fusion.evaluation import tables
+from nao_fusion.evaluation.claims import claim
+from nao_fusion.evaluation.statistics import paired_difference
+from nao_fusion.sim import objects as objects_mod
+from nao_fusion.studies.object_features import CAMERAS, RecognitionConfig
+from nao_fusion.studies.object_recognition import (
+    REPORTED,
+    RULES,
+    RecognitionResult,
+    learning_base,
+    object_frame,
+)
+from nao_fusion.vision import features2d
+
+__all__ = [
+    "claims",
+    "error_breakdown",
+    "learning_cross_validation",
+    "method_name",
+    "overall_rates",
+    "rate_table",
+    "rates_by_condition",
+    "shape_correct",
+]
+
+# --------------------------------------------------------------------------------------------
+# Rates, claims
+# --------------------------------------------------------------------------------------------
+
+
+def method_name(combination: str, rule: str) -> str:
+    """Column name of a sensor set under a rule: ``"nao"`` alone, ``"nao+ip (dempster)"``."""
+    return combination if rule == "none" else f"{combination} ({rule})"
+
+
+def _reported_rule(combination: str, rule: str = "dempster") -> tuple[str, str]:
+    """(combination, rule) of a sensor set as the tables report it: a fusion under ``rule``."""
+    return combination, "none" if "+" not in combination else rule
+
+
+def _correct(
+    decisions: pd.DataFrame, truth: np.ndarray, methods: Mapping[str, tuple[str, str]]
+) -> pd.DataFrame:
+    """:func:`nao_fusion.evaluation.tables.correct_table` of the long ``decisions``.
+
+    ``methods`` maps a column name to its (combination, rule); one row per test view.
+    """
+    wide = {}
+    for name, (combo, rule) in methods.items():
+        d = decisions[(decisions.combination == combo) & (decisions.rule == rule)]
+        if d.empty:
+            raise ValueError(f"decisions: no rows for combination {combo!r} with rule {rule!r}")
+        wide[name] = d.sort_values("view").decision.to_numpy()
+    return tables.correct_table(pd.DataFrame(wide), truth, list(methods))
+
+
+def shape_correct(decision, truth) -> np.ndarray:
+    """True where the decided object has the true object's *shape* (what 3D can know here).
+
+    Parameters
+    ----------
+    decision, truth : array_like of int, shape (V,)
+        Object indices (into :func:`object_frame`); ``decision < 0`` is no decision (False).
+
+    Returns
+    -------
+    ndarray of bool, shape (V,)
+    """
+    shapes = np.array([o.shape for o in objects_mod.OBJECTS])
+    d, t = np.asarray(decision), np.asarray(truth)
+    if d.shape != t.shape or d.ndim != 1:
+        raise ValueError(f"decision, truth: expected equal 1-D shapes, got {d.shape}, {t.shape}")
+    return (d >= 0) & (shapes[np.maximum(d, 0)] == shapes[t])
+
+
+def rate_table(
+    decisions: pd.DataFrame,
+    truth: np.ndarray,
+    sensors: tuple[str, ...],
+    rules: tuple[str, ...] = RULES,
+) -> pd.DataFrame:
+    """Recognition rate per object and overall (thesis Tables 4.6–4.8), wide layout.
+
+    :func:`nao_fusion.evaluation.tables.rate_table` of each camera of ``sensors`` alone and
+    of their fusion under each rule, pivoted to one column per method.
+
+    Parameters
+    ----------
+    decisions : DataFrame
+        From :func:`~nao_fusion.studies.object_recognition.fuse_and_decide`.
+    truth : ndarray (V,)
+        True class index of each test view.
+    sensors : tuple of str
+        Two or more cameras, e.g. ``("nao", "ip")`` for Table 4.6.
+    rules : tuple of str
+
+    Returns
+    -------
+    DataFrame
+        Columns ``object``, ``n``, one per camera of ``sensors``, one per rule of the fused
+        set (:func:`method_name`: ``<set> (<rule>)``); one row per object (NaN rates and
+        n = 0 for an object without test view), the last row ``overall``.
+    """
+    if len(sensors) < 2:
+        raise ValueError(f"sensors: expected two or more cameras to fuse, got {sensors!r}")
+    frame = object_frame()
+    fused = "+".join(sensors)
+    methods = {c: (c, "none") for c in sensors} | {method_name(fused, r): (fused, r) for r in rules}
+    correct = _correct(decisions, truth, methods)
+    tidy = tables.rate_table(correct, truth, labels=frame.labels, class_column="object", n_boot=0)
+    order = [*frame.labels, "all"]
+    wide = tidy.pivot(index="object", columns="method", values="rate")
+    wide = wide.reindex(index=order, columns=list(methods))
+    n = tidy.groupby("object").n.first().reindex(order).fillna(0).astype(int)
+    wide.insert(0, "n", n)
+    wide = wide.rename(index={"all": "overall"}).rename_axis(index="object", columns=None)
+    return wide.reset_index()
+
+
+def overall_rates(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
+    """Overall recognition rate of every combination and rule of ``decisions``.
+
+    Parameters
+    ----------
+    decisions : DataFrame
+        From :func:`~nao_fusion.studies.object_recognition.fuse_and_decide`.
+    truth : ndarray (V,)
+        True class index of each test view.
+
+    Returns
+    -------
+    DataFrame
+        ``combination``, ``rule``, ``recognition_rate``, in the order of ``decisions``.
+    """
+    pairs = decisions[["combination", "rule"]].drop_duplicates()
+    methods = {method_name(c, r): (c, r) for c, r in pairs.itertuples(index=False)}
+    overall = tables.rate_table(_correct(decisions, truth, methods), n_boot=0)
+    out = pairs.reset_index(drop=True)
+    out["recognition_rate"] = overall.rate.to_numpy()
+    return out
+
+
+def rates_by_condition(
+    result: RecognitionResult,
+    by: str,
+    bins=None,
+    combinations: tuple[str, ...] = REPORTED,
+    shape_level_3d: bool = True,
+) -> pd.DataFrame:
+    """Recognition rate (Dempster for fusions) per test condition, wide layout.
+
+    :func:`nao_fusion.evaluation.tables.rates_by_condition` pivoted to one column per
+    sensor set.
+
+    Parameters
+    ----------
+    result : RecognitionResult
+    by : str
+        A column of the test views (``"lighting"``, ``"distance_m"``, ``"yaw_gap_deg"``,
+        ``"object"``).
+    bins : sequence of float, optional
+        Bin edges for a numeric column (``pandas.cut``; every test view must fall in a bin).
+    combinations : tuple of str
+    shape_level_3d : bool
+        Also report ``xtion (shape)`` (:func:`shape_correct`): the Xtion's decision counted
+        correct when it names an object of the right *shape* (what 3D can know, by design of
+        the object set).
+
+    Returns
+    -------
+    DataFrame
+        ``<by>``, ``n``, one column of rates per sensor set, sorted by condition.
+    """
+    if by not in result.test.columns:
+        raise ValueError(
+            f"by: expected a column of the test views {list(result.test.columns)}, got {by!r}"
+        )
+    key = result.test[by]
+    if bins is not None:
+        key = pd.cut(key, bins)
+    correct = _correct(result.decisions, result.truth, {c: _reported_rule(c) for c in combinations})
+    if "xtion" in combinations and shape_level_3d:
+        d = result.decisions
+        x = d[(d.combination == "xtion") & (d.rule == "none")].sort_values("view").decision
+        pos = correct.columns.get_loc("xtion") + 1
+        correct.insert(pos, "xtion (shape)", shape_correct(x.to_numpy(), result.truth))
+    tidy = tables.rates_by_condition(correct, key.to_numpy(), name=by, n_boot=0)
+    order = tidy[by].drop_duplicates()
+    wide = tidy.set_index([by, "method"]).rate.unstack()
+    wide = wide.reindex(index=order, columns=list(correct.columns))
+    wide.insert(0, "n", tidy.groupby(by, sort=False).n.first().reindex(order).to_numpy())
+    return wide.rename_axis(columns=None).reset_index()
+
+
+def claims(
+    decisions: pd.DataFrame,
+    truth: np.ndarray,
+    n_boot: int = 5000,
+    seed: int = 0,
+    condition: str = "",
+) -> pd.DataFrame:
+    """Chapter 4's claims, tested on the test views (Dempster, max BetP).
+
+    Thesis (§4.4.2, Résumé): "fusion of heterogeneous sensors raises the recognition rate".
+    Each row compares a fused system with a baseline on the same test views: ``value`` is the
+    difference of recognition rates (system − baseline) with a paired bootstrap 95 %
+    interval (:func:`nao_fusion.evaluation.statistics.paired_difference`, ``n_boot``
+    resamples from ``seed``) and ``holds`` = the interval lies above 0 (rows of
+    :func:`nao_fusion.evaluation.claims.claim`, plus ``system``, ``baseline``,
+    ``system_rate``, ``baseline_rate``).
+    """
+    source = "§4.4.2 and Résumé: fusing heterogeneous sensors raises the recognition rate"
+    tests = [
+        (
+            "ch4_hetero_beats_nao",
+            "nao+ip+xtion",
+            "nao",
+            "NAO + IP + Xtion fusion beats the NAO camera alone",
+        ),
+        (
+            "ch4_hetero_beats_ip",
+            "nao+ip+xtion",
+            "ip",
+            "NAO + IP + Xtion fusion beats the IP camera alone",
+        ),
+        (
+            "ch4_hetero_beats_xtion",
+            "nao+ip+xtion",
+            "xtion",
+            "NAO + IP + Xtion fusion beats the Xtion alone",
+        ),
+        (
+            "ch4_ip_xtion_beats_ip",
+            "ip+xtion",
+            "ip",
+            "IP + Xtion (2D + 3D) fusion beats the IP camera alone",
+        ),
+        (
+            "ch4_ip_xtion_beats_xtion",
+            "ip+xtion",
+            "xtion",
+            "IP + Xtion (2D + 3D) fusion beats the Xtion alone",
+        ),
+        (
+            "ch4_hetero_beats_homo",
+            "ip+xtion",
+            "nao+ip",
+            "heterogeneous 2D + 3D (IP + Xtion) beats homogeneous 2D + 2D (NAO + IP)",
+        ),
+        (
+            "ch4_all_beats_homo",
+            "nao+ip+xtion",
+            "nao+ip",
+            "adding the 3D camera to NAO + IP raises the recognition rate",
+        ),
+    ]
+    systems = sorted({s for _, a, b, _ in tests for s in (a, b)})
+    correct = _correct(decisions, truth, {s: _reported_rule(s) for s in systems})
+    rows = []
+    for cid, system, base, text in tests:
+        d = paired_difference(correct[system], correct[base], n_boot=n_boot, seed=seed)
+        row = claim(
+            cid,
+            4,
+            text,
+            source,
+            "recognition rate difference (system − baseline), max BetP, Dempster",
+            d.value,
+            d.ci_low,
+            d.ci_high,
+            d.n,
+            condition=f"{system} vs {base}" + (f"; {condition}" if condition else ""),
+            measured=f"{system} {d.rate_a:.3f} vs {base} {d.rate_b:.3f}",
+        )
+        row.update(
+            {"system": system, "baseline": base, "system_rate": d.rate_a, "baseline_rate": d.rate_b}
+        )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------------------------
+# --------------------------------------------------------------------------------------------
+# Analyses: errors by design of the object set, learning-view cross-validation
+# --------------------------------------------------------------------------------------------
+
+
+def error_breakdown(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
+    """Where each sensor set goes wrong, in terms of the object set's design.
+
+    Every test decision is one of: ``correct``; ``same_shape`` (the object with the same mesh
+    and another print was chosen — a 2D failure by design); ``same_print`` (the object with
+    the same print on another mesh — a 3D failure by design); ``other`` (any other object);
+    ``none`` (no decision). Returns rates per ``combination`` and ``rule`` (rows sum to 1).
+    """
+    tab = objects_mod.object_table()
+    frame = object_frame()
+    same_shape = np.array([frame.index(s) for s in tab.same_shape])
+    same_print = np.array([frame.index(s) for s in tab.same_print])
+    truth = np.asarray(truth)
+    d = decisions.copy()
+    t = truth[d.view.to_numpy()]
+    dec = d.decision.to_numpy()
+    kind = np.select(
+        [dec == t, dec < 0, dec == same_shape[t], dec == same_print[t]],
+        ["correct", "none", "same_shape", "same_print"],
+        "other",
+    )
+    d["outcome"] = kind
+    out = (
+        d.groupby(["combination", "rule"], sort=False)["outcome"]
+        .value_counts(normalize=True)
+        .unstack(fill_value=0.0)
+    )
+    cols = ["correct", "same_shape", "same_print", "other", "none"]
+    return out.reindex(columns=cols, fill_value=0.0).reset_index()
+
+
+def learning_cross_validation(
+    features: dict, views: pd.DataFrame, camera: str, cfg: RecognitionConfig | None = None
+) -> pd.DataFrame:
+    """Leave-one-yaw-out recognition on the **learning** views of one camera.
+
+    For each learned yaw, the views of every object at that yaw are matched against the
+    learning base made of the other yaws (so no object, and in particular no same-shape
+    partner, is seen at the held-out yaw — leaving out a single view would let the partner's
+    identical geometry at that yaw win every 3D match); votes → mass → max BetP. The test
+    split is never used, so this is where parameters may be chosen (our protocol; the thesis
+    gives no tuning procedure).
+
+    Returns
+    -------
+    DataFrame
+        One row per learning view: ``view_id``, ``object``, ``yaw_deg``, ``decision`` (label
+        or "none"), ``correct``, ``same_shape`` (decided the same-shape partner),
+        ``same_print``.
+    """
+    cfg = cfg or RecognitionConfig()
+    frame = object_frame()
+    tab = objects_mod.object_table().set_index("object")
+    learn = views[views.split == "learn"].reset_index(drop=True)
+    if learn.yaw_deg.nunique() < 2:
+        raise ValueError("views: leave-one-yaw-out needs at least 2 learned yaws")
+    base = learning_base(features, views, camera, cfg)
+    owner_yaw = np.concatenate(
+        [
+            np.full(len(features[v][camera]), y)
+            for v, y in zip(learn.view_id, learn.yaw_deg, strict=True)
+        ]
+    )
+    ratio = cfg.ratio_3d if CAMERAS[camera] == "3d" else cfg.ratio_2d
+    rows = []
+    for vid, obj, yaw in zip(learn.view_id, learn.object, learn.yaw_deg, strict=True):
+        keep = owner_yaw != yaw
+        cm = features2d.match_to_classes(
+            features[vid][camera],
+            base.descriptors[keep],
+            base.labels[keep],
+            frame.n,
+            base.norm,
+            ratio,
+        )
+        m = masses_mod.from_votes(cm.votes, frame)
+        d = int(decide(m, criterion="pignistic", ties="reject"))
+        label = frame.labels[d] if d >= 0 else "none"
+        rows.append(
+            {
+                "view_id": vid,
+                "object": obj,
+                "yaw_deg": yaw,
+                "decision": label,
+                "correct": label == obj,
+                "same_shape": label == tab.loc[obj, "same_shape"],
+                "same_print": label == tab.loc[obj, "same_print"],
+            }
+        )
+    return pd.DataFrame(rows)

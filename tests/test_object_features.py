@@ -1,0 +1,58 @@
+"""Tests of nao_fusion.studies.object_features: the configuration, the 2D/3D features of one
+view and the parallel extraction over views."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from nao_fusion.sim import objects
+from nao_fusion.studies import object_features as of
+
+
+def test_config_errors_and_table():
+    with pytest.raises(ValueError, match="descriptor_3d: expected 'shot' or 'fpfh'"):
+        of.RecognitionConfig(descriptor_3d="spin")
+    with pytest.raises(ValueError, match="method_2d: expected one of"):
+        of.RecognitionConfig(method_2d="akaze")
+    tab = of.config_table(of.RecognitionConfig())
+    assert list(tab.columns) == ["parameter", "value"]
+    assert tab.set_index("parameter").loc["shot_radius_m", "value"] == 0.04
+
+
+def test_features_errors():
+    cfg = of.RecognitionConfig()
+    with pytest.raises(ValueError, match="mask: expected shape"):
+        of.features_2d(np.zeros((40, 40, 3), np.uint8), np.zeros((4, 4), bool), cfg)
+    with pytest.raises(ValueError, match="mask: expected shape"):
+        of.features_3d(np.zeros((40, 40)), np.zeros((4, 4), bool), {}, cfg)
+    empty = of.features_3d(np.zeros((40, 40)), np.zeros((40, 40), bool), {}, cfg)
+    assert empty.descriptors.shape == (0, 352)
+    fpfh = of.RecognitionConfig(descriptor_3d="fpfh")
+    assert of.features_3d(
+        np.zeros((40, 40)), np.zeros((40, 40), bool), {}, fpfh
+    ).descriptors.shape == (
+        0,
+        33,
+    )
+    with pytest.raises(ValueError, match="workers: expected an integer ≥ 1"):
+        of.extract_all(pd.DataFrame(), ".", cfg, workers=0)
+
+
+@pytest.mark.slow
+def test_extraction_is_deterministic_and_independent_of_workers():
+    views, root = objects.load_objects_dataset("objects_quick", build=False)
+    some = views.groupby("split").head(2).reset_index(drop=True)
+    pool = of.extract_all(some, root, workers=2, progress=False)
+    serial = of.extract_all(some, root, workers=1, progress=False)
+    assert set(pool) == set(some.view_id)
+    cfg = of.RecognitionConfig()
+    for view in some.to_dict("records"):
+        for cam in of.CAMERAS:
+            alone = of.view_features(root, view, cam, cfg).descriptors
+            np.testing.assert_array_equal(alone, pool[view["view_id"]][cam])
+            np.testing.assert_array_equal(alone, serial[view["view_id"]][cam])
+            assert len(alone) > 0 and np.isfinite(alone).all()
+    cams = of.view_cameras(some.iloc[0].to_dict())
+    assert set(cams) == set(of.CAMERAS)
