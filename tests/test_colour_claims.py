@@ -2,17 +2,11 @@
 
 import pandas as pd
 import pytest
-from _colour_observations import synthetic_observations
 
 from nao_fusion.core import threshold
 from nao_fusion.evaluation import claims
 from nao_fusion.studies import colour_claims as cc
 from nao_fusion.studies import colour_fusion as cf
-
-
-@pytest.fixture(scope="module")
-def obs():
-    return synthetic_observations()
 
 
 def test_eps_tradeoff_is_paired_and_monotone(obs):

@@ -2,15 +2,9 @@
 
 import numpy as np
 import pytest
-from _colour_observations import synthetic_observations
 
 from nao_fusion.core import belief, colours, masses
 from nao_fusion.studies import colour_fusion as cf
-
-
-@pytest.fixture(scope="module")
-def obs():
-    return synthetic_observations()
 
 
 def test_fuse_matches_direct_combination(obs):

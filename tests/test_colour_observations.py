@@ -2,14 +2,8 @@
 
 import pandas as pd
 import pytest
-from _colour_observations import NOISE, synthetic_observations
 
 from nao_fusion.studies import colour_observations as co
-
-
-@pytest.fixture(scope="module")
-def obs():
-    return synthetic_observations()
 
 
 def test_fuzzy_outputs_nan_where_unseen(obs):
@@ -18,18 +12,18 @@ def test_fuzzy_outputs_nan_where_unseen(obs):
     assert obs.loc[~unseen, "y_hsv"].notna().mean() > 0.9
 
 
-def test_reliability_orders_cameras_by_noise(obs):
+def test_reliability_orders_cameras_by_noise(obs, camera_noise):
     r = co.camera_reliability(obs, "hsv", 0.25)
-    assert set(r.index) == set(NOISE)
+    assert set(r.index) == set(camera_noise)
     assert r["ip"] > r["web"] and ((0 <= r) & (r <= 1)).all()
 
 
-def test_single_camera_rates_are_on_the_test_split(obs):
+def test_single_camera_rates_are_on_the_test_split(obs, camera_noise):
     rates = co.single_camera_rates(obs, "lab", [0.1, 0.4], n_boot=50)
-    n_test = (obs["split"] == "test").sum() // len(NOISE)
+    n_test = (obs["split"] == "test").sum() // len(camera_noise)
     overall = rates[(rates.colour == "all") & (rates.metric == "reliable")]
     assert set(overall["n"]) == {n_test}
-    assert set(overall["camera"]) == set(NOISE) and set(rates["space"]) == {"lab"}
+    assert set(overall["camera"]) == set(camera_noise) and set(rates["space"]) == {"lab"}
 
 
 def test_missing_columns_are_named():

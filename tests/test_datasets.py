@@ -170,9 +170,6 @@ def test_cli_data_commands(data_env, capsys):
 
 
 def test_colour_spread_figure_plots_every_measured_ball(data_env):
-    import matplotlib
-
-    matplotlib.use("Agg")
     from nao_fusion.plotting import rig as figures
 
     table = datasets.load_table(NAME)
@@ -186,9 +183,6 @@ def test_colour_spread_figure_plots_every_measured_ball(data_env):
 
 
 def test_rig_figure_shows_every_camera_under_each_lighting():
-    import matplotlib
-
-    matplotlib.use("Agg")
     from nao_fusion.plotting import rig as figures
 
     fig = figures.rig_figure("blue", ("daylight", "tungsten_dim"))

@@ -3,18 +3,12 @@
 import numpy as np
 import pandas as pd
 import pytest
-from _colour_observations import synthetic_observations
 
 from nao_fusion.studies import colour_fusion as cf
 from nao_fusion.studies import colour_observations as co
 from nao_fusion.studies import number_of_sources as ns
 
 SETS = [("nao", "ip"), ("nao", "ip", "web"), ("nao", "web"), ("ip", "web")]
-
-
-@pytest.fixture(scope="module")
-def obs():
-    return synthetic_observations()
 
 
 @pytest.fixture(scope="module")

@@ -6,11 +6,6 @@ and bands, the texts of the decisions — compared with the tables they were dra
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -20,12 +15,6 @@ from nao_fusion.core import colours
 from nao_fusion.evaluation.rates import detection_rates
 from nao_fusion.plotting import fusion as pf
 from nao_fusion.studies import colour_fusion, colour_observations
-
-
-@pytest.fixture(autouse=True)
-def _close():
-    yield
-    plt.close("all")
 
 
 @pytest.fixture(scope="module")

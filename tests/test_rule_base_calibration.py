@@ -1,16 +1,9 @@
 """nao_fusion.studies.rule_base_calibration: refit on the calibration split, held-out test."""
 
 import pandas as pd
-import pytest
-from _colour_observations import synthetic_observations
 
 from nao_fusion.studies import colour_observations as co
 from nao_fusion.studies import rule_base_calibration as rbc
-
-
-@pytest.fixture(scope="module")
-def obs():
-    return synthetic_observations()
 
 
 def test_calibrated_rule_base_uses_only_the_calibration_split(obs):
