@@ -24,8 +24,11 @@ procedural textures are written as linear reflectance × 255. The 8-bit linear r
 from __future__ import annotations
 
 import atexit
+import contextlib
+import ctypes
 import hashlib
 import os
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -437,6 +440,57 @@ def texture_png(kind: str, tint, seed: int) -> Path:
 # Scene → pybullet bodies
 # --------------------------------------------------------------------------------------------
 
+#: Lines pybullet's C code prints on import ("pybullet build time: …") and on connect
+#: ("argv[0]=…"): banners, not diagnostics.
+_PYBULLET_BANNERS = ("pybullet build time:", "argv[0]=")
+
+
+@contextlib.contextmanager
+def _pybullet_banners_filtered():
+    """Drop pybullet's banner lines, written by C code straight to file descriptors 1 and 2.
+
+    Python's ``sys.stdout`` never sees them (so ``contextlib.redirect_stdout`` cannot), hence
+    descriptors 1 and 2 point at a temporary file for the duration of the block and are
+    restored afterwards. Any other line written meanwhile is a real message: it is written
+    to ``sys.stderr`` once the descriptors are restored.
+    """
+    libc = ctypes.CDLL(None)
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    libc.fflush(None)  # C's stdout is block-buffered on pipes: flush what came before
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    try:
+        with tempfile.TemporaryFile() as sink:
+            for fd in saved:
+                os.dup2(sink.fileno(), fd)
+            try:
+                yield
+            finally:
+                libc.fflush(None)  # the banners still sit in C's buffer until flushed
+                for fd, copy in saved.items():
+                    os.dup2(copy, fd)
+                sink.seek(0)
+                text = sink.read().decode("utf-8", errors="replace")
+                kept = [
+                    line
+                    for line in text.splitlines(keepends=True)
+                    if not line.startswith(_PYBULLET_BANNERS)
+                ]
+                if kept:
+                    sys.stderr.write("".join(kept))
+                    sys.stderr.flush()
+    finally:
+        for copy in saved.values():
+            os.close(copy)
+
+
+def _pybullet():
+    """The ``pybullet`` module, imported (the first time) without its build-time banner."""
+    if "pybullet" not in sys.modules:
+        with _pybullet_banners_filtered():
+            import pybullet
+    return sys.modules["pybullet"]
+
 
 def _data_path(path: str) -> str:
     p = Path(path)
@@ -456,7 +510,7 @@ def add_mesh_body(client, obj: MeshObject) -> int:
     ``.urdf`` files are loaded with ``loadURDF`` (fixed base, ``globalScaling``), ``.obj``
     files become a visual-only multibody; an optional texture replaces the model's own.
     """
-    import pybullet as p
+    p = _pybullet()
 
     path = _data_path(obj.path)
     quat = client.getQuaternionFromEuler(obj.orientation)
@@ -476,7 +530,7 @@ def add_mesh_body(client, obj: MeshObject) -> int:
 
 
 def _add_quad(client, size_uv, position, euler, texture_id: int, tile_m: float) -> int:
-    import pybullet as p
+    p = _pybullet()
 
     su, sv = size_uv
     mesh = quad_obj(round(su / tile_m, 3), round(sv / tile_m, 3))
@@ -497,7 +551,7 @@ def build_bodies(scene: Scene, client) -> dict[int, tuple[str, int]]:
         body id → (kind, index): kind in {"floor", "wall", "ball", "distractor", "object"},
         index into the scene's tuple of that kind (0 for the floor, 0–3 for walls).
     """
-    import pybullet as p
+    p = _pybullet()
 
     room = scene.room
     bodies: dict[int, tuple[str, int]] = {}
@@ -558,11 +612,12 @@ class _World:
         self.bodies: dict[int, tuple[str, int]] = {}
 
     def ensure(self, scene: Scene):
-        import pybullet as p
+        p = _pybullet()
         from pybullet_utils import bullet_client
 
         if self.pid != os.getpid():  # first use, or a forked child: never share a client
-            self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+            with _pybullet_banners_filtered():
+                self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
             self.pid = os.getpid()
             self.scene = None
             atexit.register(self.close)
@@ -579,7 +634,7 @@ class _World:
         Left to ``BulletClient.__del__``, the disconnect runs while pybullet is half torn
         down and prints "TypeError: catching classes that do not inherit from BaseException".
         """
-        import pybullet as p
+        p = _pybullet()
 
         client = self.client
         if client is not None and self.pid == os.getpid() and client._client >= 0:
@@ -634,7 +689,7 @@ def depth_buffer_to_metres(zbuffer: np.ndarray, near: float, far: float) -> np.n
 
 def raster(scene: Scene, camera: Camera) -> Raster:
     """Render ``scene`` through ``camera``'s optics (no sensor effects): radiance, depth, labels."""
-    import pybullet as p
+    p = _pybullet()
 
     if not isinstance(scene, Scene):
         raise TypeError(f"scene: expected Scene, got {type(scene).__name__}")
