@@ -17,8 +17,15 @@ fy, z)``. Arrays are float64 ``(N, 3)``.
 from __future__ import annotations
 
 import numbers
+import os
 
 import numpy as np
+
+# Imported inside a Jupyter kernel, Open3D announces ("Enabling Open3D WebVisualizer", "WebRTC
+# GUI backend enabled") and starts the browser visualizer, which nothing here uses; this is
+# Open3D's own switch, and setdefault leaves a user's explicit choice alone. shot.py, the other
+# Open3D user, imports this module first.
+os.environ.setdefault("OPEN3D_DISABLE_WEB_VISUALIZER", "true")
 
 __all__ = [
     "depth_to_points",
