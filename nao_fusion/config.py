@@ -39,3 +39,17 @@ def figures_dir() -> Path | None:
     """Directory for reproduction outputs, or None when outputs must not be written."""
     value = os.environ.get("NAO_FUSION_FIGURES")
     return Path(value) if value else None
+
+
+def display_path(path: Path | str) -> str:
+    """``path`` as messages print it: relative to the repository root when it lies inside it.
+
+    Messages end up in executed notebooks, which are committed; a repository-relative path
+    keeps them identical from one clone to another. A path outside the repository (e.g. a
+    ``NAO_FUSION_DATA`` elsewhere) is printed as given.
+    """
+    path = Path(path)
+    try:
+        return path.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(path)

@@ -542,7 +542,9 @@ def build(
         )
         if not problems and not record:
             if progress:
-                print(f"build: {root} is already built and every file verifies.")
+                print(
+                    f"build: {config.display_path(root)} is already built and every file verifies."
+                )
             return root
         if not force and not problems:
             raise DatasetError(
@@ -575,7 +577,7 @@ def build(
         _write_manifest(name, manifest, **where)
     os.replace(partial, root)
     if progress:
-        print(f"build: {len(fresh)} files in {root}")
+        print(f"build: {len(fresh)} files in {config.display_path(root)}")
     return root
 
 
