@@ -486,10 +486,11 @@ def _pybullet_banners_filtered():
 
 def _pybullet():
     """The ``pybullet`` module, imported (the first time) without its build-time banner."""
-    if "pybullet" not in sys.modules:
-        with _pybullet_banners_filtered():
-            import pybullet
-    return sys.modules["pybullet"]
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    with _pybullet_banners_filtered():
+        import pybullet
+    return pybullet
 
 
 def _data_path(path: str) -> str:
