@@ -10,6 +10,9 @@ line all see the same rules:
     means "do not write" (tests and quick runs must never overwrite the committed figures).
 ``NAO_FUSION_QUICK``
     ``1`` selects small sample sizes (used by ``make test``).
+``TQDM_DISABLE``
+    ``1``: no progress bars, even where a function is asked for one (``nao-fusion reproduce``
+    sets it for its kernels, so that no bar lands in a committed notebook).
 """
 
 from __future__ import annotations
@@ -28,6 +31,15 @@ def _flag(name: str) -> bool:
 def quick_mode() -> bool:
     """True when ``NAO_FUSION_QUICK`` asks for small sample sizes."""
     return _flag("NAO_FUSION_QUICK")
+
+
+def progress_enabled() -> bool:
+    """False when ``TQDM_DISABLE`` asks for no progress bars.
+
+    tqdm reads ``TQDM_DISABLE`` itself, but its Jupyter widget bar (``tqdm.auto`` in a kernel)
+    overrides it, so the package's bars ask here first.
+    """
+    return not _flag("TQDM_DISABLE")
 
 
 def data_dir() -> Path:

@@ -376,7 +376,7 @@ def _scene_rows(task: _Task, out_dir: str) -> tuple[list[dict], list[dict], dict
 def _run_tasks(tasks: list[_Task], out_dir: Path, jobs: int | None, progress: bool):
     results: dict[int, tuple] = {}
     bar = None
-    if progress:
+    if progress and config.progress_enabled():
         from tqdm.auto import tqdm
 
         bar = tqdm(

@@ -45,6 +45,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from nao_fusion import config
 from nao_fusion.sim import cameras, lighting, scenes
 
 __all__ = [
@@ -666,7 +667,7 @@ def generate_objects(manifest: dict, out_dir, jobs: int | None = 2, progress: bo
 
 
 def _progress(total: int, enabled: bool, desc: str):
-    if not enabled:
+    if not enabled or not config.progress_enabled():
         return None
     from tqdm.auto import tqdm
 

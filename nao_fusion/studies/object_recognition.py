@@ -47,6 +47,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from nao_fusion import config
 from nao_fusion.core import masses as masses_mod
 from nao_fusion.core.belief import Frame, MassFunction, combine, conflict
 from nao_fusion.sim import objects as objects_mod
@@ -331,7 +332,7 @@ def extract_all(
 
 
 def _progress(iterable, total, enabled, desc):
-    if not enabled:
+    if not enabled or not config.progress_enabled():
         return iterable
     from tqdm.auto import tqdm
 

@@ -33,6 +33,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from nao_fusion import config
 from nao_fusion.core import colours
 
 __all__ = [
@@ -402,7 +403,7 @@ def tune_hough(frames, grid: dict, *, progress: bool = False) -> pd.DataFrame:
     rows = []
     combos = list(itertools.product(*(grid[k] for k in keys)))
     it = combos
-    if progress:
+    if progress and config.progress_enabled():
         from tqdm.auto import tqdm
 
         it = tqdm(combos, desc="tune_hough")
