@@ -1,13 +1,12 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick]`` · ``nao-fusion bench [--quick] [NAME ...]``
+``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]``
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -43,39 +42,20 @@ def _data_command(args: argparse.Namespace, datasets) -> int:
     return 0
 
 
-def notebook_paths() -> list[Path]:
-    """The notebooks of ``notebooks/``, in the order ``make reproduce`` runs them."""
-    return sorted((config.REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
-
-
 def _reproduce(args: argparse.Namespace) -> int:
     import papermill
 
-    figures = Path(args.figures).resolve()
-    os.environ["NAO_FUSION_FIGURES"] = str(figures)
-    # Kernels must use the inline backend so executed notebooks keep their figures.
-    os.environ.pop("MPLBACKEND", None)
-    # Quick mode goes through the environment, which every notebook's parameters cell reads;
-    # no papermill parameter is injected, so the committed notebooks carry no injected cell
-    # that would force QUICK = False on a later nbmake run.
-    os.environ["NAO_FUSION_QUICK"] = "1" if args.quick else "0"
-    for path in notebook_paths():
-        if args.only and not any(key in path.name for key in args.only):
-            continue
-        print(f"reproduce: executing {path.relative_to(config.REPO_ROOT)}", flush=True)
-        papermill.execute_notebook(
-            str(path),
-            str(path),
-            cwd=str(path.parent),
-            progress_bar=False,
-            kernel_name="python3",
-        )
-    from nao_fusion.evaluation import claims as reporting
+    from nao_fusion import reproduce
+    from nao_fusion.data import registry
 
-    if not args.only:
-        reporting.merge_claims(figures)
-        reporting.write_gallery(figures)
-    print(f"reproduce: outputs in {figures}")
+    try:
+        reproduce.reproduce(quick=args.quick, only=args.only, out=args.out)
+    except (reproduce.ReproduceError, registry.DatasetError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    except papermill.PapermillExecutionError as error:
+        print(f"error: {error.ename}: {error.evalue}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -116,10 +96,19 @@ def build_parser() -> argparse.ArgumentParser:
     data_sub.add_parser("list", help="list the manifests and whether each is built")
     data.set_defaults(func=_data)
 
-    rep = sub.add_parser("reproduce", help="execute every notebook in order and write figures/")
-    rep.add_argument("--quick", action="store_true", help="small sample sizes")
+    rep = sub.add_parser(
+        "reproduce",
+        help="build the datasets, execute every notebook in order, write figures/",
+    )
     rep.add_argument(
-        "--figures", default=str(config.REPO_ROOT / "figures"), help="output directory"
+        "--quick", action="store_true", help="small sample sizes (written to --out, never over git)"
+    )
+    rep.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="directory for the executed notebooks/ and figures/ (default: the repository "
+        "for a full run, a fresh temporary directory for --quick)",
     )
     rep.add_argument(
         "--only",

@@ -1,0 +1,294 @@
+"""``nao-fusion reproduce``: build the datasets, execute the notebooks, leave no trace.
+
+A full run executes every notebook of ``notebooks/`` in order, in place, and writes the
+figures and tables into ``figures/``; run on a clean clone it must leave ``git status`` clean.
+Hence:
+
+* the datasets the chosen notebooks load are built (or verified as already built) first, in
+  the terminal, with a progress bar and an estimate of the time left;
+* kernels run with ``TQDM_DISABLE=1`` (no progress bar in committed outputs), with CurveZMQ
+  transport encryption (no "running over TCP without encryption" warning on the terminal);
+* after execution the run metadata — papermill's times, durations, environment, input and
+  output paths, and every cell's ``execution`` timestamps — is removed
+  (:func:`strip_run_metadata`); what remains (outputs, execution counts, papermill's status
+  and version) is the same run after run;
+* ``--quick`` never writes over committed files: its notebooks and figures go to ``--out``
+  (default: a fresh temporary directory, printed at the end).
+
+See ``docs/design.md`` for how this fits the package's layers.
+"""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+import os
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from nao_fusion import config
+
+__all__ = [
+    "ReproduceError",
+    "datasets_needed",
+    "execute_notebook",
+    "notebook_paths",
+    "reproduce",
+    "select_notebooks",
+    "strip_run_metadata",
+]
+
+#: Keys of the notebook's ``metadata.papermill`` that change from run to run (or name this
+#: machine's paths); the others (``parameters``, ``default_parameters``, ``exception``,
+#: ``version``) are kept.
+RUN_METADATA_NOTEBOOK = (
+    "start_time",
+    "end_time",
+    "duration",
+    "environment_variables",
+    "input_path",
+    "output_path",
+)
+#: Keys of a cell's ``metadata.papermill`` that change from run to run (``status`` and
+#: ``exception`` are kept).
+RUN_METADATA_CELL = ("start_time", "end_time", "duration")
+
+
+class ReproduceError(RuntimeError):
+    """The reproduction cannot run as asked (the message says why)."""
+
+
+def notebook_paths() -> list[Path]:
+    """The notebooks of ``notebooks/``, in the order ``make reproduce`` runs them."""
+    return sorted((config.REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+def select_notebooks(only: Sequence[str] | None) -> list[Path]:
+    """The notebooks whose file name contains one of ``only`` (all of them when None).
+
+    Raises
+    ------
+    ReproduceError
+        If ``only`` is given and matches no notebook (a typo must not pass for a run).
+    """
+    paths = notebook_paths()
+    if only is None:
+        return paths
+    chosen = [p for p in paths if any(key in p.name for key in only)]
+    if not chosen:
+        names = ", ".join(p.name for p in paths)
+        raise ReproduceError(f"--only: {list(only)} matches no notebook (notebooks: {names})")
+    return chosen
+
+
+def _code_cells(path: Path) -> Iterator[str]:
+    """The code of every code cell of a notebook, as plain Python (magics translated)."""
+    import nbformat
+    from IPython.core.inputtransformer2 import TransformerManager
+
+    transformer = TransformerManager()
+    for cell in nbformat.read(path, as_version=4).cells:
+        if cell.cell_type == "code":
+            yield transformer.transform_cell(cell.source)
+
+
+def datasets_needed(paths: Sequence[Path], quick: bool) -> list[str]:
+    """The built datasets that the notebooks ``paths`` load, in quick or in full mode.
+
+    A notebook names the datasets it loads as string literals (e.g. ``DATASET =
+    "balls_quick" if QUICK else "balls"``); every literal that is the name of a manifest of
+    ``data_manifests/`` counts. Quick mode keeps the ``*_quick`` names, full mode the others;
+    datasets derived in memory (``xkcd_names``) are never built.
+
+    Returns
+    -------
+    list of str
+        Manifest names, sorted.
+    """
+    from nao_fusion.data import registry
+
+    manifests = {p.stem for p in config.MANIFEST_DIR.glob("*.toml")} - set(registry.EXTERNAL)
+    found: set[str] = set()
+    for path in paths:
+        for code in _code_cells(Path(path)):
+            for node in ast.walk(ast.parse(code, filename=str(path))):
+                if isinstance(node, ast.Constant) and node.value in manifests:
+                    found.add(node.value)
+    return sorted(name for name in found if name.endswith("_quick") == quick)
+
+
+def strip_run_metadata(nb):
+    """Remove, in place, the metadata that changes from one execution to the next.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        An executed notebook (papermill or nbclient).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        ``nb`` itself, without papermill's start and end times, durations, environment and
+        input/output paths, and without any cell's ``execution`` timestamps. Stripping twice
+        changes nothing more.
+    """
+    papermill = nb.metadata.get("papermill")
+    if papermill is not None:
+        for key in RUN_METADATA_NOTEBOOK:
+            papermill.pop(key, None)
+    for cell in nb.cells:
+        cell.metadata.pop("execution", None)
+        papermill = cell.metadata.get("papermill")
+        if papermill is not None:
+            for key in RUN_METADATA_CELL:
+                papermill.pop(key, None)
+    return nb
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str | None]) -> Iterator[None]:
+    """Set (or, for None, unset) environment variables for the block; restore them after."""
+    saved = {name: os.environ.get(name) for name in values}
+    try:
+        for name, value in values.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def execute_notebook(path: Path, output: Path) -> None:
+    """Execute the notebook ``path`` with papermill into ``output``, without run metadata.
+
+    The kernel starts in ``path``'s folder and inherits this process's environment. The
+    output is stripped (:func:`strip_run_metadata`) whether execution succeeds or fails, so a
+    failed notebook can be read at ``output``.
+
+    Raises
+    ------
+    papermill.PapermillExecutionError
+        A cell raised; ``output`` holds the notebook up to and including that cell.
+    """
+    import nbformat
+    import papermill
+    from traitlets.config import Config
+
+    # CurveZMQ between papermill and the kernel: ipykernel then has no reason to warn that
+    # it is "running over TCP without encryption" (the kernelspec declares curve support).
+    kernel_config = Config({"KernelManager": {"transport_encryption": "auto"}})
+    output = Path(output)
+    try:
+        papermill.execute_notebook(
+            str(path),
+            str(output),
+            cwd=str(Path(path).parent),
+            progress_bar=False,
+            kernel_name="python3",
+            config=kernel_config,
+        )
+    finally:
+        if output.exists():
+            nb = strip_run_metadata(nbformat.read(output, as_version=4))
+            nbformat.write(nb, output)
+
+
+@dataclass(frozen=True)
+class _Outputs:
+    """Where a reproduction writes: executed notebooks and figures/tables."""
+
+    notebooks: Path
+    figures: Path
+
+
+def _outputs(out: Path | None, quick: bool) -> _Outputs:
+    if out is None and not quick:
+        return _Outputs(config.REPO_ROOT / "notebooks", config.REPO_ROOT / "figures")
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="nao-fusion-quick-"))
+    out = Path(out).resolve()
+    if out.exists() and not out.is_dir():
+        raise ReproduceError(f"--out: {out} exists and is not a directory")
+    outputs = _Outputs(out / "notebooks", out / "figures")
+    outputs.notebooks.mkdir(parents=True, exist_ok=True)
+    outputs.figures.mkdir(parents=True, exist_ok=True)
+    return outputs
+
+
+def reproduce(
+    *, quick: bool = False, only: Sequence[str] | None = None, out: Path | None = None
+) -> Path:
+    """Build the datasets, execute the notebooks in order, merge the claims.
+
+    Parameters
+    ----------
+    quick : bool
+        Small sample sizes (``NAO_FUSION_QUICK=1`` in the kernels).
+    only : sequence of str, optional
+        Run only the notebooks whose name contains one of these; the claims are merged and the
+        gallery written only when every notebook runs.
+    out : Path, optional
+        Directory receiving ``notebooks/`` (the executed notebooks) and ``figures/``. Default:
+        the repository itself for a full run, a fresh temporary directory for a quick run (the
+        committed outputs are never overwritten by a quick run).
+
+    Returns
+    -------
+    Path
+        The directory holding the figures.
+
+    Raises
+    ------
+    ReproduceError
+        ``only`` matches no notebook, or ``out`` is not a directory.
+    nao_fusion.data.registry.DatasetError
+        A dataset cannot be built or does not verify.
+    papermill.PapermillExecutionError
+        A notebook failed (its executed copy shows the failing cell).
+    """
+    from nao_fusion.data import registry
+
+    paths = select_notebooks(only)
+    outputs = _outputs(out, quick)
+    start = time.perf_counter()
+    for name in datasets_needed(paths, quick):
+        registry.build(name, progress=True)  # a built, verified dataset is left as it is
+    kernel_environment = {
+        "NAO_FUSION_FIGURES": str(outputs.figures),
+        "NAO_FUSION_QUICK": "1" if quick else "0",
+        "TQDM_DISABLE": "1",  # tqdm ≥ 4.66 reads TQDM_* defaults from the environment
+        "MPLBACKEND": None,  # the inline backend, so executed notebooks keep their figures
+    }
+    width = max(len(p.name) for p in paths)
+    with _environment(kernel_environment):
+        for path in paths:
+            print(f"reproduce: {path.name:<{width}} ", end="", flush=True)
+            began = time.perf_counter()
+            try:
+                execute_notebook(path, outputs.notebooks / path.name)
+            except BaseException:
+                print(f"failed after {time.perf_counter() - began:.1f} s", flush=True)
+                raise
+            print(f"{time.perf_counter() - began:6.1f} s", flush=True)
+    if only is None:
+        from nao_fusion.evaluation import claims
+
+        claims.merge_claims(outputs.figures)
+        claims.write_gallery(outputs.figures)
+    print(f"reproduce: {len(paths)} notebook(s) in {time.perf_counter() - start:.1f} s")
+    where = (
+        config.display_path(outputs.figures)
+        if outputs.notebooks == config.REPO_ROOT / "notebooks"
+        else f"{outputs.notebooks.parent} (notebooks/, figures/)"
+    )
+    print(f"reproduce: outputs in {where}")
+    return outputs.figures
