@@ -33,8 +33,3 @@ def test_verify_reports_a_missing_file(tmp_path, monkeypatch, capsys):
 def test_bench_rejects_unknown_names():
     with pytest.raises(SystemExit):
         cli.main(["bench", "no_such_benchmark"])
-
-
-def test_notebooks_in_order():
-    names = [p.name for p in cli.notebook_paths()]
-    assert names == sorted(names) and names[0].startswith("01_")

@@ -1,0 +1,171 @@
+"""``nao-fusion reproduce`` leaves no trace: stripped run metadata, byte-identical reruns, quick
+runs away from the committed outputs, no pybullet banners."""
+
+import copy
+import hashlib
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import nbformat
+import pytest
+
+from nao_fusion import cli, config, reproduce
+
+TIMESTAMP = re.compile(r"\d{4}-\d\d-\d\dT\d\d:\d\d")
+
+
+def _hashes(*folders: Path) -> dict[str, str]:
+    return {
+        p.relative_to(folder.parent).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for folder in folders
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def _executed_notebook() -> nbformat.NotebookNode:
+    """A notebook with the metadata papermill and nbclient write during a run."""
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["papermill"] = {
+        "default_parameters": {},
+        "parameters": {},
+        "duration": 6.3,
+        "start_time": "2026-12-14T01:39:24.844429+00:00",
+        "end_time": "2026-12-14T01:39:31.161446+00:00",
+        "environment_variables": {},
+        "exception": None,
+        "input_path": "/somewhere/notebooks/04.ipynb",
+        "output_path": "/somewhere/notebooks/04.ipynb",
+        "version": "2.7.0",
+    }
+    nb.metadata["execution"] = {"timeout": 600}  # nbmake's setting, not run metadata
+    cell = nbformat.v4.new_code_cell("1 + 1", execution_count=1)
+    cell.metadata["execution"] = {"iopub.execute_input": "2026-12-14T02:23:07.448479Z"}
+    cell.metadata["papermill"] = {
+        "duration": 0.01,
+        "start_time": "2026-12-14T02:23:07.444263+00:00",
+        "end_time": "2026-12-14T02:23:07.457522+00:00",
+        "exception": False,
+        "status": "completed",
+    }
+    cell.metadata["tags"] = ["parameters"]
+    nb.cells.append(cell)
+    return nb
+
+
+def test_strip_run_metadata_removes_timestamps_and_paths_and_is_idempotent():
+    nb = reproduce.strip_run_metadata(_executed_notebook())
+    text = nbformat.writes(nb)
+    assert not TIMESTAMP.search(text) and "/somewhere" not in text
+    assert nb.metadata.papermill == {
+        "default_parameters": {},
+        "parameters": {},
+        "exception": None,
+        "version": "2.7.0",
+    }
+    assert nb.metadata.execution == {"timeout": 600}
+    assert nb.cells[0].metadata == {
+        "papermill": {"exception": False, "status": "completed"},
+        "tags": ["parameters"],
+    }
+    assert nb.cells[0].execution_count == 1
+    again = reproduce.strip_run_metadata(copy.deepcopy(nb))
+    assert nbformat.writes(again) == text
+
+
+def test_strip_run_metadata_on_a_committed_notebook():
+    path = config.REPO_ROOT / "notebooks" / "04_belief_functions_primer.ipynb"
+    nb = reproduce.strip_run_metadata(nbformat.read(path, as_version=4))
+    metadata = nbformat.writes(nbformat.v4.new_notebook(metadata=nb.metadata)) + "".join(
+        str(cell.metadata) for cell in nb.cells
+    )
+    assert not TIMESTAMP.search(metadata) and "_path" not in metadata
+
+
+def test_only_matching_no_notebook_is_an_error(capsys):
+    assert cli.main(["reproduce", "--quick", "--only", "no_such_notebook"]) == 1
+    err = capsys.readouterr().err
+    assert "matches no notebook" in err and "04_belief_functions_primer.ipynb" in err
+    assert "Traceback" not in err
+
+
+def test_notebooks_in_order():
+    names = [p.name for p in reproduce.notebook_paths()]
+    assert names == sorted(names) and names[0].startswith("01_")
+
+
+def test_datasets_needed_follow_the_notebooks_and_the_mode():
+    by_name = {p.name[:2]: p for p in reproduce.notebook_paths()}
+    assert reproduce.datasets_needed([by_name["04"]], quick=True) == []
+    assert reproduce.datasets_needed([by_name["03"]], quick=True) == ["balls_quick"]
+    assert reproduce.datasets_needed([by_name["03"]], quick=False) == ["balls"]
+    assert reproduce.datasets_needed([by_name["07"]], quick=False) == ["objects"]
+    assert reproduce.datasets_needed(list(by_name.values()), quick=False) == ["balls", "objects"]
+
+
+@pytest.mark.parametrize("path", reproduce.notebook_paths(), ids=lambda p: p.name)
+def test_parameters_cell_reads_quick_mode_through_config(path):
+    nb = nbformat.read(path, as_version=4)
+    (cell,) = [c for c in nb.cells if "parameters" in c.metadata.get("tags", [])]
+    assert "QUICK = config.quick_mode()" in cell.source and "environ" not in cell.source
+
+
+@pytest.mark.slow
+def test_quick_reproduce_is_byte_identical_and_leaves_committed_files_alone(
+    tmp_path, monkeypatch, capsys
+):
+    committed = _hashes(config.REPO_ROOT / "notebooks", config.REPO_ROOT / "figures")
+    environment = dict(os.environ)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where the default --out goes
+
+    assert cli.main(["reproduce", "--quick", "--only", "04"]) == 0
+    out = capsys.readouterr().out
+    first = Path(re.search(r"outputs in (\S+) \(notebooks/, figures/\)", out).group(1))
+    assert first.parent == tmp_path and "04_belief_functions_primer.ipynb" in out
+    second = tmp_path / "second"
+    assert cli.main(["reproduce", "--quick", "--only", "04", "--out", str(second)]) == 0
+
+    runs = [_hashes(run / "notebooks", run / "figures") for run in (first, second)]
+    assert runs[0] == runs[1]
+    assert "notebooks/04_belief_functions_primer.ipynb" in runs[0] and len(runs[0]) > 1
+    assert _hashes(config.REPO_ROOT / "notebooks", config.REPO_ROOT / "figures") == committed
+    assert dict(os.environ) == environment  # the kernels' settings do not leak
+    text = (first / "notebooks" / "04_belief_functions_primer.ipynb").read_text()
+    assert not TIMESTAMP.search(text) and str(tmp_path) not in text
+
+
+def _run(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+
+
+@pytest.mark.slow
+def test_pybullet_banners_are_silenced_at_the_file_descriptor_level():
+    done = _run(
+        "from nao_fusion.sim import cameras, lighting, scenes\n"
+        "scene = scenes.Scene(balls=(scenes.Ball('red', (1.5, 0.0)),),"
+        " lighting=lighting.LIGHTINGS['daylight'])\n"
+        "scenes.raster(scene, cameras.NAO_TOP)\n"
+        "print('rendered')\n"
+    )
+    assert done.stdout == "rendered\n"
+    assert "pybullet build time" not in done.stderr and "argv[0]" not in done.stderr
+
+
+def test_pybullet_filter_passes_other_native_output_on():
+    done = _run(
+        "import os\n"
+        "from nao_fusion.sim import scenes\n"
+        "print('before', flush=True)\n"
+        "with scenes._pybullet_banners_filtered():\n"
+        "    os.write(1, b'argv[0]=\\n')\n"
+        "    os.write(1, b'a real message\\n')\n"
+        "print('after')\n"
+    )
+    assert done.stdout == "before\nafter\n"
+    assert done.stderr == "a real message\n"
