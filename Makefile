@@ -50,7 +50,6 @@ test: lint unit notebooks
 
 reproduce: venv
 	$(VENV)/bin/nao-fusion reproduce
-	$(VENV)/bin/ruff format -q notebooks  # papermill's injected parameters cell
 
 bench: venv
 	$(VENV)/bin/nao-fusion bench
