@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import logging
 import os
 import tempfile
 import time
@@ -120,6 +121,77 @@ def datasets_needed(paths: Sequence[Path], quick: bool) -> list[str]:
     return sorted(name for name in found if name.endswith("_quick") == quick)
 
 
+WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+_MODEL_REFERENCE = "IPY_MODEL_"
+
+
+def _widget_references(value) -> Iterator[str]:
+    """Model ids that a widget's state refers to, in a deterministic order."""
+    if isinstance(value, str) and value.startswith(_MODEL_REFERENCE):
+        yield value.removeprefix(_MODEL_REFERENCE)
+    elif isinstance(value, list):
+        for item in value:
+            yield from _widget_references(item)
+    elif isinstance(value, dict):
+        for key in sorted(value):
+            if key == "model_id" and isinstance(value[key], str):
+                yield value[key]
+            else:
+                yield from _widget_references(value[key])
+
+
+def _renamed(value, names: dict[str, str]):
+    if isinstance(value, str):
+        if value.startswith(_MODEL_REFERENCE):
+            old = value.removeprefix(_MODEL_REFERENCE)
+            return _MODEL_REFERENCE + names.get(old, old)
+        return value
+    if isinstance(value, list):
+        return [_renamed(item, names) for item in value]
+    if isinstance(value, dict):
+        return {
+            key: names.get(item, item)
+            if key == "model_id" and isinstance(item, str)
+            else _renamed(item, names)
+            for key, item in value.items()
+        }
+    return value
+
+
+def _canonical_widgets(nb) -> None:
+    """Give the widgets shown in the outputs ids in order of appearance; drop the others.
+
+    ipywidgets names every model by a random UUID, so the same notebook executed twice differs
+    in every id. The models reachable from a displayed widget view keep their state under ids
+    numbered in the order they are met (outputs in cell order, then references depth first);
+    models no output shows (e.g. the state of an earlier run's progress bars) are dropped.
+    """
+    state = nb.metadata.get("widgets", {}).get(WIDGET_STATE, {}).get("state", {})
+    views = [
+        output["data"][WIDGET_VIEW]
+        for cell in nb.cells
+        for output in cell.get("outputs", [])
+        if WIDGET_VIEW in output.get("data", {})
+    ]
+    names: dict[str, str] = {}
+    pending = [view["model_id"] for view in reversed(views)]
+    while pending:
+        model = pending.pop()
+        if model in names or model not in state:
+            continue
+        names[model] = f"{len(names):032x}"
+        pending.extend(reversed(list(_widget_references(state[model]))))
+    for view in views:
+        view["model_id"] = names.get(view["model_id"], view["model_id"])
+    if not names:
+        nb.metadata.pop("widgets", None)
+        return
+    nb.metadata.widgets[WIDGET_STATE]["state"] = {
+        names[model]: _renamed(value, names) for model, value in state.items() if model in names
+    }
+
+
 def strip_run_metadata(nb):
     """Remove, in place, the metadata that changes from one execution to the next.
 
@@ -132,9 +204,11 @@ def strip_run_metadata(nb):
     -------
     nbformat.NotebookNode
         ``nb`` itself, without papermill's start and end times, durations, environment and
-        input/output paths, and without any cell's ``execution`` timestamps. Stripping twice
-        changes nothing more.
+        input/output paths, and without any cell's ``execution`` timestamps; widget models
+        renamed in order of appearance (:func:`_canonical_widgets`). Stripping twice changes
+        nothing more.
     """
+    _canonical_widgets(nb)
     papermill = nb.metadata.get("papermill")
     if papermill is not None:
         for key in RUN_METADATA_NOTEBOOK:
@@ -146,6 +220,18 @@ def strip_run_metadata(nb):
             for key in RUN_METADATA_CELL:
                 papermill.pop(key, None)
     return nb
+
+
+class _NoDashComm(logging.Filter):
+    """Drop nbclient's "No handler found for comm target 'dash'" warning.
+
+    Open3D imports Plotly Dash, whose Jupyter integration opens a comm to the notebook
+    frontend as soon as it is imported; an unattended execution has no frontend to answer it
+    (and nothing here uses Dash), so the warning says nothing about the run.
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "No handler found for comm target 'dash'" not in record.getMessage()
 
 
 @contextlib.contextmanager
@@ -187,6 +273,9 @@ def execute_notebook(path: Path, output: Path) -> None:
     # it is "running over TCP without encryption" (the kernelspec declares curve support).
     kernel_config = Config({"KernelManager": {"transport_encryption": "auto"}})
     output = Path(output)
+    papermill_log = logging.getLogger("papermill")  # nbclient logs through papermill's logger
+    no_dash = _NoDashComm()
+    papermill_log.addFilter(no_dash)
     try:
         papermill.execute_notebook(
             str(path),
@@ -197,6 +286,7 @@ def execute_notebook(path: Path, output: Path) -> None:
             config=kernel_config,
         )
     finally:
+        papermill_log.removeFilter(no_dash)
         if output.exists():
             nb = strip_run_metadata(nbformat.read(output, as_version=4))
             nbformat.write(nb, output)

@@ -77,6 +77,44 @@ def test_strip_run_metadata_removes_timestamps_and_paths_and_is_idempotent():
     assert nbformat.writes(again) == text
 
 
+def _notebook_with_widgets(slider: str, layout: str, stale: str) -> nbformat.NotebookNode:
+    """An executed notebook showing one slider (with its layout), plus a stale model."""
+    nb = nbformat.v4.new_notebook()
+    view = {"model_id": slider, "version_major": 2, "version_minor": 0}
+    cell = nbformat.v4.new_code_cell("interact(f)", execution_count=1, id="slider")
+    cell.outputs.append(
+        nbformat.v4.new_output(
+            "display_data", data={reproduce.WIDGET_VIEW: view, "text/plain": "FloatSlider()"}
+        )
+    )
+    nb.cells.append(cell)
+    state = {
+        slider: {"model_name": "FloatSliderModel", "state": {"layout": f"IPY_MODEL_{layout}"}},
+        layout: {"model_name": "LayoutModel", "state": {}},
+        stale: {"model_name": "FloatProgressModel", "state": {}},
+    }
+    nb.metadata["widgets"] = {reproduce.WIDGET_STATE: {"state": state, "version_major": 2}}
+    return nb
+
+
+def test_widget_ids_are_renamed_in_order_of_appearance_and_stale_models_dropped():
+    runs = [
+        reproduce.strip_run_metadata(_notebook_with_widgets(*ids))
+        for ids in (("9f" * 16, "3c" * 16, "01" * 16), ("a1" * 16, "b2" * 16, "c3" * 16))
+    ]
+    assert nbformat.writes(runs[0]) == nbformat.writes(runs[1])
+    state = runs[0].metadata.widgets[reproduce.WIDGET_STATE]["state"]
+    slider, layout = f"{0:032x}", f"{1:032x}"
+    assert sorted(state) == [slider, layout]
+    assert state[slider]["state"]["layout"] == f"IPY_MODEL_{layout}"
+    assert runs[0].cells[0].outputs[0].data[reproduce.WIDGET_VIEW]["model_id"] == slider
+    again = reproduce.strip_run_metadata(copy.deepcopy(runs[0]))
+    assert nbformat.writes(again) == nbformat.writes(runs[0])
+    no_views = _notebook_with_widgets("9f" * 16, "3c" * 16, "01" * 16)
+    no_views.cells[0].outputs = []
+    assert "widgets" not in reproduce.strip_run_metadata(no_views).metadata
+
+
 def test_strip_run_metadata_on_a_committed_notebook():
     path = config.REPO_ROOT / "notebooks" / "04_belief_functions_primer.ipynb"
     nb = reproduce.strip_run_metadata(nbformat.read(path, as_version=4))
@@ -169,3 +207,15 @@ def test_pybullet_filter_passes_other_native_output_on():
     )
     assert done.stdout == "before\nafter\n"
     assert done.stderr == "a real message\n"
+
+
+def test_only_the_dash_comm_warning_is_filtered():
+    import logging
+
+    def record(message: str) -> logging.LogRecord:
+        return logging.LogRecord("papermill", logging.WARNING, __file__, 1, message, (), None)
+
+    no_dash = reproduce._NoDashComm()
+    assert not no_dash.filter(record("No handler found for comm target 'dash'"))
+    assert no_dash.filter(record("No handler found for comm target 'other'"))
+    assert no_dash.filter(record("Kernel died"))
