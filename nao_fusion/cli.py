@@ -54,7 +54,11 @@ def _reproduce(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 1
     except papermill.PapermillExecutionError as error:
-        print(f"error: {error.ename}: {error.evalue}", file=sys.stderr)
+        # the executed copy, kept where it was written, shows the whole traceback
+        print(
+            f"error: cell [{error.exec_count}] raised {error.ename}: {error.evalue}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
