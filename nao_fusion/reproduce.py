@@ -289,6 +289,9 @@ def execute_notebook(path: Path, output: Path) -> None:
         papermill_log.removeFilter(no_dash)
         if output.exists():
             nb = strip_run_metadata(nbformat.read(output, as_version=4))
+            # no parameter is injected (quick mode comes through the environment); papermill
+            # would otherwise keep whatever an earlier, parameterised run recorded
+            nb.metadata.setdefault("papermill", {})["parameters"] = {}
             nbformat.write(nb, output)
 
 

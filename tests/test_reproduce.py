@@ -172,8 +172,10 @@ def test_quick_reproduce_is_byte_identical_and_leaves_committed_files_alone(
     assert "notebooks/04_belief_functions_primer.ipynb" in runs[0] and len(runs[0]) > 1
     assert _hashes(config.REPO_ROOT / "notebooks", config.REPO_ROOT / "figures") == committed
     assert dict(os.environ) == environment  # the kernels' settings do not leak
-    text = (first / "notebooks" / "04_belief_functions_primer.ipynb").read_text()
+    executed = first / "notebooks" / "04_belief_functions_primer.ipynb"
+    text = executed.read_text(encoding="utf-8")
     assert not TIMESTAMP.search(text) and str(tmp_path) not in text
+    assert nbformat.reads(text, as_version=4).metadata.papermill.parameters == {}
 
 
 def _run(code: str) -> subprocess.CompletedProcess:
