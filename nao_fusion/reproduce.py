@@ -10,8 +10,13 @@ Hence:
   transport encryption (no "running over TCP without encryption" warning on the terminal);
 * after execution the run metadata — papermill's times, durations, environment, input and
   output paths, and every cell's ``execution`` timestamps — is removed
-  (:func:`strip_run_metadata`); what remains (outputs, execution counts, papermill's status
-  and version) is the same run after run;
+  (:func:`strip_run_metadata`), and widget models get ids in order of appearance instead of
+  random UUIDs; what remains (outputs, execution counts, papermill's status and version) is
+  the same run after run;
+* the package itself keeps native noise out of the outputs: pybullet's banners
+  (:mod:`nao_fusion.sim.scenes`), Open3D's WebVisualizer announcement
+  (:mod:`nao_fusion.vision.pointcloud`), and messages print repository-relative paths
+  (:func:`nao_fusion.config.display_path`);
 * ``--quick`` never writes over committed files: its notebooks and figures go to ``--out``
   (default: a fresh temporary directory, printed at the end).
 
