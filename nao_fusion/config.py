@@ -10,6 +10,9 @@ line all see the same rules:
     means "do not write" (tests and quick runs must never overwrite the committed figures).
 ``NAO_FUSION_QUICK``
     ``1`` selects small sample sizes (used by ``make test``).
+``TQDM_DISABLE``
+    ``1``: no progress bars, even where a function is asked for one (``nao-fusion reproduce``
+    sets it for its kernels, so that no bar lands in a committed notebook).
 """
 
 from __future__ import annotations
@@ -30,6 +33,15 @@ def quick_mode() -> bool:
     return _flag("NAO_FUSION_QUICK")
 
 
+def progress_enabled() -> bool:
+    """False when ``TQDM_DISABLE`` asks for no progress bars.
+
+    tqdm reads ``TQDM_DISABLE`` itself, but its Jupyter widget bar (``tqdm.auto`` in a kernel)
+    overrides it, so the package's bars ask here first.
+    """
+    return not _flag("TQDM_DISABLE")
+
+
 def data_dir() -> Path:
     """Directory holding built datasets (``$NAO_FUSION_DATA`` or ``<repo>/data``)."""
     return Path(os.environ.get("NAO_FUSION_DATA", REPO_ROOT / "data"))
@@ -39,3 +51,17 @@ def figures_dir() -> Path | None:
     """Directory for reproduction outputs, or None when outputs must not be written."""
     value = os.environ.get("NAO_FUSION_FIGURES")
     return Path(value) if value else None
+
+
+def display_path(path: Path | str) -> str:
+    """``path`` as messages print it: relative to the repository root when it lies inside it.
+
+    Messages end up in executed notebooks, which are committed; a repository-relative path
+    keeps them identical from one clone to another. A path outside the repository (e.g. a
+    ``NAO_FUSION_DATA`` elsewhere) is printed as given.
+    """
+    path = Path(path)
+    try:
+        return path.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(path)

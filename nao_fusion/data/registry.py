@@ -267,7 +267,7 @@ def run_jobs(
         raise ValueError(f"jobs: expected a positive number of processes or None, got {jobs!r}")
     items = list(items)
     bar = None
-    if progress:
+    if progress and config.progress_enabled():
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(items), desc=desc, unit=unit)
@@ -407,7 +407,9 @@ def build(
         )
         if not problems and not record:
             if progress:
-                print(f"build: {root} is already built and every file verifies.")
+                print(
+                    f"build: {config.display_path(root)} is already built and every file verifies."
+                )
             return root
         if not force and not problems:
             raise DatasetError(
@@ -440,7 +442,7 @@ def build(
         _write_manifest(name, manifest, **where)
     os.replace(partial, root)
     if progress:
-        print(f"build: {len(fresh)} files in {root}")
+        print(f"build: {len(fresh)} files in {config.display_path(root)}")
     return root
 
 

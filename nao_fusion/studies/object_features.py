@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from nao_fusion import config
 from nao_fusion.data import objects as objects_data
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d, pointcloud, shot
@@ -280,7 +281,8 @@ def extract_all(
         raise ValueError(f"workers: expected an integer ≥ 1, got {workers!r}")
     cfg = cfg or RecognitionConfig()
     jobs = [(str(root), row, cfg) for row in views.to_dict("records")]
-    bar = {"total": len(jobs), "desc": "features", "unit": "view", "disable": not progress}
+    bar = {"total": len(jobs), "desc": "features", "unit": "view"}
+    bar["disable"] = not (progress and config.progress_enabled())
     if workers == 1:
         return dict(tqdm(map(_extract_job, jobs), **bar))
     # spawn, not fork: Open3D's OpenMP pool is not fork-safe once the parent used it
