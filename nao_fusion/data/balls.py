@@ -142,9 +142,7 @@ def _rig(name: str):
 
     rigs = {"chapter3": cameras.rig_chapter3, "chapter4": cameras.rig_chapter4}
     if name not in rigs:
-        raise registry.DatasetError(
-            f"parameters.rig: expected one of {sorted(rigs)}, got {name!r}"
-        )
+        raise registry.DatasetError(f"parameters.rig: expected one of {sorted(rigs)}, got {name!r}")
     return rigs[name]()
 
 

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from nao_fusion.core import colours
 from nao_fusion import config
+from nao_fusion.core import colours
 
 __all__ = [
     "ACHROMATIC_HEADS",
