@@ -1,6 +1,6 @@
 """Batched Dempster–Shafer combination: nao_fusion.core.belief against pyds and evtools-dst.
 
-The thesis workload (DESIGN §4.6): on the 9-colour frame each camera's mass function has a
+The thesis workload (docs/design.md §4.6): on the 9-colour frame each camera's mass function has a
 singleton {k}, an adjacent pair {k, k±1} (the colour scale is a circle) and Ω, with random
 masses; we combine 2 or 3 cameras per pixel / trial. Ours runs on a batch of ``n`` pixels
 in one call; the peers (pure-Python dict loops) are timed on a smaller sample of the same

@@ -1,6 +1,6 @@
 """Per-pixel colour map of a 640×480 frame: our LUT and direct evaluation against simpful.
 
-Target (issue 3 §6): ≤ 10 ms per frame on one core. The frame is scikit-image's ``coffee``
+Target (docs/design.md §6.2): ≤ 10 ms per frame on one core. The frame is scikit-image's ``coffee``
 photo resized to 640×480 (bundled, offline). simpful is scalar, so it is timed on ~100
 pixels and extrapolated to the frame (marked ``extrapolated``). pyfuzzylite (GPL-3) is not
 installed and not compared. Timings are medians of repeated runs in this process; numpy

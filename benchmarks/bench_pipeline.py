@@ -1,6 +1,6 @@
 """One three-camera frame end to end: three 640×480 images → balls → colours → masses → fusion.
 
-Issue 5 §5 target: ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
+Target (docs/design.md §6.2): ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
 real test frame of the ``balls_quick`` set (NAO, IP and web camera at the same moment);
 the ball is the one nearest to where the first ball of the scene truly is in each image
 (:func:`nao_fusion.studies.frame_pipeline.recognise_frame`). Rows: each stage alone and the

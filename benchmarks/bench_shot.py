@@ -7,7 +7,7 @@ Times are the best of a few interleaved runs after a warm-up, wall clock and pro
 (the CPU ratio is the robust one on a shared machine); PCL's are those of ``compute()`` as the
 wrapper reports them (KD-tree build + frames + descriptors, file I/O excluded). The PCL rows
 need ``tools/pcl_shot_reference/build.sh`` (or NAO_FUSION_PCL_SHOT); without the binary they
-say "PCL binary absent". Issue 6's target: ours ≤ 3 × PCL single-thread, mean cosine ≥ 0.99.
+say "PCL binary absent". Target (docs/design.md §6.2): ours ≤ 3 × PCL single-thread, mean cosine ≥ 0.99.
 """
 
 from __future__ import annotations

@@ -85,7 +85,7 @@ def test_find_balls_on_a_rendered_nao_frame():
     t = frame.truth
     match = vb.match_detections(det, t[["centre_x", "centre_y"]], t["radius_px"])
     assert np.all(match >= 0) and len(det) == 3
-    # the mean hue of the blue ball lies in the blue band (220–260°, DESIGN REF partition)
+    # the mean hue of the blue ball lies in the blue band (220–260°, published partition, docs/design.md §9 (D9))
     h, s, _ = mean_colour(frame.image, det[match[0]], "hsv")
     assert 200 < h < 260 and s > 0.3
 

@@ -324,7 +324,7 @@ def test_florea_weights_normalise(family):
 
 def test_florea_log_differs_from_ibelief_pairing():
     # ibelief multiplies the *other* weight with the conjunctive part; its total
-    # a·1 + b·(1 − k) is 1.063 at k = 0.2 (peers.md §1.3). Ours sums to 1.
+    # a·1 + b·(1 − k) is 1.063 at k = 0.2 (docs/design.md §7.1). Ours sums to 1.
     x, k = 0.9, 0.2
     big_l = np.log((1 + x) / x)
     a = np.log((1 + x) / (k + x)) / big_l

@@ -144,7 +144,7 @@ def test_scene_validation_names_the_argument():
 def test_ball_albedos_lie_in_their_published_hue_bands():
     from nao_fusion.core import colours
 
-    # Amante & Fonseca (2012) trapezoid feet, thesis_facts.md §2.3 [DESIGN REF]
+    # Amante & Fonseca (2012) trapezoid feet, docs/design.md §9 (D9)
     bands = {
         "red": (335, 20),
         "brown": (10, 35),

@@ -108,9 +108,9 @@ class TotalConflictError(ValueError):
 
     Dempster's normalisation divides by ``1 - k``; with ``k = 1`` it is undefined. Pass
     ``on_total_conflict="vacuous"`` to :func:`combine` to get the vacuous mass instead.
-    Thesis: not available (total conflict is not discussed); our choice (DESIGN §4.9): a
+    Thesis: not available (total conflict is not discussed); our choice (docs/design.md §4.9): a
     typed error, because the peer libraries fail silently there (empty result, NaN or
-    division by zero; peers.md §1.3).
+    division by zero; docs/design.md §7.1).
     """
 
 
@@ -956,11 +956,11 @@ def florea_weights(k: Any, family: str = "rational", x: float = 0.9) -> tuple[An
     k : float or ndarray
         Conflict, the conjunctive mass of ∅, in [0, 1].
     family : {"rational", "log"}
-        ``"rational"`` (default, DESIGN §4.8): α = k/(1−k+k²), β = (1−k)/(1−k+k²).
+        ``"rational"`` (default, docs/design.md §4.8): α = k/(1−k+k²), β = (1−k)/(1−k+k²).
         ``"log"``: with L = ln((1+x)/x), β = ln((1+x)/(k+x))/L (conjunctive weight) and
         α = ln((1+x)^k (k+x)^(1−k)/x)/L (disjunctive weight). This is ibelief's
         criterion 7 with the pairing of the two weights corrected: ibelief multiplies
-        them the other way round, and its output does not sum to 1 (peers.md §1.3).
+        them the other way round, and its output does not sum to 1 (docs/design.md §7.1).
     x : float
         Parameter of the log family, > 0 (ibelief fixes 0.9; thesis: not available).
 
@@ -1237,7 +1237,7 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
     ``dempster``
         m(A) = Σ_{I=A} p / (1 − k) for A ≠ ∅, m(∅) = 0 [Shafer1976]_ — the thesis's rule
         (§3.3.1). Total conflict (k = 1) raises :class:`TotalConflictError` unless
-        ``on_total_conflict="vacuous"`` (DESIGN §4.9).
+        ``on_total_conflict="vacuous"`` (docs/design.md §4.9).
     ``disjunctive``
         m(A) = Σ_{U=A} p [Smets1990]_.
     ``yager``
@@ -1251,7 +1251,7 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         is not implemented.
     ``florea``
         m(A) = β(k)·m∩(A) + α(k)·m∪(A) for A ≠ ∅ with k the conflict of all sources at
-        once [Florea2009]_ (DESIGN §4.8); weights from :func:`florea_weights`
+        once [Florea2009]_ (docs/design.md §4.8); weights from :func:`florea_weights`
         (``florea_weights="rational"`` (default) or ``"log"`` with ``florea_x``). If the
         inputs have m(∅) > 0, the disjunctive part keeps α·m∪(∅) on ∅, so Σm = 1 always.
     ``pcr6``

@@ -14,7 +14,7 @@ CIE L*a*b*    L*                       [0, 100]
 CIE L*a*b*    a*, b*                   CIE units (about −128 … +128), D65, 2°
 ============  =======================  ==========================================
 
-Traps guarded here (see ``shared/stack_notes.md``): OpenCV's uint8 HSV stores H/2 in
+Traps guarded here (see docs/design.md §7.2): OpenCV's uint8 HSV stores H/2 in
 [0, 180); OpenCV's float ``RGB2Lab`` expects [0, 1] input and silently clips 0–255 input,
 and approximates the sRGB curve (differences up to 0.3 L*a*b* units against the CIE
 formulas). We therefore convert with scikit-image (exact CIE formulas, float64) and reject
@@ -41,11 +41,11 @@ COLOURS: tuple[str, ...] = (
 
 #: Colour scale: term -> constant of the Sugeno rule conclusions.
 #: Thesis: Blue = 1 (Table 2.3 caption); the other values are not available. Our choice
-#: (DESIGN.md §4.1): 1…9 in the thesis's list order, because that order follows the hue
+#: (docs/design.md §4.1): 1…9 in the thesis's list order, because that order follows the hue
 #: circle. (The French summary's "orange = 5" contradicts the list order; the list wins.)
 SCALE: dict[str, int] = {name: k + 1 for k, name in enumerate(COLOURS)}
 
-#: Length of the colour scale seen as a circle: Cyan (9) is next to Blue (1) (DESIGN.md §4.2).
+#: Length of the colour scale seen as a circle: Cyan (9) is next to Blue (1) (docs/design.md §4.2).
 SCALE_PERIOD: int = len(COLOURS)
 
 #: A representative sRGB colour per term, for drawing only (not used by any algorithm).
@@ -200,7 +200,7 @@ def to_lab(image, *, order: str = "rgb") -> np.ndarray:
     Notes
     -----
     Thesis Fig. 2.6 shows an ab plane "for L = 134", which suggests OpenCV's 8-bit Lab units
-    (L·255/100, a + 128, b + 128) were used there ([INFERRED] in thesis_facts.md §2.1). We use
+    (L·255/100, a + 128, b + 128) were used there (inferred, not stated: docs/thesis.md §2.2). We use
     CIE units throughout; :func:`lab_to_opencv8` converts for comparison.
 
     Examples

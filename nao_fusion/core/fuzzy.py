@@ -2,8 +2,8 @@
 
 Thesis §2.3.3 and §2.4 (the Sugeno fuzzy system of the colour detector). What the thesis
 says: the inputs H, S, V (or L, a, b) are fuzzified by membership functions, rules conclude
-with the colour constants of Table 2.1, and the output y is numeric (thesis_facts.md §2.1,
-§2.5). What it does not say (thesis: not available) and we chose (DESIGN.md §4.2–4.3):
+with the colour constants of Table 2.1, and the output y is numeric (docs/thesis.md §2.1–2.3,
+§2.4.3). What it does not say (thesis: not available) and we chose (docs/design.md §4.2–4.3):
 
 * zero order, **product** t-norm for "and" (the thesis's piecewise-multilinear argument points
   to it), rule weights multiply the firing strength (MATLAB's convention; see the note on
@@ -330,7 +330,7 @@ class SugenoSystem:
 
     Notes
     -----
-    Firing strength of rule i: wᵢ = weightᵢ · Πⱼ μ_{ij}(xⱼ) (product t-norm). Output (DESIGN.md
+    Firing strength of rule i: wᵢ = weightᵢ · Πⱼ μ_{ij}(xⱼ) (product t-norm). Output (docs/design.md
     §4.2): let r be the rule with the largest wᵢ; z̃ᵢ = zᵢ + 9·round((z_r − zᵢ)/9);
     y = wrap(Σ wᵢz̃ᵢ / Σ wᵢ) into [0.5, 9.5); y = NaN when Σ wᵢ = 0.
     """

@@ -1,8 +1,8 @@
 """Mass functions from the sensors' outputs: fuzzy colour output + ε (ch. 3), votes (ch. 4).
 
 Thesis §3.3.1 "Constructing Mass Values" and §4.2.3–4.2.4 "votes". The thesis's formulas
-are not available to us (thesis_facts.md §3.3, §4.4): the constructions below are our
-design (DESIGN.md §4.6 and §4.10), written so that they keep what the thesis does say —
+are not available to us (docs/thesis.md §3.3.1, §4.2.4): the constructions below are our
+design (docs/design.md §4.6 and §4.10), written so that they keep what the thesis does say —
 masses come from each camera's fuzzy output and the threshold ε; compound focal sets are
 pairs of neighbouring colours; each feature point votes for one hypothesis of the power set
 from its two best matches and the normalised votes are the mass function.
@@ -39,7 +39,7 @@ def output_memberships(y) -> np.ndarray:
     """Memberships of the fuzzy output to each colour: triangles on the circular scale.
 
     ``mu_j(y) = max(0, 1 - d(y, c_j))`` with ``d`` the circular distance on the colour scale
-    (period 9, DESIGN.md §4.2) and ``c_j = j + 1``. Thesis Fig. 3.10 "Membership functions of
+    (period 9, docs/design.md §4.2) and ``c_j = j + 1``. Thesis Fig. 3.10 "Membership functions of
     Colors" shows functions on the output axis; their shape is not available — our choice:
     unit triangles centred on the constants, because adjacent triangles then sum to 1.
 
@@ -62,7 +62,7 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
     """Batched mass functions from Sugeno colour outputs and the threshold ε (ch. 3).
 
     Thesis §3.3.1: masses are built from each camera's fuzzy output with the predefined
-    threshold ε of chapter 2; the formulas are not available. Our choice (DESIGN.md §4.6):
+    threshold ε of chapter 2; the formulas are not available. Our choice (docs/design.md §4.6):
     with ``k`` the nearest constant, ``d`` the circular distance from ``y`` to ``c_k`` and
     ``mu`` the output memberships (:func:`output_memberships`),
 
@@ -130,7 +130,7 @@ def from_votes(best_two_classes, frame: Frame) -> MassFunction:
     Thesis §4.2.3–4.2.4: each feature point votes, from its two best correspondences in the
     learning base, for one hypothesis of the power set; accumulated and normalised votes
     give the sensor's masses. The exact voting rule is not available; our choice
-    (DESIGN.md §4.10): both matches of class ``c`` → vote ``{c}``; classes ``c1 ≠ c2`` →
+    (docs/design.md §4.10): both matches of class ``c`` → vote ``{c}``; classes ``c1 ≠ c2`` →
     vote ``{c1, c2}``; no usable match (``-1`` in either column, e.g. the ratio test failed)
     → vote ``Ω``. A sensor with no feature point gives the vacuous mass (no evidence).
 

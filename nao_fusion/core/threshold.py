@@ -3,8 +3,8 @@
 Thesis §2.5.1 ("The Influence of the Detection Threshold", Figs 2.16–2.19) and §2.5.3 /
 Tables 2.5–2.6 (gross and reliable detection rates). What the thesis says: ε is a threshold
 on the fuzzy output trading *certainty* against *reliability*; an output between two
-constants leaves the robot hesitating (thesis_facts.md §2.7). The exact rule, the rate
-definitions and the ε values are not available; ours (DESIGN.md §4.4–4.5):
+constants leaves the robot hesitating (docs/thesis.md §2.5.1). The exact rule, the rate
+definitions and the ε values are not available; ours (docs/design.md §4.4–4.5):
 
 * d = circular distance (period 9) from y to the nearest constant c_k. If d ≤ ε the decision
   is the certain {k}; otherwise the hesitation {k, k'} between the two constants around y.

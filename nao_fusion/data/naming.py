@@ -4,7 +4,7 @@ Two public data sets ship inside installed packages:
 
 * **xkcd colour survey names** — matplotlib's ``XKCD_COLORS`` (949 names with the sRGB hex of
   the colour most often given that name; licence CC0, stated in matplotlib's
-  ``_color_data.py``). No per-respondent answers exist offline (peers.md §5.1).
+  ``_color_data.py``). No per-respondent answers exist offline (docs/design.md §7.3).
 * **Munsell renotation** — colour-science's ``MUNSELL_COLOURS`` (CIE xyY under illuminant C,
   Y in percent), converted here to sRGB (CAT02 adaptation C → D65), HSV and CIE Lab.
 

@@ -254,7 +254,7 @@ class DepthSensor:
         Disparity quantisation (PrimeSense: 1/8 pixel). The depth step is then
         Z²·step/(f·b) ≈ 7 cm at 5 m, the depth resolution Khoshelham & Elberink report.
     min_m, max_m : float
-        Valid range (m); outside → 0. Xtion spec 0.8–3.5 m (thesis_facts.md §4.2, commonly
+        Valid range (m); outside → 0. Xtion spec 0.8–3.5 m (docs/design.md §9, D5, commonly
         quoted, not verified); our choice min 0.5 m, because the sensors return data down to
         about 0.5 m in practice.
     edge_jump : float
@@ -616,7 +616,7 @@ NAO_TOP = Camera(
     pose=Pose((0.0, 0.0, NAO_LENS_HEIGHT_M), (1.6, 0.0, 0.05)),
     sources=(
         "MT9M114 top camera of NAO v4: 640×480 used by the thesis (§2.1), FOV 60.9°×47.6° and "
-        "YUV422 output (Aldebaran doc, thesis_facts D4). Noise (effective full well 2500 e⁻, "
+        "YUV422 output (Aldebaran doc, docs/design.md §9, D4). Noise (effective full well 2500 e⁻, "
         "read noise 6 e⁻), desaturating colour matrix, partial grey-world AWB (α = 0.55, so "
         "tungsten casts survive) and 0.8 px blur: our choice, to reproduce the thesis's "
         "'not very good cameras' (§2.1); not datasheet values."
@@ -691,7 +691,7 @@ XTION = Camera(
     near=0.1,
     sources=(
         "ASUS Xtion PRO LIVE (the thesis's 'Axus' camera, §4.1–4.2): VGA 640×480 RGB and "
-        "depth, FOV 58°×45° (thesis_facts D5); depth range 0.8–3.5 m commonly quoted (we cut "
+        "depth, FOV 58°×45° (docs/design.md §9, D5); depth range 0.8–3.5 m commonly quoted (we cut "
         "at 0.5 m and 3.5 m). Depth noise model of Khoshelham & Elberink (2012) for the same "
         "PrimeSense sensor: baseline 7.5 cm, 1/8-pixel disparity, σ_Z ∝ Z². Depth registered "
         "to the RGB image (OpenNI registration). RGB sensor parameters: our choice."

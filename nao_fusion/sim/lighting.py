@@ -1,7 +1,7 @@
 """Lights of a scene: direction, strength, colour temperature and ambient level.
 
 Thesis §2.1 and §1.3: the robot works "in an uncontrolled environment" where the lighting
-varies; the thesis gives no lighting conditions (thesis_facts.md §2.10: NOT FOUND).
+varies; the thesis gives no lighting conditions (docs/thesis.md §2.6: not available).
 Our choice: one lamp per scene described by :class:`Lighting`, spanning 2700 K (tungsten) to
 6500 K (daylight) and a 10:1 range of strength, because those are the two things that change
 the colour a camera reports for the same ball (chromatic cast and noise/exposure).

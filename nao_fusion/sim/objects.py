@@ -5,7 +5,7 @@ moment by its own camera and by an IP camera (2D) and an ASUS Xtion (3D) on its 
 the objects were *chosen similar* and are *turned to orientations different from the learned
 ones* (Fig. 4.15 "Tested objects"); Figs 4.5/4.6 show why each modality covers the other's
 weakness. The thesis's objects, their number and the learning views are not available
-(thesis_facts.md §4.1: NOT FOUND). Our choice, built to be confusable on purpose:
+(docs/thesis.md §4.1, §4.4.1: not available). Our choice, built to be confusable on purpose:
 
 * two **grids of 2 shapes × 2 prints** — {cube, ball} × {letters, dots} and
   {duck, brick} × {stars, digits} — so every object has a **same-shape partner** (identical

@@ -1,7 +1,7 @@
 """Scenes rendered by pybullet: a textured room, coloured balls, distractors, textured meshes.
 
-The thesis's images are not public (thesis_facts.md §0), so every experiment runs on scenes
-rendered by pybullet in DIRECT mode with the CPU TinyRenderer (DESIGN.md §5).
+The thesis's images are not public (docs/thesis.md, What we have), so every experiment runs on scenes
+rendered by pybullet in DIRECT mode with the CPU TinyRenderer (docs/design.md §5).
 
 A scene is *data*: a frozen :class:`Scene` dataclass (balls, distractor boxes, textured mesh
 objects, a room and one :class:`~nao_fusion.sim.lighting.Lighting`). :func:`build_bodies` turns
@@ -69,9 +69,9 @@ GENERATOR_VERSION = "1"
 #: only called "plain single colour", §2.1). Our choice: plausible saturated toy-ball
 #: plastics (picked by eye, not measured), each checked (tests/test_sim.py) to fall in the
 #: hue band of the published nine-colour partition cited in
-#: thesis_facts.md §2.3 [DESIGN REF] (hues: blue 224°, purple 281°, pink 328°, red 0°,
+#: docs/design.md §9 (D9) (hues: blue 224°, purple 281°, pink 328°, red 0°,
 #: brown 25°, orange 33°, yellow 52°, green 138°, cyan 190°). Blue is deliberately a *dark*
-#: royal blue (V = 0.62): the hard case for a grey-level Hough transform (issue 4 §2).
+#: royal blue (V = 0.62): the hard case for a grey-level Hough transform (docs/design.md §7.2).
 BALL_ALBEDO_SRGB: dict[str, tuple[float, float, float]] = {
     "blue": (0.08, 0.22, 0.62),
     "purple": (0.45, 0.18, 0.58),
@@ -915,7 +915,7 @@ def ball_scene(
     ``distance_m`` in front of the robot (+x); distractor boxes stand 0.4–1.4 m behind the
     last row (never touching a ball); the floor texture (parquet, tiles or
     carpet) and texture seed are drawn at random. Thesis: scene layout not available
-    (thesis_facts.md §2.10); our choice, so that every camera of the rig sees every ball.
+    (docs/thesis.md §2.6); our choice, so that every camera of the rig sees every ball.
 
     Parameters
     ----------

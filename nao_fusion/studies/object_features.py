@@ -61,11 +61,11 @@ class RecognitionConfig:
     Attributes
     ----------
     method_2d : str
-        ``"sift"`` (default; the thesis's SURF is not in our OpenCV, DESIGN.md §4.11) or ``"orb"``.
+        ``"sift"`` (default; the thesis's SURF is not in our OpenCV, docs/design.md §4.11) or ``"orb"``.
     max_features_2d : int or None
         Strongest 2D points kept per image (None: all).
     ratio_2d, ratio_3d : float or None
-        Class-aware Lowe ratio (DESIGN.md §4.10; None disables). 0.8 is Lowe's value for SIFT;
+        Class-aware Lowe ratio (docs/design.md §4.10; None disables). 0.8 is Lowe's value for SIFT;
         SHOT's 352-bin histograms of noisy depth are less distinctive, so the 3D threshold is
         looser (0.9).
     mask_dilate_px : int

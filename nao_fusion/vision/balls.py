@@ -2,12 +2,12 @@
 
 Thesis §2.1–2.2: the NAO finds the ball with a Hough transform (§2.1.2) and feeds the mean
 H, S, V (or L, a, b) of the ball's pixels to the Sugeno system. Neither the Hough parameters
-nor the pixel selection are available (thesis_facts.md §2.10); ours are documented below.
+nor the pixel selection are available (docs/thesis.md §2.6); ours are documented below.
 
 Which channel
 -------------
 A plain grey image hides dark blue balls: their luminance is close to that of a beige floor
-(stack_notes.md). Balls are *saturated* and rooms are not, so :func:`find_balls` runs on the
+(docs/design.md §7.2). Balls are *saturated* and rooms are not, so :func:`find_balls` runs on the
 **saturation** channel S = (max − min)/max of (R, G, B) by default, after a Gaussian blur
 that tames the noise of dark pixels. ``channel`` also offers ``"chroma"`` (max − min),
 ``"value"`` (max) and ``"grey"`` (for comparison). The default parameters

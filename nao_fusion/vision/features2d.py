@@ -5,7 +5,7 @@ feature points; each point of a test image is matched against the learning base 
 from its **two best correspondences** (§4.2.3). SURF is patented ("non-free"): it lives in
 ``opencv_contrib``'s ``xfeatures2d`` and is absent from the PyPI OpenCV wheels, ours included
 (``cv2.xfeatures2d`` does not exist in ``opencv-python-headless`` 5.1). Our choice
-(DESIGN.md §4.11): **SIFT** (Lowe 2004, main OpenCV since 4.4) is the default — SURF is an
+(docs/design.md §4.11): **SIFT** (Lowe 2004, main OpenCV since 4.4) is the default — SURF is an
 approximation of it (box filters for the Gaussian derivatives), with the same kind of
 scale/rotation-invariant float descriptor; **ORB** (Rublee et al. 2011, binary, Hamming
 distance) is the fast option; ``"surf"`` is accepted and used only when
@@ -15,7 +15,7 @@ Matching: exact two-nearest-neighbour search (``cv2.batchDistance`` with ``K=2``
 vectorised core of ``cv2.BFMatcher.knnMatch``), per class of the learning base, so that the
 "second-closest neighbour from a different object" of Lowe (2004, §7.1) is available for the
 ratio test. The thesis does not say whether a distance test discards poor matches
-(thesis_facts.md §4.3: NOT FOUND); ours is a parameter (:func:`match_to_classes`).
+(docs/thesis.md §4.2.2: not available); ours is a parameter (:func:`match_to_classes`).
 
 Images are RGB ``uint8`` (the convention of :mod:`nao_fusion.sim`) or grey ``uint8``.
 
@@ -308,7 +308,7 @@ def match_to_classes(
     ``d_other`` the distance to the nearest one of **another class**. Lowe's plain test
     (``d1 < ratio · d2``) would reject every point whose two nearest neighbours are the same
     physical point seen in two learning views of the same object, which is the most
-    confident case. Unusable points vote for Ω (DESIGN.md §4.10). ``ratio=None`` disables
+    confident case. Unusable points vote for Ω (docs/design.md §4.10). ``ratio=None`` disables
     the test (every point votes from its two best matches, as the thesis text reads).
 
     Computed exactly and vectorised: the two nearest neighbours within each class

@@ -338,7 +338,7 @@ def uniform_keypoints(points, voxel_size):
 
     PCL's ``UniformSampling`` rule (the keypoint choice before SHOT in PCL's
     correspondence-grouping tutorial: 0.01 m on the model, 0.03 m on the scene; thesis: not
-    available, thesis_facts.md infers that the thesis followed that tutorial); unlike :func:`voxel_down_sample` it returns points of
+    available, docs/thesis.md §4.2.2 infers that the thesis followed that tutorial); unlike :func:`voxel_down_sample` it returns points of
     the cloud itself, so they can be passed as indices to :func:`~nao_fusion.vision.shot.shot352`.
 
     Returns
@@ -413,7 +413,7 @@ def iss_keypoints(
 def fpfh(points, normals, radius, max_nn: int = 100, indices=None):
     """Fast Point Feature Histograms (Rusu et al. 2009), Open3D's implementation: (K, 33).
 
-    The comparison descriptor for SHOT (issue 6): Open3D's tensor
+    The comparison descriptor for SHOT (docs/design.md §4.12): Open3D's tensor
     ``pipelines.registration.compute_fpfh_feature`` with a hybrid search (``radius``, capped
     at ``max_nn`` neighbours).
 

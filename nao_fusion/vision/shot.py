@@ -2,11 +2,11 @@
 
 Tombari, Salti & Di Stefano, "Unique signatures of histograms for local surface description",
 ECCV 2010, as implemented in the Point Cloud Library 1.13 (``features/impl/shot.hpp`` and
-``features/impl/shot_lrf.hpp``); thesis §4 uses SHOT on the ASUS Xtion clouds (DESIGN.md §4.12).
+``features/impl/shot_lrf.hpp``); thesis §4 uses SHOT on the ASUS Xtion clouds (docs/design.md §4.12).
 The thesis does not give its SHOT parameters (thesis: not available; our choice: PCL's
 defaults — local reference frame radius = support radius, 11 cosine bins, 32 volumes — because
 the thesis's 3D pipeline probably followed PCL's correspondence-grouping tutorial, which uses
-SHOT352 with only a descriptor radius of 0.02 m; thesis_facts.md marks this as inferred, not
+SHOT352 with only a descriptor radius of 0.02 m; docs/thesis.md §4.2.2 marks this as inferred, not
 stated. The tutorial's ``rf_rad`` of 0.015 m is for the BOARD frames of its Hough grouping, not
 for SHOT).
 

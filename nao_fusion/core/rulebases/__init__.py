@@ -24,7 +24,7 @@
     ]
 
 Thesis: the breakpoints and rules of Tables 2.2, 2.3 and Figs 2.13, 2.14 are not available
-(thesis_facts.md §2.3–2.4); the shipped rule bases are ours, designed and tuned as their file
+(docs/thesis.md §2.4.2–2.4.3); the shipped rule bases are ours, designed and tuned as their file
 headers say.
 """
 
