@@ -19,6 +19,7 @@ label, so blind guesses are not credited). Rates and intervals come from
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -34,10 +35,12 @@ from nao_fusion.studies.colour_observations import (
 )
 
 __all__ = [
+    "FusedTrials",
     "combine_sources",
     "compare_camera_sets",
     "correct_table",
     "fuse",
+    "fused_masses",
     "paired_difference",
     "rates_by_condition",
     "recognition_table",
@@ -88,7 +91,35 @@ def _trial_matrix(
     return trials.reset_index(), y.to_numpy(dtype=float)
 
 
-def fuse(
+@dataclass(frozen=True)
+class FusedTrials:
+    """Every mass of one camera set's fusion, trial by trial (the input of the rule comparisons).
+
+    Attributes
+    ----------
+    trials : DataFrame
+        One row per trial: ``trial``, ``truth`` (index into COLOURS), condition columns.
+    cameras : tuple of str
+        The camera set, in order.
+    per_camera : list of MassFunction
+        Each camera's mass from y and ε, batch shape (T,), before discounting.
+    discounted : list of MassFunction
+        The same, discounted by each camera's reliability.
+    fused : dict of str to MassFunction
+        Rule → the combined mass of the discounted masses, batch shape (T,).
+    conflict : ndarray, shape (T,)
+        Conjunctive mass on ∅ of the discounted masses (the same for every rule).
+    """
+
+    trials: pd.DataFrame
+    cameras: tuple[str, ...]
+    per_camera: list[belief.MassFunction]
+    discounted: list[belief.MassFunction]
+    fused: dict[str, belief.MassFunction]
+    conflict: np.ndarray
+
+
+def fused_masses(
     obs: pd.DataFrame,
     cameras: Sequence[str],
     space: str,
@@ -97,34 +128,32 @@ def fuse(
     rules: Sequence[str] = ("dempster", "yager", "florea"),
     reliability: pd.Series | dict | None = None,
     split: str = "test",
-) -> pd.DataFrame:
-    """Masses → discounting → combination → max pignistic, for every trial of a split.
+) -> FusedTrials:
+    """Masses → discounting → combination for every trial of a split (thesis §3.3).
 
     Parameters
     ----------
     obs : DataFrame
-        Observations with ``y_<space>`` (:func:`add_fuzzy_outputs`).
+        Observations with ``y_<space>``
+        (:func:`nao_fusion.studies.colour_observations.add_fuzzy_outputs`).
     cameras : sequence of str
         The camera set, e.g. ``("nao", "ip")`` or ``("nao", "ip", "web")``.
     space : {"hsv", "lab"}
     eps : float
         Threshold ε of the mass construction (:func:`nao_fusion.core.masses.from_fuzzy_output`).
     rules : sequence of str
-        Combination rules of :func:`nao_fusion.core.belief.combine`. Dempster on total conflict
-        falls back to the vacuous mass (``on_total_conflict="vacuous"``): no decision.
+        Combination rules of :func:`nao_fusion.core.belief.combine` (:func:`combine_sources`:
+        Dempster on total conflict gives the vacuous mass).
     reliability : Series or dict, optional
-        Camera → reliability in [0, 1]; default :func:`camera_reliability` on the
-        calibration split with the same ε.
+        Camera → discount reliability r in [0, 1]; default
+        :func:`~nao_fusion.studies.colour_observations.camera_reliability` on the calibration
+        split with the same ε.
     split : str
         Split to evaluate (default ``"test"``).
 
     Returns
     -------
-    DataFrame
-        One row per trial: ``trial``, ``truth`` (index into COLOURS), condition columns,
-        ``conflict`` (conjunctive mass on ∅ of the discounted masses), and one decision
-        column per method — ``<camera>`` for each camera alone and ``<rule>`` for each
-        fusion — holding colour indices, −1 = no decision.
+    FusedTrials
     """
     ycol = f"y_{check_space(space)}"
     check_observations(obs, ycol)
@@ -144,16 +173,51 @@ def fuse(
     if sub.empty:
         raise ValueError(f"obs: no rows in the {split!r} split")
     trials, y = _trial_matrix(sub, cameras, ycol)
+    trials["truth"] = [colours.colour_index(t) for t in trials["truth"]]
     frame = masses.colour_frame()
     per_camera = [masses.from_fuzzy_output(y[:, j], eps, frame) for j in range(len(cameras))]
-    out = trials.copy()
-    out["truth"] = [colours.colour_index(t) for t in out["truth"]]
-    for cam, m in zip(cameras, per_camera, strict=True):
-        out[cam] = belief.decide(m, "pignistic", ties="reject")
     discounted = belief.discount(per_camera, [float(reliability[c]) for c in cameras])
-    out["conflict"] = belief.conflict(discounted)
-    for rule in rules:
-        out[rule] = belief.decide(combine_sources(discounted, rule), "pignistic", ties="reject")
+    return FusedTrials(
+        trials=trials,
+        cameras=tuple(cameras),
+        per_camera=per_camera,
+        discounted=list(discounted),
+        fused={rule: combine_sources(discounted, rule) for rule in rules},
+        conflict=np.asarray(belief.conflict(discounted)),
+    )
+
+
+def fuse(
+    obs: pd.DataFrame,
+    cameras: Sequence[str],
+    space: str,
+    eps: float,
+    *,
+    rules: Sequence[str] = ("dempster", "yager", "florea"),
+    reliability: pd.Series | dict | None = None,
+    split: str = "test",
+) -> pd.DataFrame:
+    """Masses → discounting → combination → max pignistic, for every trial of a split.
+
+    The parameters are those of :func:`fused_masses`.
+
+    Returns
+    -------
+    DataFrame
+        One row per trial: ``trial``, ``truth`` (index into COLOURS), condition columns,
+        ``conflict`` (conjunctive mass on ∅ of the discounted masses), and one decision
+        column per method — ``<camera>`` for each camera alone and ``<rule>`` for each
+        fusion — holding colour indices, −1 = no decision.
+    """
+    result = fused_masses(
+        obs, cameras, space, eps, rules=rules, reliability=reliability, split=split
+    )
+    out = result.trials.copy()
+    for cam, m in zip(result.cameras, result.per_camera, strict=True):
+        out[cam] = belief.decide(m, "pignistic", ties="reject")
+    out["conflict"] = result.conflict
+    for rule, m in result.fused.items():
+        out[rule] = belief.decide(m, "pignistic", ties="reject")
     return out
 
 

@@ -1,0 +1,278 @@
+"""Chapter 3's combination rules compared where they can differ.
+
+Dempster's and Yager's rules always take the same maximum-BetP decision: with the same
+discounted masses and conflict k, BetP_Yager = (1 − k)·BetP_Dempster + k/|Ω|, an increasing
+function of the same numbers (``tests/test_belief_decisions.py`` proves it as a property).
+A table of their max-BetP accuracies therefore shows one number twice. What does differ, and
+what this module measures for each camera set, colour space and rule:
+
+* :func:`risk_coverage_by_rule` — decide only when the decided colour's fused BetP reaches τ:
+  coverage and selective risk per τ (Yager's BetP is pulled towards 1/|Ω| by k, so it abstains
+  more at the same τ);
+* :func:`calibration_by_rule` — is that BetP the frequency of being right? Expected calibration
+  error and the reliability-diagram bins;
+* :func:`conflict_warning` — how well the conflict k before combination ranks the fused errors
+  above the right decisions (AUROC), per rule;
+* :func:`set_rates_by_rule` — the fused mass read as a set-valued decision
+  (:func:`nao_fusion.core.belief.decide_set`, interval dominance): certain / hesitation /
+  ignorance, with gross and reliable rates and coverage, beside each camera's own ε decision —
+  the ground of the thesis's §1.3 claim that fusion reduces uncertain and imprecise cases.
+
+Thesis: not available (the thesis scores the max-BetP decision only); these comparisons are our
+extension (docs/design.md §4.9).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import belief, colours, threshold
+from nao_fusion.evaluation import calibration, rates, statistics
+from nao_fusion.studies.colour_fusion import FusedTrials, fused_masses, set_label
+
+__all__ = [
+    "RULES",
+    "calibration_by_rule",
+    "conflict_warning",
+    "decision_confidence",
+    "fuse_camera_sets",
+    "risk_coverage_by_rule",
+    "set_rates_by_rule",
+]
+
+#: The rules compared: the thesis's three (§3.3.1–3.3.2).
+RULES: tuple[str, ...] = ("dempster", "yager", "florea")
+
+
+def decision_confidence(m: belief.MassFunction) -> tuple[np.ndarray, np.ndarray]:
+    """The max-BetP decision of each mass and the BetP of the decided colour.
+
+    Returns
+    -------
+    (decision, confidence) : two ndarrays of shape = batch shape
+        ``decision`` is a colour index, −1 where the maximum is tied (no decision, as in
+        :func:`nao_fusion.studies.colour_fusion.fuse`); ``confidence`` is its BetP, −1 where
+        there is no decision (so that no rejection threshold τ ≥ 0 ever decides it).
+    """
+    decision = np.asarray(belief.decide(m, "pignistic", ties="reject"))
+    betp = m.pignistic(if_empty="uniform")
+    top = np.take_along_axis(betp, np.maximum(decision, 0)[..., None], axis=-1)[..., 0]
+    return decision, np.where(decision >= 0, top, -1.0)
+
+
+def fuse_camera_sets(
+    obs: pd.DataFrame,
+    camera_sets: Sequence[Sequence[str]],
+    spaces: Sequence[str],
+    eps: float,
+    *,
+    rules: Sequence[str] = RULES,
+    split: str = "test",
+) -> dict[tuple[str, str], FusedTrials]:
+    """:func:`~nao_fusion.studies.colour_fusion.fused_masses` for every (space, camera set).
+
+    Reliabilities are each camera's on the calibration split, in that space, at ``eps``.
+
+    Returns
+    -------
+    dict
+        ``(space, set label)`` → :class:`~nao_fusion.studies.colour_fusion.FusedTrials`.
+    """
+    if not camera_sets:
+        raise ValueError("camera_sets: expected at least one camera set")
+    return {
+        (space, set_label(cams)): fused_masses(obs, cams, space, eps, rules=rules, split=split)
+        for space in spaces
+        for cams in camera_sets
+    }
+
+
+def _each_rule(fusions: dict[tuple[str, str], FusedTrials]):
+    for (space, cameras), fused in fusions.items():
+        truth = fused.trials["truth"].to_numpy()
+        for rule, m in fused.fused.items():
+            decision, confidence = decision_confidence(m)
+            yield space, cameras, rule, fused, truth, decision, confidence
+
+
+def risk_coverage_by_rule(
+    fusions: dict[tuple[str, str], FusedTrials], taus: Sequence[float] | None = None
+) -> pd.DataFrame:
+    """Risk–coverage of each rule: decide only where the decided colour's BetP ≥ τ.
+
+    Parameters
+    ----------
+    fusions : dict
+        From :func:`fuse_camera_sets`.
+    taus : sequence of float, optional
+        Rejection thresholds (default 0, 0.05, …, 1).
+
+    Returns
+    -------
+    DataFrame
+        ``space``, ``cameras``, ``rule``, ``tau``, ``coverage``, ``risk``, ``n_decided``,
+        ``n``.
+    """
+    parts = []
+    for space, cameras, rule, _, truth, decision, confidence in _each_rule(fusions):
+        curve = calibration.risk_coverage(confidence, decision == truth, taus)
+        parts.append(curve.assign(space=space, cameras=cameras, rule=rule))
+    out = pd.concat(parts, ignore_index=True)
+    return out[["space", "cameras", "rule", "tau", "coverage", "risk", "n_decided", "n"]]
+
+
+def calibration_by_rule(
+    fusions: dict[tuple[str, str], FusedTrials], n_bins: int = 10
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Expected calibration error of each rule's decided BetP, and the diagram's bins.
+
+    Only decided trials count (a tie has no decided colour to be calibrated).
+
+    Returns
+    -------
+    (summary, bins) : two DataFrames
+        ``summary``: ``space``, ``cameras``, ``rule``, ``ece``, ``accuracy``, ``confidence``
+        (means over decided trials), ``n``. ``bins``: ``space``, ``cameras``, ``rule`` and the
+        columns of :func:`nao_fusion.evaluation.calibration.calibration_table`.
+    """
+    rows, bins = [], []
+    for space, cameras, rule, _, truth, decision, confidence in _each_rule(fusions):
+        decided = decision >= 0
+        correct = decision[decided] == truth[decided]
+        conf = confidence[decided]
+        key = {"space": space, "cameras": cameras, "rule": rule}
+        rows.append(
+            {
+                **key,
+                "ece": calibration.expected_calibration_error(conf, correct, n_bins),
+                "accuracy": float(correct.mean()),
+                "confidence": float(conf.mean()),
+                "n": int(decided.sum()),
+            }
+        )
+        bins.append(calibration.calibration_table(conf, correct, n_bins).assign(**key))
+    bin_table = pd.concat(bins, ignore_index=True)
+    front = ["space", "cameras", "rule"]
+    return pd.DataFrame(rows), bin_table[front + [c for c in bin_table if c not in front]]
+
+
+def conflict_warning(fusions: dict[tuple[str, str], FusedTrials]) -> pd.DataFrame:
+    """How well the conflict k predicts a wrong fused decision (AUROC), per rule.
+
+    A wrong decision is a decided colour that is not the truth, or no decision at all.
+
+    Returns
+    -------
+    DataFrame
+        ``space``, ``cameras``, ``rule``, ``auroc``, ``n_wrong``, ``n``, ``mean_conflict``.
+    """
+    rows = []
+    for space, cameras, rule, fused, truth, decision, _ in _each_rule(fusions):
+        wrong = decision != truth
+        rows.append(
+            {
+                "space": space,
+                "cameras": cameras,
+                "rule": rule,
+                "auroc": calibration.auroc(fused.conflict, wrong),
+                "n_wrong": int(wrong.sum()),
+                "n": int(wrong.size),
+                "mean_conflict": float(fused.conflict.mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _mean_rows(indicators: pd.DataFrame, key: dict, n_boot: int, seed: int, level: float):
+    values = indicators.to_numpy(dtype=float)
+    mean = statistics.nanmean_columns(values)
+    low, high = statistics.bootstrap_interval(values, n_boot=n_boot, seed=seed, level=level)
+    counted = (~np.isnan(values)).sum(axis=0)
+    return [
+        {
+            **key,
+            "metric": m,
+            "value": mean[j],
+            "ci_low": low[j],
+            "ci_high": high[j],
+            "n": int(counted[j]),
+        }
+        for j, m in enumerate(indicators.columns)
+    ]
+
+
+def _camera_set_outcomes(y: np.ndarray, truth: np.ndarray, eps: float) -> pd.DataFrame:
+    """One camera's ε decision as a set: the columns of :data:`~nao_fusion.evaluation.rates.SET_METRICS`."""
+    o = threshold.outcomes(y, truth, eps)
+    return pd.DataFrame(
+        {
+            "gross": o["gross"],
+            "reliable": o["reliable"],
+            "error": o["error"],
+            "coverage": o["coverage"],
+            "hesitation": o["hesitation"],
+            "ignorance": 0.0,  # one camera's ε decision is at most a pair
+            "no_decision": o["no_colour"],
+            "selective_risk": o["selective_risk"],
+        }
+    )[list(rates.SET_METRICS)]
+
+
+def set_rates_by_rule(
+    fusions: dict[tuple[str, str], FusedTrials],
+    obs: pd.DataFrame,
+    eps: float,
+    *,
+    n_boot: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> pd.DataFrame:
+    """Set-valued rates of each fused mass, and of each camera's own ε decision, on the same trials.
+
+    The fused decision is the interval-dominance set of the fused mass
+    (:func:`nao_fusion.core.belief.decide_set`); each camera alone is its ε decision
+    (:func:`nao_fusion.core.threshold.decide`: certain {k} or the hesitation {k, k'}), so that
+    both are read with one vocabulary (docs/glossary.md): gross, reliable, error, coverage
+    (= certain), hesitation, ignorance, no decision, selective risk.
+
+    Parameters
+    ----------
+    fusions : dict
+        From :func:`fuse_camera_sets`.
+    obs : DataFrame
+        The observations the fusions were made from (for each camera's own y).
+    eps : float
+        The ε of the fusions (each camera's ε decision uses it too).
+    n_boot, seed, level
+        Bootstrap of every rate over the trials.
+
+    Returns
+    -------
+    DataFrame (tidy)
+        ``space``, ``cameras``, ``rule`` (a rule, or ``"alone:<camera>"``), ``metric``,
+        ``value``, ``ci_low``, ``ci_high``, ``n``.
+    """
+    threshold.check_eps(eps)
+    rows = []
+    n_labels = len(colours.COLOURS)
+    for (space, cameras), fused in fusions.items():
+        truth = fused.trials["truth"].to_numpy()
+        for rule, m in fused.fused.items():
+            sets = np.atleast_1d(np.asarray(belief.decide_set(m)))
+            outcome = rates.set_outcomes(sets, truth, n_labels)
+            key = {"space": space, "cameras": cameras, "rule": rule}
+            rows += _mean_rows(outcome, key, n_boot, seed, level)
+        ycol = f"y_{space}"
+        for cam in fused.cameras:
+            y = (
+                obs[obs["camera"] == cam]
+                .set_index("trial")[ycol]
+                .reindex(fused.trials["trial"])
+                .to_numpy()
+            )
+            key = {"space": space, "cameras": cameras, "rule": f"alone:{cam}"}
+            rows += _mean_rows(_camera_set_outcomes(y, truth, eps), key, n_boot, seed, level)
+    return pd.DataFrame(rows)

@@ -1,0 +1,76 @@
+"""nao_fusion.studies.rule_comparison on the synthetic observations (tests/conftest.py)."""
+
+import numpy as np
+import pytest
+
+from nao_fusion.core import belief
+from nao_fusion.studies import colour_fusion, rule_comparison
+
+SETS = [("nao", "ip"), ("nao", "ip", "web")]
+
+
+@pytest.fixture(scope="module")
+def fusions(obs):
+    return rule_comparison.fuse_camera_sets(obs, SETS, ["hsv"], 0.25)
+
+
+def test_fused_masses_give_fuse_decisions(obs, fusions):
+    trials = colour_fusion.fuse(obs, SETS[0], "hsv", 0.25)
+    fused = fusions[("hsv", "nao+ip")]
+    for rule, m in fused.fused.items():
+        decision, confidence = rule_comparison.decision_confidence(m)
+        np.testing.assert_array_equal(decision, trials[rule].to_numpy())
+        top = m.pignistic().max(axis=-1)
+        np.testing.assert_allclose(confidence[decision >= 0], top[decision >= 0])
+        assert (confidence[decision < 0] == -1).all()
+
+
+def test_dempster_and_yager_agree_at_tau_zero_and_differ_with_rejection(fusions):
+    rc = rule_comparison.risk_coverage_by_rule(fusions, taus=[0.0, 0.6, 0.9])
+    assert set(rc.columns) >= {"space", "cameras", "rule", "tau", "coverage", "risk"}
+    two = rc[rc.cameras == "nao+ip"].set_index(["rule", "tau"])
+    # same decisions (a theorem), so the same coverage and risk without rejection …
+    assert two.loc[("dempster", 0.0), "coverage"] == two.loc[("yager", 0.0), "coverage"]
+    assert two.loc[("dempster", 0.0), "risk"] == two.loc[("yager", 0.0), "risk"]
+    # … but Yager's BetP is shrunk towards 1/9 by the conflict: it decides less at τ > 0
+    assert two.loc[("yager", 0.9), "coverage"] <= two.loc[("dempster", 0.9), "coverage"]
+    assert (
+        rc.groupby(["space", "cameras", "rule"]).coverage.apply(lambda c: c.is_monotonic_decreasing)
+    ).all()
+
+
+def test_calibration_summary_matches_its_bins(fusions):
+    summary, bins = rule_comparison.calibration_by_rule(fusions, n_bins=5)
+    assert len(summary) == len(SETS) * len(rule_comparison.RULES)
+    for _, row in summary.iterrows():
+        b = bins[(bins.cameras == row.cameras) & (bins.rule == row.rule)]
+        assert b.n.sum() == row.n
+        ece = (b.n / b.n.sum() * (b.accuracy - b.confidence).abs()).sum()
+        assert row.ece == pytest.approx(ece)
+        assert 0 <= row.ece <= 1
+
+
+def test_conflict_warning_counts_wrong_decisions(fusions):
+    warn = rule_comparison.conflict_warning(fusions)
+    assert ((warn.auroc >= 0) & (warn.auroc <= 1)).all()
+    assert (warn.n_wrong <= warn.n).all()
+
+
+def test_set_rates_read_fused_sets_and_single_cameras_alike(obs, fusions):
+    t = rule_comparison.set_rates_by_rule(fusions, obs, 0.25, n_boot=50)
+    wide = t.pivot_table(index=["cameras", "rule"], columns="metric", values="value")
+    parts = wide[["coverage", "hesitation", "ignorance", "no_decision"]].sum(axis=1)
+    np.testing.assert_allclose(parts.to_numpy(), 1.0)  # every trial is exactly one case
+    assert (wide.loc[("nao+ip", "alone:nao"), "ignorance"]) == 0
+    assert (wide["reliable"] <= wide["gross"] + 1e-12).all()
+    # a certain fused decision is the max-BetP colour: reliable ≤ the max-BetP rate
+    trials = colour_fusion.fuse(obs, SETS[0], "hsv", 0.25)
+    rate = (trials["dempster"] == trials["truth"]).mean()
+    assert wide.loc[("nao+ip", "dempster"), "reliable"] <= rate + 1e-12
+    with pytest.raises(ValueError, match="eps"):
+        rule_comparison.set_rates_by_rule(fusions, obs, 0.7)
+
+
+def test_decide_set_of_a_certain_mass_is_its_colour(colour_frame):
+    m = colour_frame.mass({("red",): 0.9, colour_frame.labels: 0.1})
+    assert colour_frame.to_labels(int(belief.decide_set(m))) == ("red",)
