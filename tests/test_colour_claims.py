@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from nao_fusion.core import threshold
-from nao_fusion.evaluation import claims
+from nao_fusion.evaluation import claims, statistics
 from nao_fusion.studies import colour_claims as cc
 from nao_fusion.studies import colour_fusion as cf
 
@@ -42,7 +42,15 @@ def test_claims_rows(obs):
     trials = cf.compare_camera_sets(obs, [("nao", "ip"), ("nao", "ip", "web")], "hsv", 0.25)
     ref = cf.paired_difference(trials, "nao+ip/dempster", "nao", n_boot=200)
     row = table.set_index("claim_id").loc["ch3_two_beat_single_nao_hsv"]
-    assert row["value"] == pytest.approx(ref["value"]) and row["holds"] == (ref["ci_low"] > 0)
+    assert row["value"] == pytest.approx(ref["value"])
+    assert row["verdict"] == statistics.verdict(ref["ci_low"], ref["ci_high"])
+    assert row["mdd"] == pytest.approx((ref["ci_high"] - ref["ci_low"]) / 2)
+    # every thesis claim names a section; the forced eps rows are gone
+    assert set(table["kind"]) == {"thesis", "question"}
+    assert table.set_index("claim_id").loc["ch3_three_beat_two_hsv", "kind"] == "question"
+    assert not any("eps_certainty" in i or "eps_reliability" in i for i in ids)
+    assert {"ch2_eps_precision_hsv", "ch3_fusion_less_uncertain_nao_ip_nao_hsv"} <= ids
+    assert set(table["verdict"]) <= set(statistics.VERDICTS)
     assert row["ci_low"] == pytest.approx(ref["ci_low"])
     # the same call twice gives the same rows (seeded bootstrap)
     again = cc.claims_chapter2_3(
@@ -61,3 +69,24 @@ def test_claims_variant_label(obs):
         variant_note="note",
     )
     assert all(r["claim_id"].endswith("_v2") and r["condition"].endswith("; note") for r in rows)
+
+
+def test_certain_precision_change_is_a_conditional_paired_difference(obs):
+    d = cc.certain_precision_change(obs, "hsv", "nao", 0.1, 0.4, n_boot=100)
+    sub = obs[(obs.split == "test") & (obs.camera == "nao")]
+    for eps, rate in ((0.1, d.rate_a), (0.4, d.rate_b)):
+        o = threshold.outcomes(sub.y_hsv.to_numpy(), sub.truth.to_numpy(), eps)
+        certain = o.coverage.to_numpy() == 1
+        assert rate == pytest.approx(o.reliable.to_numpy()[certain].mean())
+    assert d.ci_low <= d.value <= d.ci_high
+    with pytest.raises(ValueError, match="eps_low < eps_high"):
+        cc.certain_precision_change(obs, "hsv", "nao", 0.4, 0.1)
+
+
+def test_fusion_uncertainty_claim_counts_not_certain_decisions(obs):
+    rows = pd.DataFrame(
+        cc.claims_chapter2_3(obs, three=("nao", "ip", "web"), n_boot=50, spaces=["hsv"])
+    ).set_index("claim_id")
+    r = rows.loc["ch3_fusion_less_uncertain_nao_ip_nao_hsv"]
+    assert r["kind"] == "thesis" and "§1.3" in r["source"]
+    assert -1 <= r["value"] <= 1 and r["ci_low"] <= r["value"] <= r["ci_high"]

@@ -149,4 +149,5 @@ def test_claims_are_paired_differences():
     assert (row.value, row.ci_low, row.ci_high) == (d.value, d.ci_low, d.ci_high)
     assert row.system_rate == a.mean() and row.baseline_rate == b.mean()
     assert row.condition == "nao+ip+xtion vs nao; synthetic"
-    assert (cl.holds == (cl.ci_low > 0)).all()
+    assert ((cl.verdict == "holds") == (cl.ci_low > 0)).all()
+    assert set(cl.kind) == {"thesis", "question"}

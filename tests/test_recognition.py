@@ -174,7 +174,8 @@ def test_end_to_end_on_the_quick_set(quick):
     assert set(cl.columns) >= set(CLAIM_COLUMNS) | {"system_rate", "baseline_rate"}
     assert (cl.ci_low <= cl.value).all() and (cl.value <= cl.ci_high).all()
     np.testing.assert_allclose(cl.value, cl.system_rate - cl.baseline_rate)
-    assert (cl.holds == (cl.ci_low > 0)).all()
+    assert ((cl.verdict == "holds") == (cl.ci_low > 0)).all()
+    assert set(cl.kind) == {"thesis", "question"}
     ex = rec.worked_example({c: quick.matches[c][0] for c in of.CAMERAS}, quick.sensor, 0)
     assert set(ex) == {"matches", "votes", "masses", "fused"}
     fused = ex["fused"].set_index("sensors").decision

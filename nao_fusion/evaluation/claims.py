@@ -9,16 +9,24 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
-__all__ = ["CLAIM_COLUMNS", "claim", "merge_claims", "write_gallery"]
+from nao_fusion.evaluation import statistics
 
-#: Columns of ``claims.csv``, one row per claim of the thesis put to the test.
+__all__ = ["CLAIM_COLUMNS", "KINDS", "claim", "merge_claims", "write_gallery"]
+
+#: Kinds of claim: ``thesis`` when docs/thesis.md quotes the section that states it,
+#: ``question`` when it is our question (e.g. three cameras against two).
+KINDS = ("thesis", "question")
+
+#: Columns of ``claims.csv``, one row per claim put to the test.
 CLAIM_COLUMNS = (
     "claim_id",
     "chapter",
-    "thesis_claim",
-    "thesis_source",
+    "kind",
+    "statement",
+    "source",
     "condition",
     "metric",
     "measured",
@@ -26,15 +34,24 @@ CLAIM_COLUMNS = (
     "ci_low",
     "ci_high",
     "n",
-    "holds",
+    "floor",
+    "mdd",
+    "verdict",
 )
+
+
+def _number(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise TypeError(f"{what}: expected a number, got {type(value).__name__}")
+    return float(value)
 
 
 def claim(
     claim_id: str,
     chapter: int,
-    thesis_claim: str,
-    thesis_source: str,
+    kind: str,
+    statement: str,
+    source: str,
     metric: str,
     value: float,
     ci_low: float,
@@ -43,28 +60,66 @@ def claim(
     *,
     condition: str = "",
     measured: str = "",
-    holds: bool | None = None,
+    floor: float = 0.0,
+    margin: float = statistics.PRACTICAL_MARGIN,
 ) -> dict:
-    """One row of the claims table.
+    """One row of the claims table: a claim, its measured value and interval, and a verdict.
 
-    ``holds`` defaults to "the whole bootstrap interval of ``value`` lies above 0", the
-    reading for a claim stated as a difference (method − baseline) that should be positive.
+    The claim is stated as "``metric`` exceeds ``floor``" (a difference system − baseline
+    exceeds 0, by default). The verdict is :func:`nao_fusion.evaluation.statistics.verdict`
+    of the interval shifted by ``floor``: ``holds`` (interval above the floor), ``does not
+    hold`` (below it, or within ± ``margin`` of it) or ``inconclusive`` (too wide to tell at
+    this n); ``mdd`` is the interval's half-width, the minimum detectable difference at this n.
+
+    Parameters
+    ----------
+    claim_id : str
+        Unique id, e.g. ``"ch3_two_beat_single_nao_hsv"``.
+    chapter : int
+    kind : {"thesis", "question"}
+        ``thesis``: docs/thesis.md quotes ``source`` stating it; ``question``: ours.
+    statement : str
+        The claim in words.
+    source : str
+        Thesis section(s) (``"§1.3"``) for a thesis claim; where the question comes from for
+        ours (``"§3.3.3 (title only)"``).
+    metric : str
+        What ``value`` measures.
+    value, ci_low, ci_high : float
+        The measurement and its interval.
+    n : int
+        Trials it was measured on.
+    condition, measured : str
+        Set-up (space, ε, split) and a readable summary of the rates behind ``value``.
+    floor : float
+        The value the claim must exceed (0 for a difference).
+    margin : float
+        The smallest difference that matters (equivalence margin of the verdict).
     """
-    if holds is None:
-        holds = bool(ci_low > 0)
+    if kind not in KINDS:
+        raise ValueError(f"kind: expected one of {KINDS}, got {kind!r}")
+    if kind == "thesis" and "§" not in source and "Résumé" not in source:
+        raise ValueError(f"source: a thesis claim names its section (§…), got {source!r}")
+    value = _number(value, "value")
+    low = _number(ci_low, "ci_low")
+    high = _number(ci_high, "ci_high")
+    floor = _number(floor, "floor")
     return {
         "claim_id": claim_id,
         "chapter": int(chapter),
-        "thesis_claim": thesis_claim,
-        "thesis_source": thesis_source,
+        "kind": kind,
+        "statement": statement,
+        "source": source,
         "condition": condition,
         "metric": metric,
         "measured": measured,
-        "value": float(value),
-        "ci_low": float(ci_low),
-        "ci_high": float(ci_high),
+        "value": value,
+        "ci_low": low,
+        "ci_high": high,
         "n": int(n),
-        "holds": bool(holds),
+        "floor": floor,
+        "mdd": statistics.minimum_detectable_difference(low, high),
+        "verdict": statistics.verdict(low - floor, high - floor, margin),
     }
 
 

@@ -22,6 +22,7 @@ __all__ = [
     "VERDICTS",
     "PairedDifference",
     "bootstrap_interval",
+    "conditional_difference",
     "minimum_detectable_difference",
     "nanmean_columns",
     "paired_difference",
@@ -104,11 +105,17 @@ def bootstrap_interval(
     n_boot = _check_n_boot(n_boot)
     alpha = 1.0 - _check_level(level)
     rng = _generator(seed)
-    n, n_columns = ind.shape
+    n_columns = ind.shape[1]
     low = np.full(n_columns, np.nan)
     high = np.full(n_columns, np.nan)
-    if n == 0 or n_boot == 0:
+    if ind.shape[0] == 0 or n_boot == 0:
         return low, high
+    return _percentiles(_resampled_means(ind, n_boot, rng), alpha)
+
+
+def _resampled_means(ind: np.ndarray, n_boot: int, rng: np.random.Generator) -> np.ndarray:
+    """NaN-aware column means of ``n_boot`` row resamples: shape (n_boot, M), NaN if none."""
+    n, n_columns = ind.shape
     valid = ~np.isnan(ind)
     values = np.where(valid, ind, 0.0)
     num = np.zeros((n_boot, n_columns))
@@ -120,13 +127,67 @@ def bootstrap_interval(
         for col in range(n_columns):
             num[start : start + b, col] = values[rows, col].sum(axis=1)
             den[start : start + b, col] = valid[rows, col].sum(axis=1)
-    means = np.where(den > 0, num / np.maximum(den, 1), np.nan)
-    for col in range(n_columns):
+    return np.where(den > 0, num / np.maximum(den, 1), np.nan)
+
+
+def _percentiles(means: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    low = np.full(means.shape[1], np.nan)
+    high = np.full(means.shape[1], np.nan)
+    for col in range(means.shape[1]):
         resampled = means[:, col]
         resampled = resampled[~np.isnan(resampled)]
         if resampled.size:
             low[col], high[col] = np.quantile(resampled, [alpha / 2, 1 - alpha / 2])
     return low, high
+
+
+def conditional_difference(
+    a,
+    b,
+    *,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator = 0,
+    level: float = 0.95,
+) -> PairedDifference:
+    """Paired bootstrap of ``nanmean(a) − nanmean(b)``: two rates over subsets of one trial set.
+
+    For rates conditional on a trial-level event that differs between the two systems, e.g.
+    the precision of *certain* decisions at two thresholds: ``a[i]`` is NaN where trial ``i``
+    does not count for ``a``. The trials are resampled together, so the pairing is kept.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n,)
+        Per-trial indicators, NaN where not counted.
+    n_boot, seed, level
+        As in :func:`bootstrap_interval`.
+
+    Returns
+    -------
+    PairedDifference
+        ``rate_a``, ``rate_b`` are the two conditional rates; ``n`` the trials resampled.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 1 or a.shape != b.shape or a.size == 0:
+        raise ValueError(
+            f"a, b: expected two non-empty 1-D arrays of one length, got {a.shape}, {b.shape}"
+        )
+    if np.isnan(a).all() or np.isnan(b).all():
+        raise ValueError("a, b: each needs at least one counted (non-NaN) trial")
+    n_boot = _check_n_boot(n_boot)
+    alpha = 1.0 - _check_level(level)
+    means = _resampled_means(np.stack([a, b], axis=1), max(n_boot, 1), _generator(seed))
+    low, high = _percentiles((means[:, :1] - means[:, 1:]), alpha)
+    rate_a, rate_b = nanmean_columns(np.stack([a, b], axis=1))
+    return PairedDifference(
+        value=float(rate_a - rate_b),
+        ci_low=float(low[0]) if n_boot else float("nan"),
+        ci_high=float(high[0]) if n_boot else float("nan"),
+        n=int(a.size),
+        rate_a=float(rate_a),
+        rate_b=float(rate_b),
+    )
 
 
 @dataclass(frozen=True)

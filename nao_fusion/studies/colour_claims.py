@@ -1,58 +1,78 @@
 """The claims of chapters 2–3 put to the test, and the ε trade-off they rest on.
 
-Thesis §1.3, §2.5–2.6 and §3.3–3.4 claim that a single camera is unreliable, that a larger
-threshold ε makes decisions more certain but less reliable, and that fusing two or three
-cameras beats each camera alone. :func:`claims_chapter2_3` measures each claim on the test
-split with a bootstrap interval (rows of ``claims.csv``,
-:func:`nao_fusion.evaluation.claims.claim`); :func:`eps_tradeoff` is the paired ε comparison of
-one camera.
+Thesis §1.3 (quoted in docs/thesis.md) states that a single camera is unreliable ("a totally
+incorrect result … or it hesitates"), that ε trades certainty against reliability ("if we want
+that the decisions are more certain, we may decrease the reliability"), that fusion "reduces
+the case of uncertainty and imprecision" and that multi-camera results "are better than the
+results of each individual camera in average". :func:`claims_chapter2_3` measures each on the
+test split with a paired bootstrap interval and a verdict that can go either way
+(:func:`nao_fusion.evaluation.claims.claim`); "three cameras beat two" is our question
+(§3.3.3 is a title only).
+
+What is not a claim: that coverage rises and gross detection falls with ε. The certain
+decision {k} always lies inside the hesitation pair {k, k'}, so both move that way trial by
+trial, by construction (a property test, ``tests/test_threshold_properties.py``). The
+thesis's "reliability" of a certain decision is tested instead as its *precision*: the share
+of certain decisions that are right, which a larger ε may or may not lower.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import partial
 
+import numpy as np
 import pandas as pd
 
-from nao_fusion.core import threshold
+from nao_fusion.core import belief, threshold
 from nao_fusion.evaluation import claims, statistics
-from nao_fusion.studies.colour_fusion import compare_camera_sets, paired_difference, set_label
+from nao_fusion.studies.colour_fusion import (
+    compare_camera_sets,
+    fused_masses,
+    paired_difference,
+    set_label,
+)
 from nao_fusion.studies.colour_observations import (
     check_observations,
     check_space,
     check_split,
     single_camera_rates,
 )
+from nao_fusion.studies.rule_comparison import camera_outputs, camera_set_outcomes
 
-__all__ = ["CLAIMS_CH2_3", "claims_chapter2_3", "eps_tradeoff"]
+__all__ = ["CLAIMS_CH2_3", "certain_precision_change", "claims_chapter2_3", "eps_tradeoff"]
 
-#: Thesis claims of chapters 2–3 tested by :func:`claims_chapter2_3` (docs/thesis.md):
-#: id stem → (claim, thesis source).
+#: Claims of chapters 2–3 tested by :func:`claims_chapter2_3`: id stem → (kind, statement,
+#: source). A ``thesis`` claim's source is a section docs/thesis.md quotes.
 CLAIMS_CH2_3 = {
     "single_unreliable": (
+        "thesis",
         "With a single camera the robot sometimes names a wrong colour or hesitates",
-        "§1.3, §2.5-2.6 (Tables 2.5-2.6)",
+        "§1.3",
     ),
-    "eps_certainty": (
-        "A larger threshold eps makes the decisions more certain",
-        "§2.5.1 (Figs 2.16-2.19, Table 2.4)",
+    "eps_precision": (
+        "thesis",
+        "More certain decisions (a larger eps) are less reliable: fewer of them are right",
+        "§1.3, Résumé",
     ),
-    "eps_reliability": (
-        "... and more certain decisions are less reliable",
-        "§2.5.1 (Figs 2.16-2.19, Table 2.4)",
+    "fusion_less_uncertain": (
+        "thesis",
+        "Fusing cameras reduces the uncertain and imprecise decisions of each camera",
+        "§1.1, §1.3",
     ),
     "two_beat_single": (
+        "thesis",
         "Fusing two cameras beats each single camera on average",
-        "§1.3, §3.4.2 (Tables 3.11-3.12)",
+        "§1.3",
     ),
     "three_beat_single": (
+        "thesis",
         "Fusing three cameras beats each single camera on average",
-        "§1.3, §3.4.2 (Tables 3.13-3.14)",
+        "§1.3",
     ),
     "three_beat_two": (
+        "question",
         "Three cameras do better than two",
-        "§3.3.3, §3.4.2 (Tables 3.11-3.14)",
+        "§3.3.3 (title only): our question",
     ),
 }
 
@@ -116,41 +136,56 @@ def eps_tradeoff(
     )
 
 
-def _claim_row(
-    rows,
-    space,
-    cond,
-    key,
-    metric,
-    value,
-    lo,
-    hi,
-    n,
-    measured,
+def certain_precision_change(
+    obs: pd.DataFrame,
+    space: str,
+    camera: str,
+    eps_low: float,
+    eps_high: float,
     *,
-    condition=None,
-    holds=None,
-    suffix="",
-):
-    """Append one :func:`~nao_fusion.evaluation.claims.claim` row of :data:`CLAIMS_CH2_3`."""
-    text, source = CLAIMS_CH2_3[key]
-    chapter = 2 if key.startswith(("single", "eps")) else 3
-    rows.append(
-        claims.claim(
-            f"ch{chapter}_{key}{suffix}_{space}",
-            chapter,
-            text,
-            source,
-            metric,
-            value,
-            lo,
-            hi,
-            n,
-            condition=cond if condition is None else condition,
-            measured=measured,
-            holds=holds,
+    split: str = "test",
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> statistics.PairedDifference:
+    """Precision of certain decisions at ``eps_low`` minus at ``eps_high``, one camera.
+
+    Precision = the share of certain decisions that name the true colour (1 − selective
+    risk). Each trial counts at a threshold where its decision is certain; the trials are
+    resampled together (:func:`nao_fusion.evaluation.statistics.conditional_difference`).
+    Positive: the decisions that a larger ε makes certain are less often right — the thesis's
+    "more certain, less reliable".
+    """
+    ycol = f"y_{check_space(space)}"
+    check_observations(obs, ycol)
+    if not eps_low < eps_high:
+        raise ValueError(
+            f"eps_low, eps_high: expected eps_low < eps_high, got {eps_low}, {eps_high}"
         )
-    )
+    sub = obs[(obs["split"] == check_split(split)) & (obs["camera"] == camera)]
+    if sub.empty:
+        raise ValueError(f"camera: no {split!r} rows for camera {camera!r}")
+    y, truth = sub[ycol].to_numpy(), sub["truth"].to_numpy()
+    precision = [
+        1.0 - threshold.outcomes(y, truth, e)["selective_risk"].to_numpy()
+        for e in (eps_low, eps_high)
+    ]
+    return statistics.conditional_difference(*precision, n_boot=n_boot, seed=seed)
+
+
+def _uncertainty_difference(obs, cameras, space, eps, rule, n_boot, seed):
+    """Per camera of the set: P(not certain | camera alone) − P(not certain | fused set)."""
+    fused = fused_masses(obs, cameras, space, eps, rules=[rule])
+    truth = fused.trials["truth"].to_numpy()
+    sets = np.atleast_1d(np.asarray(belief.decide_set(fused.fused[rule])))
+    fused_uncertain = np.array([bin(int(s)).count("1") != 1 for s in sets], dtype=float)
+    out = {}
+    for cam in cameras:
+        y = camera_outputs(obs, cam, space, fused.trials["trial"])
+        alone_uncertain = 1.0 - camera_set_outcomes(y, truth, eps)["coverage"].to_numpy()
+        out[cam] = statistics.paired_difference(
+            alone_uncertain, fused_uncertain, n_boot=n_boot, seed=seed
+        )
+    return out
 
 
 def claims_chapter2_3(
@@ -175,24 +210,23 @@ def claims_chapter2_3(
     as :func:`nao_fusion.studies.rule_base_calibration.calibrate_rule_base`) in the same
     ``claims.csv``.
 
-    Per colour space:
+    Per colour space (:data:`CLAIMS_CH2_3`):
 
     * ``single_unreliable``: 1 − reliable detection rate of the reference camera
-      (``two[0]``, the NAO camera) at ``eps``; holds if the lower bound of its bootstrap
-      interval exceeds ``unreliable_above``. Thesis: no number; our choice of 0.1 ("more
-      than one trial in ten is not a certain, correct colour"), because "sometimes wrong or
-      hesitating" needs a stated floor to be testable.
-    * ``eps_certainty`` / ``eps_reliability``: from ``eps_range[0]`` to ``eps_range[1]``
-      coverage (certain decisions) must rise and gross detection (true colour inside the
-      decision) must fall, paired over trials (:func:`eps_tradeoff`). Thesis: ε values not
-      available; our choice 0.1 → 0.4, well inside [0, 0.5].
-    * ``two_beat_single``: ``rule`` on ``two`` minus each of its cameras alone (one row per
-      camera); ``three_beat_single`` the same for ``three``; ``three_beat_two``: ``three``
-      minus ``two``. Recognition rate = max-pignistic decision equals the truth
-      (docs/design.md), paired bootstrap (:func:`paired_difference`).
-
-    A difference claim holds when its whole interval lies above 0
-    (:func:`nao_fusion.evaluation.claims.claim`).
+      (``two[0]``, the NAO camera) at ``eps`` must exceed ``unreliable_above`` (the claim's
+      floor). Thesis: no number; our choice of 0.1 ("more than one trial in ten is not a
+      certain, correct colour"), because "sometimes" needs a stated floor to be testable.
+    * ``eps_precision``: precision of the reference camera's certain decisions at
+      ``eps_range[0]`` minus at ``eps_range[1]`` (:func:`certain_precision_change`).
+      Thesis: ε values not available; our choice 0.1 → 0.4, well inside [0, 0.5].
+    * ``fusion_less_uncertain``: for ``two`` and ``three``, per camera of the set, the rate
+      of decisions that are not certain (hesitation, no colour) of the camera alone minus
+      that of the fused mass read as a set-valued decision
+      (:func:`nao_fusion.core.belief.decide_set`).
+    * ``two_beat_single`` / ``three_beat_single``: ``rule`` on the set minus each of its
+      cameras alone (max-BetP decision = the truth), paired bootstrap
+      (:func:`~nao_fusion.studies.colour_fusion.paired_difference`);
+      ``three_beat_two``: ``three`` minus ``two``.
 
     Returns
     -------
@@ -201,52 +235,70 @@ def claims_chapter2_3(
     """
     rows: list[dict] = []
     ref = two[0]
+
+    def row(key, space, metric, d, measured, *, condition, suffix="", floor=0.0, value=None):
+        kind, text, source = CLAIMS_CH2_3[key]
+        chapter = 2 if key.startswith(("single", "eps")) else 3
+        value, low, high = (d.value, d.ci_low, d.ci_high) if value is None else value
+        rows.append(
+            claims.claim(
+                f"ch{chapter}_{key}{suffix}_{space}",
+                chapter,
+                kind,
+                text,
+                source,
+                metric,
+                value,
+                low,
+                high,
+                d.n if hasattr(d, "n") else d,
+                condition=condition,
+                measured=measured,
+                floor=floor,
+            )
+        )
+
     for space in spaces:
         cond = f"{space.upper()}, eps={eps:g}, test split"
-
-        row = partial(_claim_row, rows, space, cond)
-
         one = single_camera_rates(obs, space, eps, n_boot=n_boot, seed=seed)
         r = one[(one["camera"] == ref) & (one["colour"] == "all") & (one["metric"] == "reliable")]
         r = r.iloc[0]
         row(
             "single_unreliable",
+            space,
             f"1 - reliable detection rate ({ref} camera)",
-            1 - r["value"],
-            1 - r["ci_high"],
-            1 - r["ci_low"],
-            r["n"],
-            f"reliable={r['value']:.3f}; holds if CI low > {unreliable_above:g}",
+            int(r["n"]),
+            f"reliable detection rate {r['value']:.3f}; claim: above {unreliable_above:g}",
             condition=f"{cond}, {ref} camera",
-            holds=bool(1 - r["ci_high"] > unreliable_above),
+            floor=unreliable_above,
+            value=(1 - r["value"], 1 - r["ci_high"], 1 - r["ci_low"]),
         )
 
         lo_eps, hi_eps = eps_range
-        trade = eps_tradeoff(obs, space, ref, lo_eps, hi_eps, n_boot=n_boot, seed=seed)
-        trade = trade.set_index("metric")
-        tcond = f"{space.upper()}, {ref} camera, eps {lo_eps:g} -> {hi_eps:g}, test split"
-        c = trade.loc["coverage"]
+        p = certain_precision_change(obs, space, ref, lo_eps, hi_eps, n_boot=n_boot, seed=seed)
         row(
-            "eps_certainty",
-            f"coverage(eps={hi_eps:g}) - coverage(eps={lo_eps:g})",
-            c["change"],
-            c["ci_low"],
-            c["ci_high"],
-            c["n"],
-            f"coverage {c['rate_low']:.3f} -> {c['rate_high']:.3f}",
-            condition=tcond,
+            "eps_precision",
+            space,
+            f"precision of certain decisions (eps={lo_eps:g}) - (eps={hi_eps:g})",
+            p,
+            f"precision {p.rate_a:.3f} -> {p.rate_b:.3f}",
+            condition=f"{space.upper()}, {ref} camera, eps {lo_eps:g} -> {hi_eps:g}, test split",
         )
-        g = trade.loc["gross"]
-        row(
-            "eps_reliability",
-            f"gross(eps={lo_eps:g}) - gross(eps={hi_eps:g})",
-            0.0 - g["change"],  # 0.0 - x: no "-0" in the CSV
-            0.0 - g["ci_high"],
-            0.0 - g["ci_low"],
-            g["n"],
-            f"gross detection {g['rate_low']:.3f} -> {g['rate_high']:.3f}",
-            condition=tcond,
-        )
+
+        for cams in (two, three):
+            label = set_label(cams)
+            for cam, d in _uncertainty_difference(
+                obs, cams, space, eps, rule, n_boot, seed
+            ).items():
+                row(
+                    "fusion_less_uncertain",
+                    space,
+                    f"uncertain({cam}) - uncertain({label}/{rule} set decision)",
+                    d,
+                    f"not certain: {cam}={d.rate_a:.3f}, {label}/{rule}={d.rate_b:.3f}",
+                    condition=cond,
+                    suffix=f"_{label.replace('+', '_')}_{cam}",
+                )
 
         trials = compare_camera_sets(obs, [list(two), list(three)], space, eps, rules=[rule])
         fused2, fused3 = f"{set_label(two)}/{rule}", f"{set_label(three)}/{rule}"
@@ -255,26 +307,28 @@ def claims_chapter2_3(
             ("three_beat_single", fused3, three),
         ):
             for cam in cams:
-                d = paired_difference(trials, fused, cam, n_boot=n_boot, seed=seed)
+                d = statistics.PairedDifference(
+                    **paired_difference(trials, fused, cam, n_boot=n_boot, seed=seed)
+                )
                 row(
                     key,
+                    space,
                     f"rate({fused}) - rate({cam})",
-                    d["value"],
-                    d["ci_low"],
-                    d["ci_high"],
-                    d["n"],
-                    f"{fused}={d['rate_a']:.3f}, {cam}={d['rate_b']:.3f}",
+                    d,
+                    f"{fused}={d.rate_a:.3f}, {cam}={d.rate_b:.3f}",
+                    condition=cond,
                     suffix=f"_{cam}",
                 )
-        d = paired_difference(trials, fused3, fused2, n_boot=n_boot, seed=seed)
+        d = statistics.PairedDifference(
+            **paired_difference(trials, fused3, fused2, n_boot=n_boot, seed=seed)
+        )
         row(
             "three_beat_two",
+            space,
             f"rate({fused3}) - rate({fused2})",
-            d["value"],
-            d["ci_low"],
-            d["ci_high"],
-            d["n"],
-            f"{fused3}={d['rate_a']:.3f}, {fused2}={d['rate_b']:.3f}",
+            d,
+            f"{fused3}={d.rate_a:.3f}, {fused2}={d.rate_b:.3f}",
+            condition=cond,
         )
     for r in rows:
         if variant:

@@ -225,67 +225,45 @@ def claims(
 ) -> pd.DataFrame:
     """Chapter 4's claims, tested on the test views (Dempster, max BetP).
 
-    Thesis (§4.4.2, Résumé): "fusion of heterogeneous sensors raises the recognition rate".
+    Thesis (Résumé, docs/thesis.md; §4.4.2 has captions only): "fusion of heterogeneous
+    sensors raises the recognition rate" — tested against each sensor alone (kind
+    ``thesis``); heterogeneous against homogeneous and "all three against NAO + IP" are our
+    questions (kind ``question``).
     Each row compares a fused system with a baseline on the same test views: ``value`` is the
     difference of recognition rates (system − baseline) with a paired bootstrap 95 %
     interval (:func:`nao_fusion.evaluation.statistics.paired_difference`, ``n_boot``
-    resamples from ``seed``) and ``holds`` = the interval lies above 0 (rows of
+    resamples from ``seed``), the minimum detectable difference and a verdict — holds, does
+    not hold, or inconclusive when the interval is too wide at this n (rows of
     :func:`nao_fusion.evaluation.claims.claim`, plus ``system``, ``baseline``,
     ``system_rate``, ``baseline_rate``).
     """
-    source = "§4.4.2 and Résumé: fusing heterogeneous sensors raises the recognition rate"
+    thesis = ("thesis", "Résumé, §4.4.2")  # "la fusion … hétérogènes améliore le taux …"
+    question = ("question", "§4.4.2 (captions only): our question")
     tests = [
-        (
-            "ch4_hetero_beats_nao",
-            "nao+ip+xtion",
-            "nao",
-            "NAO + IP + Xtion fusion beats the NAO camera alone",
-        ),
-        (
-            "ch4_hetero_beats_ip",
-            "nao+ip+xtion",
-            "ip",
-            "NAO + IP + Xtion fusion beats the IP camera alone",
-        ),
-        (
-            "ch4_hetero_beats_xtion",
-            "nao+ip+xtion",
-            "xtion",
-            "NAO + IP + Xtion fusion beats the Xtion alone",
-        ),
-        (
-            "ch4_ip_xtion_beats_ip",
-            "ip+xtion",
-            "ip",
-            "IP + Xtion (2D + 3D) fusion beats the IP camera alone",
-        ),
-        (
-            "ch4_ip_xtion_beats_xtion",
-            "ip+xtion",
-            "xtion",
-            "IP + Xtion (2D + 3D) fusion beats the Xtion alone",
-        ),
-        (
-            "ch4_hetero_beats_homo",
-            "ip+xtion",
-            "nao+ip",
-            "heterogeneous 2D + 3D (IP + Xtion) beats homogeneous 2D + 2D (NAO + IP)",
-        ),
-        (
-            "ch4_all_beats_homo",
-            "nao+ip+xtion",
-            "nao+ip",
-            "adding the 3D camera to NAO + IP raises the recognition rate",
-        ),
-    ]
-    systems = sorted({s for _, a, b, _ in tests for s in (a, b)})
+        ("ch4_hetero_beats_nao", "nao+ip+xtion", "nao", thesis,
+         "NAO + IP + Xtion fusion beats the NAO camera alone"),
+        ("ch4_hetero_beats_ip", "nao+ip+xtion", "ip", thesis,
+         "NAO + IP + Xtion fusion beats the IP camera alone"),
+        ("ch4_hetero_beats_xtion", "nao+ip+xtion", "xtion", thesis,
+         "NAO + IP + Xtion fusion beats the Xtion alone"),
+        ("ch4_ip_xtion_beats_ip", "ip+xtion", "ip", thesis,
+         "IP + Xtion (2D + 3D) fusion beats the IP camera alone"),
+        ("ch4_ip_xtion_beats_xtion", "ip+xtion", "xtion", thesis,
+         "IP + Xtion (2D + 3D) fusion beats the Xtion alone"),
+        ("ch4_hetero_beats_homo", "ip+xtion", "nao+ip", question,
+         "heterogeneous 2D + 3D (IP + Xtion) beats homogeneous 2D + 2D (NAO + IP)"),
+        ("ch4_all_beats_homo", "nao+ip+xtion", "nao+ip", question,
+         "adding the 3D camera to NAO + IP raises the recognition rate"),
+    ]  # fmt: skip
+    systems = sorted({s for _, a, b, _, _ in tests for s in (a, b)})
     correct = _correct(decisions, truth, {s: _reported_rule(s) for s in systems})
     rows = []
-    for cid, system, base, text in tests:
+    for cid, system, base, (kind, source), text in tests:
         d = paired_difference(correct[system], correct[base], n_boot=n_boot, seed=seed)
         row = claim(
             cid,
             4,
+            kind,
             text,
             source,
             "recognition rate difference (system − baseline), max BetP, Dempster",

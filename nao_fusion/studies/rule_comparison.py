@@ -36,6 +36,8 @@ from nao_fusion.studies.colour_fusion import FusedTrials, fused_masses, set_labe
 __all__ = [
     "RULES",
     "calibration_by_rule",
+    "camera_outputs",
+    "camera_set_outcomes",
     "conflict_warning",
     "decision_confidence",
     "fuse_camera_sets",
@@ -204,8 +206,24 @@ def _mean_rows(indicators: pd.DataFrame, key: dict, n_boot: int, seed: int, leve
     ]
 
 
-def _camera_set_outcomes(y: np.ndarray, truth: np.ndarray, eps: float) -> pd.DataFrame:
-    """One camera's ε decision as a set: the columns of :data:`~nao_fusion.evaluation.rates.SET_METRICS`."""
+def camera_set_outcomes(y: np.ndarray, truth: np.ndarray, eps: float) -> pd.DataFrame:
+    """One camera's ε decision read as a set-valued decision, trial by trial.
+
+    Parameters
+    ----------
+    y : ndarray, shape (T,)
+        The camera's Sugeno outputs (NaN = no colour).
+    truth : ndarray of int, shape (T,)
+        True colour indices.
+    eps : float
+        The threshold ε.
+
+    Returns
+    -------
+    DataFrame
+        The columns of :data:`nao_fusion.evaluation.rates.SET_METRICS` (0/1; selective risk
+        NaN where not certain): the certain {k} or the hesitation {k, k'}, never ignorance.
+    """
     o = threshold.outcomes(y, truth, eps)
     return pd.DataFrame(
         {
@@ -219,6 +237,15 @@ def _camera_set_outcomes(y: np.ndarray, truth: np.ndarray, eps: float) -> pd.Dat
             "selective_risk": o["selective_risk"],
         }
     )[list(rates.SET_METRICS)]
+
+
+def camera_outputs(obs: pd.DataFrame, camera: str, space: str, trials) -> np.ndarray:
+    """The Sugeno outputs ``y_<space>`` of one camera for the given trials, in their order."""
+    ycol = f"y_{space}"
+    sub = obs[obs["camera"] == camera]
+    if sub.empty:
+        raise ValueError(f"camera: no observations of {camera!r}")
+    return sub.set_index("trial")[ycol].reindex(np.asarray(trials)).to_numpy(dtype=float)
 
 
 def set_rates_by_rule(
@@ -265,14 +292,8 @@ def set_rates_by_rule(
             outcome = rates.set_outcomes(sets, truth, n_labels)
             key = {"space": space, "cameras": cameras, "rule": rule}
             rows += _mean_rows(outcome, key, n_boot, seed, level)
-        ycol = f"y_{space}"
         for cam in fused.cameras:
-            y = (
-                obs[obs["camera"] == cam]
-                .set_index("trial")[ycol]
-                .reindex(fused.trials["trial"])
-                .to_numpy()
-            )
+            y = camera_outputs(obs, cam, space, fused.trials["trial"])
             key = {"space": space, "cameras": cameras, "rule": f"alone:{cam}"}
-            rows += _mean_rows(_camera_set_outcomes(y, truth, eps), key, n_boot, seed, level)
+            rows += _mean_rows(camera_set_outcomes(y, truth, eps), key, n_boot, seed, level)
     return pd.DataFrame(rows)
