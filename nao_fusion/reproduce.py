@@ -380,8 +380,10 @@ def reproduce(
     if only is None:
         from nao_fusion.evaluation import claims
 
-        claims.merge_claims(outputs.figures)
+        merged = claims.merge_claims(outputs.figures)
         claims.write_gallery(outputs.figures)
+        if merged is not None and outputs.figures == config.REPO_ROOT / "figures":
+            claims.update_results_block(config.REPO_ROOT / "README.md", merged)
     print(f"reproduce: {len(paths)} notebook(s) in {time.perf_counter() - start:.1f} s")
     where = (
         config.display_path(outputs.figures)

@@ -14,7 +14,21 @@ import pandas as pd
 
 from nao_fusion.evaluation import statistics
 
-__all__ = ["CLAIM_COLUMNS", "KINDS", "claim", "merge_claims", "write_gallery"]
+__all__ = [
+    "CLAIM_COLUMNS",
+    "KINDS",
+    "RESULTS_BEGIN",
+    "RESULTS_END",
+    "claim",
+    "merge_claims",
+    "results_markdown",
+    "update_results_block",
+    "write_gallery",
+]
+
+#: Markers of the block of README that :func:`update_results_block` rewrites.
+RESULTS_BEGIN = "<!-- results:begin -->"
+RESULTS_END = "<!-- results:end -->"
 
 #: Kinds of claim: ``thesis`` when docs/thesis.md quotes the section that states it,
 #: ``question`` when it is our question (e.g. three cameras against two).
@@ -170,3 +184,107 @@ def write_gallery(figures: Path) -> Path:
     out = figures / "README.md"
     out.write_text("\n".join(lines), encoding="utf-8")
     return out
+
+
+_SPACES = {"hsv": "HSV", "lab": "Lab"}
+
+
+def _cell(row) -> str:
+    return f"{row.value:+.3f} [{row.ci_low:+.3f}, {row.ci_high:+.3f}] **{row.verdict}**"
+
+
+def _split_id(claim_id: str) -> tuple[str, str, str]:
+    """(stem, space, variant) of a claim id such as ``ch3_two_beat_single_nao_hsv_balls_rulebase``."""
+    for space in _SPACES:
+        for variant in ("", "_balls_rulebase"):
+            tail = f"_{space}{variant}"
+            if claim_id.endswith(tail):
+                return claim_id[: -len(tail)], space, variant.lstrip("_")
+    return claim_id, "", ""
+
+
+def results_markdown(table: pd.DataFrame) -> str:
+    """README's results block, written from ``claims.csv`` (every number from the table).
+
+    Parameters
+    ----------
+    table : DataFrame
+        The merged claims (columns of :data:`CLAIM_COLUMNS`).
+
+    Returns
+    -------
+    str
+        Markdown: a count of verdicts, then one table per chapter and rule base, a row per
+        claim, its kind and source, and per colour space ``value [interval] verdict``.
+    """
+    missing = [c for c in ("claim_id", "kind", "statement", "source", "verdict") if c not in table]
+    if missing:
+        raise ValueError(f"table: missing claims column(s) {missing}")
+    counts = table["verdict"].value_counts()
+    lines = [
+        f"{len(table)} claims measured on the test splits, 95 % paired bootstrap intervals: "
+        + ", ".join(f"{int(counts.get(v, 0))} {v}" for v in statistics.VERDICTS)
+        + f" (inconclusive: the interval holds 0 and reaches past the equivalence margin;"
+        " `mdd` in `figures/claims.csv` gives the smallest difference each could detect).",
+        "",
+    ]
+    stem, space, variant = zip(*table["claim_id"].map(_split_id), strict=True)
+    parts = table.assign(stem=stem, space=space, variant=variant)
+    titles = {
+        (2, ""): "Chapters 2–3, shipped rule bases (fitted on human colour naming)",
+        (
+            2,
+            "balls_rulebase",
+        ): "Chapters 2–3, rule base re-fitted on the balls' calibration split (our extension)",
+        (4, ""): "Chapter 4, NAO + IP + Xtion (Dempster, max BetP)",
+    }
+    parts["group"] = [
+        (4 if c == 4 else 2, v) for c, v in zip(parts["chapter"], parts["variant"], strict=True)
+    ]
+    for group, title in titles.items():
+        sub = parts[parts["group"] == group]
+        if sub.empty:
+            continue
+        spaces = [s for s in _SPACES if s in set(sub["space"])]
+        header = (
+            ["claim", "kind", "source", *(_SPACES[s] for s in spaces)]
+            if spaces
+            else ["claim", "kind", "source", "difference [interval] verdict"]
+        )
+        lines += [f"**{title}**", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for _, rows in sub.groupby("stem", sort=False):
+            first = rows.iloc[0]
+            statement = first.statement + (f" ({first.metric})" if spaces else "")
+            cells = (
+                [
+                    _cell(rows[rows.space == s].iloc[0]) if (rows.space == s).any() else ""
+                    for s in spaces
+                ]
+                if spaces
+                else [_cell(first)]
+            )
+            lines.append("| " + " | ".join([statement, first.kind, first.source, *cells]) + " |")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def update_results_block(readme: Path, claims_csv: Path) -> bool:
+    """Rewrite README's block between :data:`RESULTS_BEGIN` and :data:`RESULTS_END`.
+
+    Returns
+    -------
+    bool
+        True when the file changed.
+    """
+    readme, claims_csv = Path(readme), Path(claims_csv)
+    text = readme.read_text()
+    if RESULTS_BEGIN not in text or RESULTS_END not in text:
+        raise ValueError(f"{readme.name}: no {RESULTS_BEGIN} … {RESULTS_END} block to rewrite")
+    head, rest = text.split(RESULTS_BEGIN, 1)
+    _, tail = rest.split(RESULTS_END, 1)
+    block = results_markdown(pd.read_csv(claims_csv))
+    new = f"{head}{RESULTS_BEGIN}\n{block}{RESULTS_END}{tail}"
+    if new == text:
+        return False
+    readme.write_text(new)
+    return True

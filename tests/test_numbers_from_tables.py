@@ -1,0 +1,130 @@
+"""Numbers in prose come from the computed tables.
+
+Every decimal number (``0.97``, ``11.5``) and percentage (``82 %``) in a notebook's markdown
+cells, and in README's results block (between ``<!-- results:begin -->`` and
+``<!-- results:end -->``), must be a value of the committed tables, at the precision printed:
+a notebook's own ``figures/NN_*.csv`` and ``figures/claims.csv`` (README: every table of
+``figures/``). The parameters a notebook sets in its ``parameters`` cell count as values too.
+Section, table and figure numbers (§2.5.1, Table 3.11, Fig. 2.13), link targets and inline
+code are not results and are skipped. A failure lists every number that no table holds.
+
+Numbers a notebook computes should be printed by a code cell (e.g. Markdown rendered from the
+DataFrame) rather than typed; this test catches the ones that were typed and went stale.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import re
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+FIGURES = ROOT / "figures"
+
+#: Notebooks whose markdown is checked (the others are still being converted).
+CHECKED: tuple[str, ...] = ()
+
+_NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")
+_NOT_RESULTS = [
+    re.compile(r"\]\([^)]*\)"),  # link targets
+    re.compile(r"`[^`]*`"),  # inline code
+    # the confidence level of every interval is a convention, not a result
+    re.compile(r"95\s?%(?=\s*(paired |percentile )?(bootstrap )?(confidence )?(intervals?|CIs?))"),
+    re.compile(
+        r"(§|Tables?|Figs?\.?|Figures?|Appendix|[Cc]hapters?|ch\.|Eq\.?|version|v)\s*"
+        r"\d[\d.]*(\s*(–|-|,|and)\s*\d[\d.]*)*"
+    ),
+]
+
+
+def _prose(text: str) -> str:
+    for pattern in _NOT_RESULTS:
+        text = pattern.sub(" ", text)
+    return text
+
+
+def numbers_in(text: str) -> list[str]:
+    """The decimal numbers and percentages of a piece of markdown, as written."""
+    return [m.group(1).replace(" ", "") for m in _NUMBER.finditer(_prose(text))]
+
+
+@cache
+def _table_values(paths: tuple[Path, ...]) -> np.ndarray:
+    values = []
+    for path in paths:
+        table = pd.read_csv(path)
+        for column in table.columns:
+            numeric = pd.to_numeric(table[column], errors="coerce").dropna()
+            values.append(numeric.to_numpy(dtype=float))
+            # numbers inside text cells ("reliable=0.439; holds if …")
+            if table[column].dtype == object:
+                text = " ".join(table[column].dropna().astype(str))
+                values.append(np.array([float(x) for x in re.findall(r"-?\d+\.\d+", text)]))
+    return np.concatenate(values) if values else np.zeros(0)
+
+
+def is_in_tables(number: str, values: np.ndarray) -> bool:
+    """True when a table value rounds to ``number`` at its printed precision."""
+    percent = number.endswith("%")
+    text = number.rstrip("%")
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    target = float(text)
+    scaled = values * 100 if percent else values
+    half = 0.5 * 10.0**-decimals + 1e-9
+    return bool(np.any(np.abs(scaled - target) <= half) or np.any(np.abs(values - target) <= half))
+
+
+def _parameters(nb: dict) -> list[float]:
+    out = []
+    for cell in nb["cells"]:
+        if "parameters" in cell.get("metadata", {}).get("tags", []):
+            for node in ast.walk(ast.parse("".join(cell["source"]))):
+                if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+                    out.append(float(node.value))
+    return out
+
+
+def stray_numbers(notebook: Path) -> list[str]:
+    """The numbers of a notebook's markdown that no table of that notebook holds."""
+    nb = json.loads(notebook.read_text())
+    prefix = notebook.name[:2]
+    tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), FIGURES / "claims.csv")
+    values = np.concatenate([_table_values(tables), np.array(_parameters(nb))])
+    stray = []
+    for index, cell in enumerate(nb["cells"]):
+        if cell["cell_type"] != "markdown":
+            continue
+        for number in numbers_in("".join(cell["source"])):
+            if not is_in_tables(number, values):
+                stray.append(f"{notebook.name} cell {index}: {number}")
+    return stray
+
+
+def test_number_detection_skips_references_and_code():
+    text = "§2.5.1, Table 3.11, Figs 2.16–2.19: 0.97 (82 %), 95 % intervals, `-p EPSILON 0.3`, v1.2"
+    assert numbers_in(text) == ["0.97", "82%"]
+    values = np.array([0.9648, 0.8213])
+    assert is_in_tables("0.96", values) and not is_in_tables("0.97", values)
+    assert is_in_tables("82%", values) and is_in_tables("0.965", values)
+
+
+@pytest.mark.parametrize("name", CHECKED)
+def test_notebook_markdown_numbers_are_in_its_tables(name):
+    stray = stray_numbers(ROOT / "notebooks" / name)
+    assert not stray, "numbers typed in markdown that no table holds:\n" + "\n".join(stray)
+
+
+def test_readme_results_block_numbers_are_in_the_tables():
+    text = (ROOT / "README.md").read_text()
+    begin, end = "<!-- results:begin -->", "<!-- results:end -->"
+    assert begin in text and end in text, "README: the results block markers are missing"
+    block = text[text.index(begin) : text.index(end)]
+    values = _table_values(tuple(sorted(FIGURES.glob("*.csv"))))
+    stray = [n for n in numbers_in(block) if not is_in_tables(n, values)]
+    assert not stray, "README results block: numbers no table holds: " + ", ".join(stray)
