@@ -224,7 +224,7 @@ def results_markdown(table: pd.DataFrame) -> str:
     lines = [
         f"{len(table)} claims measured on the test splits, 95 % paired bootstrap intervals: "
         + ", ".join(f"{int(counts.get(v, 0))} {v}" for v in statistics.VERDICTS)
-        + f" (inconclusive: the interval holds 0 and reaches past the equivalence margin;"
+        + " (inconclusive: the interval holds 0 and reaches past the equivalence margin;"
         " `mdd` in `figures/claims.csv` gives the smallest difference each could detect).",
         "",
     ]
