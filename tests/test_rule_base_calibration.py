@@ -1,6 +1,7 @@
 """nao_fusion.studies.rule_base_calibration: refit on the calibration split, held-out test."""
 
 import pandas as pd
+import pytest
 
 from nao_fusion.studies import colour_observations as co
 from nao_fusion.studies import rule_base_calibration as rbc
@@ -41,3 +42,20 @@ def test_calibration_held_out_never_sees_the_held_out_condition(obs):
         moved, "hsv", 0.25, by="temperature_K", three=("nao", "ip", "web")
     )
     pd.testing.assert_series_equal(again.iloc[0], table.iloc[0])
+
+
+def test_cross_fitted_reliability_scores_each_ball_with_a_rule_base_that_never_saw_it(obs):
+    crossed = rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=2, seed=1)
+    fitted = co.camera_reliability(
+        co.add_fuzzy_outputs(obs, ["hsv"], systems={"hsv": rbc.calibrate_rule_base(obs, "hsv")}),
+        "hsv",
+        0.25,
+    )
+    assert set(crossed.index) == set(fitted.index)
+    assert ((crossed >= 0) & (crossed <= 1)).all()
+    # the in-sample reliabilities are at least as optimistic, camera by camera, on average
+    assert crossed.mean() <= fitted.mean() + 1e-12
+    again = rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=2, seed=1)
+    pd.testing.assert_series_equal(crossed, again)
+    with pytest.raises(ValueError, match="folds"):
+        rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=1)

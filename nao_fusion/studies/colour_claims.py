@@ -172,9 +172,9 @@ def certain_precision_change(
     return statistics.conditional_difference(*precision, n_boot=n_boot, seed=seed)
 
 
-def _uncertainty_difference(obs, cameras, space, eps, rule, n_boot, seed):
+def _uncertainty_difference(obs, cameras, space, eps, rule, n_boot, seed, reliability=None):
     """Per camera of the set: P(not certain | camera alone) − P(not certain | fused set)."""
-    fused = fused_masses(obs, cameras, space, eps, rules=[rule])
+    fused = fused_masses(obs, cameras, space, eps, rules=[rule], reliability=reliability)
     truth = fused.trials["truth"].to_numpy()
     sets = np.atleast_1d(np.asarray(belief.decide_set(fused.fused[rule])))
     fused_uncertain = np.array([bin(int(s)).count("1") != 1 for s in sets], dtype=float)
@@ -202,13 +202,17 @@ def claims_chapter2_3(
     seed: int = 0,
     variant: str = "",
     variant_note: str = "",
+    reliability: dict[str, pd.Series] | None = None,
 ) -> list[dict]:
     """The claims of chapters 2–3 put to the test on the test split (rows of ``claims.csv``).
 
     ``variant`` (e.g. ``"balls_rulebase"``) is appended to every claim id and
     ``variant_note`` to every condition, to test the same claims under another set-up (such
     as :func:`nao_fusion.studies.rule_base_calibration.calibrate_rule_base`) in the same
-    ``claims.csv``.
+    ``claims.csv``. ``reliability`` (space → camera → discount reliability r) replaces the
+    default reliabilities (each camera's reliable detection rate on the calibration split),
+    e.g. with :func:`~nao_fusion.studies.rule_base_calibration.cross_fitted_reliability`
+    for a rule base fitted on that split.
 
     Per colour space (:data:`CLAIMS_CH2_3`):
 
@@ -260,6 +264,7 @@ def claims_chapter2_3(
 
     for space in spaces:
         cond = f"{space.upper()}, eps={eps:g}, test split"
+        r_space = None if reliability is None else reliability[space]
         one = single_camera_rates(obs, space, eps, n_boot=n_boot, seed=seed)
         r = one[(one["camera"] == ref) & (one["colour"] == "all") & (one["metric"] == "reliable")]
         r = r.iloc[0]
@@ -287,9 +292,10 @@ def claims_chapter2_3(
 
         for cams in (two, three):
             label = set_label(cams)
-            for cam, d in _uncertainty_difference(
-                obs, cams, space, eps, rule, n_boot, seed
-            ).items():
+            differences = _uncertainty_difference(
+                obs, cams, space, eps, rule, n_boot, seed, r_space
+            )
+            for cam, d in differences.items():
                 row(
                     "fusion_less_uncertain",
                     space,
@@ -300,7 +306,9 @@ def claims_chapter2_3(
                     suffix=f"_{label.replace('+', '_')}_{cam}",
                 )
 
-        trials = compare_camera_sets(obs, [list(two), list(three)], space, eps, rules=[rule])
+        trials = compare_camera_sets(
+            obs, [list(two), list(three)], space, eps, rules=[rule], reliability=r_space
+        )
         fused2, fused3 = f"{set_label(two)}/{rule}", f"{set_label(three)}/{rule}"
         for key, fused, cams in (
             ("two_beat_single", fused2, two),

@@ -25,7 +25,7 @@ from nao_fusion.studies.colour_observations import (
     check_space,
 )
 
-__all__ = ["calibrate_rule_base", "calibration_held_out"]
+__all__ = ["calibrate_rule_base", "calibration_held_out", "cross_fitted_reliability"]
 
 
 def calibrate_rule_base(
@@ -79,6 +79,62 @@ def calibrate_rule_base(
     system = base.with_rules(list(rules.values()))
     system.name = f"{space}-balls"
     return system
+
+
+def cross_fitted_reliability(
+    obs: pd.DataFrame,
+    space: str,
+    eps: float,
+    *,
+    folds: int = 2,
+    seed: int = 0,
+    min_support: float = 1.0,
+) -> pd.Series:
+    """Camera reliabilities of the calibrated rule base, from balls its fit never saw.
+
+    :func:`calibrate_rule_base` is fitted on the calibration split; the discount
+    reliabilities measured on that same split would be optimistic (the rule base was chosen
+    to name those very balls). Cross-fitting: the calibration trials are dealt into
+    ``folds`` groups (a seeded permutation of the trial ids); each group is scored by a rule
+    base fitted on the other groups only, and each camera's reliability is its reliable
+    detection rate over all calibration trials so scored. The test split is never used.
+    Thesis: not available (§3.3.1 gives no values); our choice (docs/design.md §4.14).
+
+    Parameters
+    ----------
+    obs : DataFrame
+        Observations table with ``split`` and the colour columns.
+    space : {"hsv", "lab"}
+    eps : float
+        Threshold ε of the reliable detection rate.
+    folds : int
+        Number of groups, ≥ 2.
+    seed : int
+        Seed of the permutation of the calibration trials.
+    min_support : float
+        As in :func:`calibrate_rule_base`.
+
+    Returns
+    -------
+    Series
+        Camera → reliability in [0, 1], named ``"reliability"``.
+    """
+    check_observations(obs)
+    check_space(space)
+    if isinstance(folds, bool) or not isinstance(folds, int) or folds < 2:
+        raise ValueError(f"folds: expected an integer ≥ 2, got {folds!r}")
+    calib = obs[obs["split"] == "calibration"]
+    trial_ids = np.sort(calib["trial"].unique())
+    if trial_ids.size < folds:
+        raise ValueError(f"obs: {trial_ids.size} calibration trials, fewer than folds={folds}")
+    order = np.random.default_rng(seed).permutation(trial_ids)
+    group = pd.Series(np.arange(order.size) % folds, index=order)
+    scored_parts = []
+    for g in range(folds):
+        held = calib["trial"].map(group).to_numpy() == g
+        system = calibrate_rule_base(calib[~held], space, min_support=min_support)
+        scored_parts.append(add_fuzzy_outputs(calib[held], [space], systems={space: system}))
+    return camera_reliability(pd.concat(scored_parts), space, eps)
 
 
 def calibration_held_out(
