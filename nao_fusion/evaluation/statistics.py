@@ -55,6 +55,17 @@ def _generator(seed) -> np.random.Generator:
     return np.random.default_rng(int(seed))
 
 
+def _paired_arrays(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Two per-trial arrays of one trial set, as float64; a clear error otherwise."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 1 or a.shape != b.shape or a.size == 0:
+        raise ValueError(
+            f"a, b: expected two non-empty 1-D arrays of one length, got {a.shape}, {b.shape}"
+        )
+    return a, b
+
+
 def nanmean_columns(indicators: np.ndarray) -> np.ndarray:
     """Column means ignoring NaN; NaN for a column with no counted row (and no warning).
 
@@ -167,12 +178,7 @@ def conditional_difference(
     PairedDifference
         ``rate_a``, ``rate_b`` are the two conditional rates; ``n`` the trials resampled.
     """
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    if a.ndim != 1 or a.shape != b.shape or a.size == 0:
-        raise ValueError(
-            f"a, b: expected two non-empty 1-D arrays of one length, got {a.shape}, {b.shape}"
-        )
+    a, b = _paired_arrays(a, b)
     if np.isnan(a).all() or np.isnan(b).all():
         raise ValueError("a, b: each needs at least one counted (non-NaN) trial")
     n_boot = _check_n_boot(n_boot)
@@ -240,12 +246,7 @@ def paired_difference(
     -------
     PairedDifference
     """
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    if a.ndim != 1 or a.shape != b.shape or a.size == 0:
-        raise ValueError(
-            f"a, b: expected two non-empty 1-D arrays of one length, got {a.shape}, {b.shape}"
-        )
+    a, b = _paired_arrays(a, b)
     if np.isnan(a).any() or np.isnan(b).any():
         raise ValueError("a, b: expected indicators without NaN (every trial scored)")
     diff = (a - b)[:, None]
