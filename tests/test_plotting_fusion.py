@@ -54,6 +54,22 @@ def trials(obs):
 
 def test_method_colour():
     assert pf.method_colour("nao+ip/dempster") == pf.METHOD_STYLE["dempster"]
+    assert pf.method_colour("nao+ip/dempster = yager") == pf.METHOD_STYLE["dempster"]
+    with pytest.raises(TypeError, match="method: expected a str"):
+        pf.method_colour(3)
+
+
+def test_rule_palette_is_grey_and_apart_from_the_colour_names():
+    from matplotlib.colors import to_rgb
+
+    for rule in pf.RULE_MARKER:
+        r, g, b = to_rgb(pf.METHOD_STYLE[rule])
+        assert max(r, g, b) - min(r, g, b) < 1e-9  # a grey: no hue to mistake for a colour name
+    assert len({pf.RULE_MARKER[r] for r in pf.RULE_MARKER}) == len(pf.RULE_MARKER)
+    assert len({str(pf.RULE_LINESTYLE[r]) for r in pf.RULE_LINESTYLE}) == len(pf.RULE_LINESTYLE)
+    two, three = pf.method_style("nao+ip/dempster"), pf.method_style("nao+ip+webcam/dempster")
+    assert two["color"] == three["color"] and (two["ls"], two["mfc"]) != (three["ls"], three["mfc"])
+    assert pf.method_style("nao")["marker"] == "s"
     assert pf.method_colour("ip") == pf.METHOD_STYLE["ip"]
     assert pf.method_colour("something", 3) == "C3"
 
@@ -95,7 +111,9 @@ def test_accuracy_bars_heights_are_rates(trials):
     np.testing.assert_allclose(heights, wide[methods].to_numpy().T)
     # two camera sets with the same rule: same colour, told apart by the hatch
     hatches = [ax.patches[j * len(groups)].get_hatch() for j in range(len(methods))]
-    assert hatches[2] in ("", None) and hatches[3] == "//"
+    assert hatches[2] in ("", None) and hatches[3] == "xx"
+    colours_drawn = [ax.patches[j * len(groups)].get_facecolor() for j in range(len(methods))]
+    assert colours_drawn[2] == colours_drawn[3]
     with pytest.raises(ValueError, match=r"methods: \['kinect'\] not in table"):
         pf.plot_accuracy_bars(table, methods=["kinect"])
 
@@ -108,6 +126,70 @@ def test_condition_plot(trials):
     assert ax.get_xlabel() == "lighting"
     with pytest.raises(ValueError, match=r"table: missing column\(s\) \['distance_m'\]"):
         pf.plot_condition(table, "distance_m")
+
+
+def test_condition_plot_numeric_axis_with_units(trials):
+    t = trials.assign(distance_m=np.where(trials["trial"] % 3 == 0, 1.0, 3.5))
+    methods = ["nao", "nao+ip/dempster", "nao+ip+webcam/dempster"]
+    table = colour_fusion.rates_by_condition(t, methods, "distance_m", n_boot=20)
+    ax = pf.plot_condition(table, "distance_m", methods=methods)
+    assert ax.get_xlabel() == "distance to the ball (m)"
+    np.testing.assert_allclose(ax.get_xticks(), [1.0, 3.5])
+    # each method's points sit near the values, in rate order
+    for line, m in zip(ax.lines[::1], methods, strict=False):
+        x = line.get_xdata()
+        assert np.all(np.abs(x - np.array([1.0, 3.5])) < 0.5), m
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == methods
+    with pytest.raises(ValueError, match=r"methods: \['kinect'\] not in table"):
+        pf.plot_condition(table, "distance_m", methods=["kinect"])
+
+
+@pytest.fixture(scope="module")
+def fusions(obs):
+    from nao_fusion.studies import rule_comparison
+
+    return rule_comparison.fuse_camera_sets(obs, [("nao", "ip")], ["hsv"], 0.25)
+
+
+def test_rule_risk_coverage_draws_the_table(fusions):
+    from nao_fusion.studies import rule_comparison
+
+    rc = rule_comparison.risk_coverage_by_rule(fusions, taus=[0.0, 0.3, 0.6, 0.9])
+    ax = pf.plot_rule_risk_coverage(rc)
+    for line in ax.lines:
+        g = rc[rc["rule"] == line.get_label()].sort_values("tau")
+        np.testing.assert_allclose(line.get_xdata(), g["coverage"])
+    assert {ln.get_label() for ln in ax.lines} == set(rule_comparison.RULES)
+    with pytest.raises(ValueError, match="several cameras"):
+        pf.plot_rule_risk_coverage(pd.concat([rc, rc.assign(cameras="x")]))
+
+
+def test_rule_reliability_diagram(fusions):
+    from nao_fusion.studies import rule_comparison
+
+    summary, bins = rule_comparison.calibration_by_rule(fusions, n_bins=5)
+    ax = pf.plot_rule_reliability(bins, summary)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    ece = summary.set_index("rule")["ece"]
+    assert f"dempster (ECE {ece['dempster']:.3f})" in texts
+    line = next(ln for ln in ax.lines if ln.get_label().startswith("florea"))
+    g = bins[bins["rule"] == "florea"].sort_values("confidence")
+    np.testing.assert_allclose(line.get_ydata(), g["accuracy"])
+
+
+def test_set_rates_bars_stack_to_one(obs, fusions):
+    from nao_fusion.studies import rule_comparison
+
+    rates = rule_comparison.set_rates_by_rule(fusions, obs, 0.25, n_boot=20)
+    ax = pf.plot_set_rates(rates)
+    n = rates["rule"].nunique()
+    widths = np.array([p.get_width() for p in ax.patches]).reshape(5, n)
+    np.testing.assert_allclose(widths.sum(axis=0), 1.0, atol=1e-9)
+    reliable = rates[rates.metric == "reliable"].set_index("rule")["value"]
+    np.testing.assert_allclose(widths[0], reliable.reindex(pd.unique(rates["rule"])))
+    with pytest.raises(ValueError, match="rates: missing metric"):
+        pf.plot_set_rates(rates[rates.metric != "gross"])
 
 
 def test_eps_decisions_texts():

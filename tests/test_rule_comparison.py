@@ -1,6 +1,7 @@
 """nao_fusion.studies.rule_comparison on the synthetic observations (tests/conftest.py)."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from nao_fusion.core import belief
@@ -74,3 +75,26 @@ def test_set_rates_read_fused_sets_and_single_cameras_alike(obs, fusions):
 def test_decide_set_of_a_certain_mass_is_its_colour(colour_frame):
     m = colour_frame.mass({("red",): 0.9, colour_frame.labels: 0.1})
     assert colour_frame.to_labels(int(belief.decide_set(m))) == ("red",)
+
+
+def test_decision_differences_merge_yager_into_dempster(obs):
+    trials = colour_fusion.compare_camera_sets(obs, SETS, "hsv", 0.25)
+    diff = rule_comparison.decision_differences(trials, SETS, rule_comparison.RULES)
+    assert set(diff["rule"]) == {"yager", "florea"} and (diff["n"] == len(trials)).all()
+    assert (diff.loc[diff.rule == "yager", "n_differ"] == 0).all()  # by theorem
+    for _, row in diff.iterrows():
+        n = (trials[row["method"]] != trials[row["reference_method"]]).sum()
+        assert row["n_differ"] == n
+    names = rule_comparison.distinct_rule_methods(diff)
+    label = colour_fusion.set_label(SETS[0])
+    assert names[f"{label}/yager"] is None
+    assert names[f"{label}/dempster"].startswith(f"{label}/dempster = yager")
+    # a rule that differs somewhere keeps its column
+    forced = diff.assign(n_differ=[0, 3] * (len(diff) // 2))
+    names = rule_comparison.distinct_rule_methods(forced)
+    assert names[f"{label}/florea"] == f"{label}/florea"
+    assert names[f"{label}/dempster"] == f"{label}/dempster = yager"
+    with pytest.raises(ValueError, match="trials: no decision column"):
+        rule_comparison.decision_differences(trials, [("nao", "kinect")], ["yager"])
+    with pytest.raises(ValueError, match="differences: expected"):
+        rule_comparison.distinct_rule_methods(pd.DataFrame({"rule": []}))

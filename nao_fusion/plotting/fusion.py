@@ -21,9 +21,14 @@ from nao_fusion.core import colours, threshold
 from nao_fusion.plotting.colour import decision_rgb
 
 __all__ = [
+    "CONDITION_LABELS",
     "METHOD_STYLE",
+    "RULE_HATCH",
+    "RULE_LINESTYLE",
+    "RULE_MARKER",
     "crop_around",
     "method_colour",
+    "method_style",
     "plot_accuracy_bars",
     "plot_ball_views",
     "plot_condition",
@@ -31,36 +36,127 @@ __all__ = [
     "plot_eps_grid",
     "plot_paired_differences",
     "plot_rates_vs_eps",
+    "plot_rule_reliability",
+    "plot_rule_risk_coverage",
+    "plot_set_rates",
     "plot_worked_example",
 ]
 
 #: Fixed colours of the methods, so that a camera or rule looks the same in every figure.
+#: Rules are greys and black (told apart by marker, line style and hatch,
+#: :data:`RULE_MARKER`, :data:`RULE_LINESTYLE`, :data:`RULE_HATCH`), so that no rule can be
+#: mistaken for one of the nine colour names whose display colours fill the colour figures.
 METHOD_STYLE: dict[str, str] = {
     "nao": "#4c72b0",
     "ip": "#dd8452",
     "webcam": "#55a868",
-    "dempster": "#c44e52",
-    "yager": "#8172b3",
-    "florea": "#937860",
-    "pcr6": "#da8bc3",
-    "dubois_prade": "#8c8c8c",
-    "mean": "#ccb974",
-    "disjunctive": "#64b5cd",
+    "dempster": "#000000",
+    "yager": "#4d4d4d",
+    "florea": "#8c8c8c",
+    "pcr6": "#262626",
+    "dubois_prade": "#666666",
+    "mean": "#b3b3b3",
+    "disjunctive": "#a6a6a6",
+}
+
+#: Marker of each rule (and of the single cameras: squares).
+RULE_MARKER: dict[str, str] = {
+    "dempster": "o",
+    "yager": "s",
+    "florea": "^",
+    "pcr6": "D",
+    "dubois_prade": "v",
+    "mean": "X",
+    "disjunctive": "P",
+}
+
+#: Line style of each rule.
+RULE_LINESTYLE: dict[str, str] = {
+    "dempster": "-",
+    "yager": "--",
+    "florea": ":",
+    "pcr6": "-.",
+    "dubois_prade": (0, (5, 1, 1, 1, 1, 1)),
+    "mean": (0, (1, 2)),
+    "disjunctive": (0, (8, 2)),
+}
+
+#: Bar hatch of each rule.
+RULE_HATCH: dict[str, str] = {
+    "dempster": "",
+    "yager": "//",
+    "florea": "..",
+    "pcr6": "xx",
+    "dubois_prade": "--",
+    "mean": "oo",
+    "disjunctive": "++",
+}
+
+#: Axis label, with its unit, of each condition column of the balls tables.
+CONDITION_LABELS: dict[str, str] = {
+    "temperature_k": "light colour temperature (K)",
+    "strength": "light strength (relative; 1 = full)",
+    "distance_m": "distance to the ball (m)",
+    "lighting": "lighting",
 }
 
 _METRIC_LINE = {"gross": "-", "reliable": "--", "error": ":", "coverage": "-."}
 
 
+def _rule_of(method: str) -> str:
+    """The rule (or camera) of a method name: ``"nao+ip/dempster = yager"`` → ``"dempster"``."""
+    return method.rsplit("/", 1)[-1].split(" = ")[0].strip()
+
+
 def method_colour(method: str, fallback_index: int = 0) -> str:
     """Colour of a method: a camera (``"nao"``) or a rule, also as ``"nao+ip/dempster"``.
 
-    A fused method takes its rule's colour; an unknown name takes the matplotlib cycle colour
+    A fused method takes its rule's colour (a merged name such as ``"dempster = yager"``
+    takes its first rule's); an unknown name takes the matplotlib cycle colour
     ``fallback_index``.
     """
-    key = method.rsplit("/", 1)[-1]
+    if not isinstance(method, str):
+        raise TypeError(f"method: expected a str, got {type(method).__name__}")
+    key = _rule_of(method)
     if key in METHOD_STYLE:
         return METHOD_STYLE[key]
     return f"C{fallback_index % 10}"
+
+
+def method_style(method: str, fallback_index: int = 0) -> dict:
+    """Line/marker style of a method, for ``ax.plot(..., **method_style(m))``.
+
+    Colour from :func:`method_colour`; a rule's marker and line style from
+    :data:`RULE_MARKER` / :data:`RULE_LINESTYLE`; a single camera: squares, dotted thin line.
+    A fused method of three or more cameras (``"nao+ip+webcam/dempster"``) has open markers
+    and a dashed line, so that two camera sets fused by the same rule look different.
+
+    Returns
+    -------
+    dict
+        ``color``, ``marker``, ``ls``, ``lw``, ``mfc``.
+    """
+    colour = method_colour(method, fallback_index)
+    rule = _rule_of(method)
+    fused = "/" in method or rule in RULE_MARKER
+    if not fused:
+        return {"color": colour, "marker": "s", "ls": ":", "lw": 1.0, "mfc": colour}
+    n_cameras = len(method.rsplit("/", 1)[0].split("+")) if "/" in method else 2
+    wide = n_cameras >= 3
+    return {
+        "color": colour,
+        "marker": RULE_MARKER.get(rule, "o"),
+        "ls": "--" if wide else RULE_LINESTYLE.get(rule, "-"),
+        "lw": 1.8,
+        "mfc": "white" if wide else colour,
+    }
+
+
+def _is_dark(colour) -> bool:
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(colour)
+    return 0.299 * r + 0.587 * g + 0.114 * b < 0.5
 
 
 def _ax(ax, **kw):
@@ -164,14 +260,18 @@ def plot_accuracy_bars(
     used: dict[str, int] = {}
     for j, m in enumerate(methods):
         c = method_colour(m, j)
-        hatch = ["", "//", "..", "xx"][used.get(c, 0) % 4]  # same rule, another camera set
+        rule = _rule_of(m)
+        hatch = RULE_HATCH.get(rule, "")
+        if used.get(c, 0):  # same rule, another camera set
+            hatch = (hatch or "") + ["", "xx", "||", "--"][used[c] % 4]
         used[c] = used.get(c, 0) + 1
         v = wide[(rate, m)].to_numpy(dtype=float)
         lo = wide[("ci_low", m)].to_numpy(dtype=float)
         hi = wide[("ci_high", m)].to_numpy(dtype=float)
         yerr = np.vstack([v - lo, hi - v])
         pos = x + (j - (len(methods) - 1) / 2) * width
-        ax.bar(pos, v, width, label=m, color=c, hatch=hatch, edgecolor="white", lw=0)
+        edge = "white" if _is_dark(c) else "0.15"
+        ax.bar(pos, v, width, label=m, color=c, hatch=hatch, edgecolor=edge, lw=0)
         ax.errorbar(pos, v, yerr=np.nan_to_num(yerr), fmt="none", ecolor="0.25", lw=0.8)
     ax.set_xticks(x, list(colour_order))
     ax.set_ylabel("recognition rate")
@@ -190,6 +290,8 @@ def plot_condition(
     ax=None,
     title: str | None = None,
     order: Sequence | None = None,
+    numeric: bool | None = None,
+    xlabel: str | None = None,
 ):
     """Recognition rate per condition value per method, with CI whiskers.
 
@@ -200,36 +302,254 @@ def plot_condition(
         ``ci_low``, ``ci_high``).
     by : str
         Condition column (``"lighting"``, ``"temperature_k"``, ``"strength"``,
-        ``"distance_m"``). Values are placed at equal spacing in ``order`` (default: sorted).
+        ``"distance_m"``).
+    methods : sequence of str, optional
+        Methods to draw, in order (default: order of appearance). Styles from
+        :func:`method_style` (a camera: squares, dotted; a rule: its grey, marker and line;
+        a three-camera fusion: open markers, dashed).
+    order : sequence, optional
+        Categorical values in this order at equal spacing (default: sorted).
+    numeric : bool, optional
+        Place the values on a numeric axis at their own positions (default: when every value
+        is a number); the methods are shifted slightly apart so that whiskers do not overlap.
+    xlabel : str, optional
+        Axis label (default :data:`CONDITION_LABELS` of ``by``, which carries the unit).
     """
     _need(table, [by, "method", "rate", "ci_low", "ci_high"], "table")
     methods = list(pd.unique(table["method"])) if methods is None else list(methods)
+    unknown = set(methods) - set(table["method"])
+    if unknown:
+        raise ValueError(f"methods: {sorted(unknown)} not in table")
     values = sorted(pd.unique(table[by])) if order is None else list(order)
+    if numeric is None:
+        numeric = order is None and pd.api.types.is_numeric_dtype(table[by])
     ax = _ax(ax)
-    x = np.arange(len(values))
-    shift = 0.5 / max(len(methods), 1)
+    if numeric:
+        x = np.asarray(values, dtype=float)
+        span = float(np.ptp(x)) if len(x) > 1 else 1.0
+        gaps = np.diff(np.sort(x))
+        step = float(gaps[gaps > 0].min()) if (gaps > 0).any() else span
+        shift = min(0.5 * step, 0.12 * span) / max(len(methods), 1)
+    else:
+        x = np.arange(len(values), dtype=float)
+        shift = 0.5 / max(len(methods), 1)
     for j, m in enumerate(methods):
         g = table[table["method"] == m].set_index(by).reindex(values)
         v = g["rate"].to_numpy(dtype=float)
         err = np.vstack([v - g["ci_low"].to_numpy(float), g["ci_high"].to_numpy(float) - v])
         pos = x + (j - (len(methods) - 1) / 2) * shift
-        fused = "/" in m or m in ("dempster", "yager", "florea", "pcr6", "mean")
+        style = method_style(m, j)
         ax.errorbar(
             pos,
             v,
             yerr=np.nan_to_num(err),
-            marker="o" if fused else "s",
-            ls="-" if fused else ":",
-            color=method_colour(m, j),
+            marker=style["marker"],
+            ls=style["ls"],
+            lw=style["lw"],
+            color=style["color"],
+            mfc=style["mfc"],
+            mec=style["color"],
             label=m,
             capsize=2,
-            lw=1.6 if fused else 1.0,
         )
-    ax.set_xticks(x, [f"{v:g}" if isinstance(v, float) else str(v) for v in values])
-    ax.set_xlabel(by)
+    if numeric:
+        ax.set_xticks(x, [f"{v:g}" for v in x])
+        if len(x) > 5:
+            ax.tick_params(axis="x", labelrotation=30)
+    else:
+        ax.set_xticks(x, [f"{v:g}" if isinstance(v, float) else str(v) for v in values])
+    ax.set_xlabel(xlabel if xlabel is not None else CONDITION_LABELS.get(by, by))
     ax.set_ylabel("recognition rate")
     ax.set_ylim(-0.02, 1.05)
     ax.legend(fontsize=7, ncol=2)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _one_panel(table: pd.DataFrame, what: str) -> None:
+    for key in ("space", "cameras"):
+        if key in table.columns and table[key].nunique() > 1:
+            raise ValueError(
+                f"{what}: rows of several {key} values {sorted(table[key].unique())}; "
+                f"select one (a panel per {key})"
+            )
+
+
+def plot_rule_risk_coverage(curves: pd.DataFrame, *, ax=None, title: str | None = None):
+    """Risk–coverage of each rule: decide only when the decided colour's fused BetP ≥ τ.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`nao_fusion.studies.rule_comparison.risk_coverage_by_rule` rows of one colour
+        space and camera set (``rule``, ``tau``, ``coverage``, ``risk``).
+
+    A few τ values are written along each curve; a rule with no decided trial at a τ has no
+    risk there (NaN, not drawn).
+    """
+    _need(curves, ["rule", "tau", "coverage", "risk"], "curves")
+    _one_panel(curves, "curves")
+    if curves.empty:
+        raise ValueError("curves: no rows")
+    ax = _ax(ax)
+    for j, (rule, g) in enumerate(curves.groupby("rule", sort=False)):
+        g = g.sort_values("tau")
+        style = method_style(str(rule), j)
+        ax.plot(
+            g["coverage"],
+            g["risk"],
+            color=style["color"],
+            marker=style["marker"],
+            ls=style["ls"],
+            lw=style["lw"],
+            mfc=style["mfc"],
+            ms=4,
+            label=str(rule),
+        )
+        for tau in (0.3, 0.5, 0.7):
+            row = g.iloc[int(np.argmin(np.abs(g["tau"].to_numpy() - tau)))]
+            if np.isfinite(row["risk"]) and row["coverage"] > 0:
+                ax.annotate(
+                    f"τ={row['tau']:g}",
+                    (row["coverage"], row["risk"]),
+                    fontsize=7,
+                    color=style["color"],
+                    xytext=(4, -10 - 8 * j),
+                    textcoords="offset points",
+                )
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("coverage = share of balls decided (BetP of the decision ≥ τ)")
+    ax.set_ylabel("risk = P(wrong | decided)")
+    ax.legend(fontsize=7, loc="upper left")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_rule_reliability(
+    bins: pd.DataFrame,
+    summary: pd.DataFrame | None = None,
+    *,
+    ax=None,
+    title: str | None = None,
+):
+    """Reliability diagram of each rule: accuracy against the mean BetP of each bin.
+
+    Parameters
+    ----------
+    bins : DataFrame
+        The bin table of :func:`nao_fusion.studies.rule_comparison.calibration_by_rule` for one
+        colour space and camera set (``rule``, ``confidence``, ``accuracy``, ``n``).
+    summary : DataFrame, optional
+        Its summary table (``rule``, ``ece``): the ECE is written in the legend.
+
+    Marker area grows with the number of balls in the bin; the diagonal is perfect
+    calibration (points below it: the rule is over-confident).
+    """
+    _need(bins, ["rule", "confidence", "accuracy", "n"], "bins")
+    _one_panel(bins, "bins")
+    if bins.empty:
+        raise ValueError("bins: no rows")
+    ece = {}
+    if summary is not None:
+        _need(summary, ["rule", "ece"], "summary")
+        _one_panel(summary, "summary")
+        ece = summary.set_index("rule")["ece"].to_dict()
+    ax = _ax(ax)
+    ax.plot([0, 1], [0, 1], color="0.6", lw=0.8, ls="-", zorder=0, label="perfect calibration")
+    total = float(bins["n"].sum())
+    for j, (rule, g) in enumerate(bins.groupby("rule", sort=False)):
+        g = g.sort_values("confidence")
+        style = method_style(str(rule), j)
+        label = str(rule) + (f" (ECE {ece[rule]:.3f})" if rule in ece else "")
+        ax.plot(
+            g["confidence"],
+            g["accuracy"],
+            color=style["color"],
+            ls=style["ls"],
+            lw=1.2,
+            label=label,
+        )
+        ax.scatter(
+            g["confidence"],
+            g["accuracy"],
+            s=12 + 600 * g["n"].to_numpy(float) / max(total, 1.0),
+            marker=style["marker"],
+            facecolors=style["mfc"],
+            edgecolors=style["color"],
+            zorder=3,
+        )
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.02)
+    ax.set_aspect("equal")
+    ax.set_xlabel("BetP of the decided colour (bin mean)")
+    ax.set_ylabel("share of those decisions that are right")
+    ax.legend(fontsize=7, loc="upper left")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+#: Parts of a set-valued decision, in stacking order, with their fill.
+_SET_PARTS: tuple[tuple[str, str, str], ...] = (
+    ("certain, right", "#1b7837", ""),
+    ("certain, wrong", "#b2182b", ""),
+    ("hesitation (2 colours)", "#bdbdbd", "//"),
+    ("ignorance (≥ 3 colours)", "#f0f0f0", ".."),
+    ("no decision", "#ffffff", "xx"),
+)
+
+
+def plot_set_rates(
+    rates: pd.DataFrame,
+    *,
+    methods: Sequence[str] | None = None,
+    ax=None,
+    title: str | None = None,
+):
+    """Set-valued decisions as stacked bars: certain right / wrong, hesitation, ignorance, none.
+
+    Parameters
+    ----------
+    rates : DataFrame (tidy)
+        :func:`nao_fusion.studies.rule_comparison.set_rates_by_rule` rows of one colour space
+        and camera set (``rule``, ``metric``, ``value``; metrics ``reliable``, ``error``,
+        ``hesitation``, ``ignorance``, ``no_decision``, ``gross``).
+    methods : sequence of str, optional
+        Bars and their order (values of ``rule``; default: order of appearance).
+
+    The gross rate (true colour in the decided set) is marked by a black tick on each bar.
+    """
+    _need(rates, ["rule", "metric", "value"], "rates")
+    _one_panel(rates, "rates")
+    wide = rates.pivot_table(index="rule", columns="metric", values="value", sort=False)
+    need = ["reliable", "error", "hesitation", "ignorance", "no_decision", "gross"]
+    missing = [m for m in need if m not in wide.columns]
+    if missing:
+        raise ValueError(f"rates: missing metric(s) {missing}")
+    methods = list(wide.index) if methods is None else list(methods)
+    unknown = set(methods) - set(wide.index)
+    if unknown:
+        raise ValueError(f"methods: {sorted(unknown)} not in rates")
+    wide = wide.reindex(methods)
+    ax = _ax(ax, figsize=(7, 0.5 * len(methods) + 1.2))
+    rows = np.arange(len(methods))[::-1]
+    left = np.zeros(len(methods))
+    for (label, colour, hatch), metric in zip(
+        _SET_PARTS, ["reliable", "error", "hesitation", "ignorance", "no_decision"], strict=True
+    ):
+        v = np.nan_to_num(wide[metric].to_numpy(float))
+        ax.barh(rows, v, left=left, color=colour, hatch=hatch, edgecolor="0.3", lw=0.5, label=label)
+        left += v
+    gross = wide["gross"].to_numpy(float)
+    ax.scatter(gross, rows, marker="|", s=250, color="k", lw=2, zorder=3, label="gross rate")
+    ax.set_yticks(rows, methods)
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("share of test balls")
+    ax.grid(axis="y", visible=False)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     if title:
         ax.set_title(title)
     return ax
@@ -408,7 +728,17 @@ def plot_worked_example(example: dict[str, pd.DataFrame], *, title: str | None =
     w = 0.8 / len(rules)
     for j, r in enumerate(rules):
         pos = x + (j - (len(rules) - 1) / 2) * w
-        axes[1].bar(pos, comb[r], w, color=method_colour(r, j), label=r)
+        c = method_colour(r, j)
+        axes[1].bar(
+            pos,
+            comb[r],
+            w,
+            color=c,
+            hatch=RULE_HATCH.get(_rule_of(r), ""),
+            edgecolor="white" if _is_dark(c) else "0.15",
+            lw=0,
+            label=r,
+        )
     axes[1].set_xticks(x, list(comb.index), rotation=25, ha="right")
     axes[1].set_ylim(0, 1.05)
     axes[1].legend(fontsize=7)
@@ -422,7 +752,17 @@ def plot_worked_example(example: dict[str, pd.DataFrame], *, title: str | None =
     for j, src in enumerate(betp.index):
         pos = x + (j - (len(betp) - 1) / 2) * w
         label = f"{src} → {dec.loc[src, 'decision']}"
-        axes[2].bar(pos, betp.loc[src, keep], w, color=method_colour(src, j), label=label)
+        c = method_colour(src, j)
+        axes[2].bar(
+            pos,
+            betp.loc[src, keep],
+            w,
+            color=c,
+            hatch=RULE_HATCH.get(_rule_of(src), ""),
+            edgecolor="white" if _is_dark(c) else "0.15",
+            lw=0,
+            label=label,
+        )
     axes[2].set_xticks(x, keep)
     axes[2].set_ylim(0, 1.05)
     axes[2].set_ylabel("BetP")

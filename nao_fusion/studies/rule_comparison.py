@@ -38,6 +38,8 @@ __all__ = [
     "calibration_by_rule",
     "conflict_warning",
     "decision_confidence",
+    "decision_differences",
+    "distinct_rule_methods",
     "fuse_camera_sets",
     "risk_coverage_by_rule",
     "set_rates_by_rule",
@@ -88,6 +90,93 @@ def fuse_camera_sets(
         for space in spaces
         for cams in camera_sets
     }
+
+
+def decision_differences(
+    trials: pd.DataFrame,
+    camera_sets: Sequence[Sequence[str]],
+    rules: Sequence[str],
+    *,
+    reference: str = "dempster",
+) -> pd.DataFrame:
+    """How many max-BetP decisions each rule takes differently from ``reference``.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        :func:`nao_fusion.studies.colour_fusion.compare_camera_sets` output (decision columns
+        ``"<set>/<rule>"``).
+    camera_sets : sequence of sequence of str
+        The camera sets to look at.
+    rules : sequence of str
+        Rules to compare with ``reference`` (``reference`` itself is skipped).
+    reference : str
+        The rule every other is compared with (default Dempster's, the thesis's).
+
+    Returns
+    -------
+    DataFrame
+        ``cameras``, ``rule``, ``reference``, ``n_differ`` (trials whose decisions differ),
+        ``n`` (trials), ``method`` and ``reference_method`` (the decision columns).
+    """
+    if not isinstance(trials, pd.DataFrame):
+        raise TypeError(f"trials: expected a pandas DataFrame, got {type(trials).__name__}")
+    if not camera_sets:
+        raise ValueError("camera_sets: expected at least one camera set")
+    rows = []
+    for cams in camera_sets:
+        label = set_label(cams)
+        ref = f"{label}/{reference}"
+        for rule in rules:
+            if rule == reference:
+                continue
+            col = f"{label}/{rule}"
+            missing = [c for c in (ref, col) if c not in trials.columns]
+            if missing:
+                raise ValueError(f"trials: no decision column(s) {missing}")
+            n_differ = int((trials[col].to_numpy() != trials[ref].to_numpy()).sum())
+            rows.append(
+                {
+                    "cameras": label,
+                    "rule": rule,
+                    "reference": reference,
+                    "n_differ": n_differ,
+                    "n": len(trials),
+                    "method": col,
+                    "reference_method": ref,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def distinct_rule_methods(differences: pd.DataFrame) -> dict[str, str | None]:
+    """Decision columns renamed so that rules taking the same decisions are shown once.
+
+    A rule that never decides differently from the reference (Yager's with Dempster's, by
+    theorem) is merged into the reference's column: ``"nao+ip/dempster"`` becomes
+    ``"nao+ip/dempster = yager"`` and ``"nao+ip/yager"`` maps to None (drop it). A rule that
+    differs in at least one decision keeps its own column.
+
+    Parameters
+    ----------
+    differences : DataFrame
+        :func:`decision_differences` output.
+
+    Returns
+    -------
+    dict
+        Decision column → its display name, or None for a column to drop.
+    """
+    need = ["rule", "n_differ", "method", "reference_method"]
+    if not isinstance(differences, pd.DataFrame) or set(need) - set(differences.columns):
+        raise ValueError(f"differences: expected a decision_differences table (columns {need})")
+    out: dict[str, str | None] = {}
+    for ref, g in differences.groupby("reference_method", sort=False):
+        same = g[g["n_differ"] == 0]
+        out[ref] = " = ".join([ref, *same["rule"]])
+        out |= dict.fromkeys(same["method"])
+        out |= {m: m for m in g.loc[g["n_differ"] > 0, "method"]}
+    return out
 
 
 def _each_rule(fusions: dict[tuple[str, str], FusedTrials]):
