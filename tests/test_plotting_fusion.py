@@ -157,10 +157,12 @@ def test_rule_risk_coverage_draws_the_table(fusions):
 
     rc = rule_comparison.risk_coverage_by_rule(fusions, taus=[0.0, 0.3, 0.6, 0.9])
     ax = pf.plot_rule_risk_coverage(rc)
-    for line in ax.lines:
+    curves = [ln for ln in ax.lines if not ln.get_label().startswith("_")]
+    for line in curves:
         g = rc[rc["rule"] == line.get_label()].sort_values("tau")
         np.testing.assert_allclose(line.get_xdata(), g["coverage"])
-    assert {ln.get_label() for ln in ax.lines} == set(rule_comparison.RULES)
+    assert [ln.get_label() for ln in curves] == list(rule_comparison.RULES)
+    assert len(ax.texts) <= len(rule_comparison.RULES)  # τ = 0.5 written once per rule
     with pytest.raises(ValueError, match="several cameras"):
         pf.plot_rule_risk_coverage(pd.concat([rc, rc.assign(cameras="x")]))
 
@@ -266,3 +268,15 @@ def test_crop_around_and_ball_views():
         pf.crop_around(img, 250, 50, 10)
     with pytest.raises(ValueError, match="finite pixel coordinates"):
         pf.crop_around(img, np.nan, 50, 10)
+
+
+def test_conflict_warning_bars_are_the_aurocs(fusions):
+    from nao_fusion.studies import rule_comparison
+
+    warning = rule_comparison.conflict_warning(fusions)
+    ax = pf.plot_conflict_warning(warning)
+    heights = [p.get_height() for p in ax.patches]
+    np.testing.assert_allclose(heights, warning["auroc"])  # one group: bars in rule order
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["HSV · nao+ip"]
+    with pytest.raises(ValueError, match=r"warning: missing column"):
+        pf.plot_conflict_warning(warning.drop(columns="auroc"))

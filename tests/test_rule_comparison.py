@@ -94,6 +94,12 @@ def test_decision_differences_merge_yager_into_dempster(obs):
     names = rule_comparison.distinct_rule_methods(forced)
     assert names[f"{label}/florea"] == f"{label}/florea"
     assert names[f"{label}/dempster"] == f"{label}/dempster = yager"
+    both_agree = diff.assign(n_differ=0)
+    names = rule_comparison.distinct_rule_methods(both_agree, merge=["yager"])
+    assert names[f"{label}/dempster"] == f"{label}/dempster = yager"
+    assert names[f"{label}/florea"] is None
+    names = rule_comparison.distinct_rule_methods(both_agree)
+    assert names[f"{label}/dempster"] == f"{label}/dempster = yager = florea"
     with pytest.raises(ValueError, match="trials: no decision column"):
         rule_comparison.decision_differences(trials, [("nao", "kinect")], ["yager"])
     with pytest.raises(ValueError, match="differences: expected"):

@@ -32,6 +32,7 @@ __all__ = [
     "plot_accuracy_bars",
     "plot_ball_views",
     "plot_condition",
+    "plot_conflict_warning",
     "plot_eps_decisions",
     "plot_eps_grid",
     "plot_paired_differences",
@@ -376,7 +377,13 @@ def _one_panel(table: pd.DataFrame, what: str) -> None:
             )
 
 
-def plot_rule_risk_coverage(curves: pd.DataFrame, *, ax=None, title: str | None = None):
+def plot_rule_risk_coverage(
+    curves: pd.DataFrame,
+    *,
+    taus: Sequence[float] = (0.5,),
+    ax=None,
+    title: str | None = None,
+):
     """Risk–coverage of each rule: decide only when the decided colour's fused BetP ≥ τ.
 
     Parameters
@@ -384,8 +391,10 @@ def plot_rule_risk_coverage(curves: pd.DataFrame, *, ax=None, title: str | None 
     curves : DataFrame
         :func:`nao_fusion.studies.rule_comparison.risk_coverage_by_rule` rows of one colour
         space and camera set (``rule``, ``tau``, ``coverage``, ``risk``).
+    taus : sequence of float
+        τ values circled and written on each curve (default 0.5).
 
-    A few τ values are written along each curve; a rule with no decided trial at a τ has no
+    The marked τ values are written along each curve; a rule with no decided trial at a τ has no
     risk there (NaN, not drawn).
     """
     _need(curves, ["rule", "tau", "coverage", "risk"], "curves")
@@ -407,19 +416,29 @@ def plot_rule_risk_coverage(curves: pd.DataFrame, *, ax=None, title: str | None 
             ms=4,
             label=str(rule),
         )
-        for tau in (0.3, 0.5, 0.7):
+        for tau in taus:
             row = g.iloc[int(np.argmin(np.abs(g["tau"].to_numpy() - tau)))]
             if np.isfinite(row["risk"]) and row["coverage"] > 0:
+                ax.plot(
+                    [row["coverage"]],
+                    [row["risk"]],
+                    marker=style["marker"],
+                    ms=9,
+                    mfc="none",
+                    mec=style["color"],
+                    mew=1.5,
+                    ls="none",
+                )
                 ax.annotate(
                     f"τ={row['tau']:g}",
                     (row["coverage"], row["risk"]),
                     fontsize=7,
                     color=style["color"],
-                    xytext=(4, -10 - 8 * j),
+                    xytext=(6, -12 - 9 * j),
                     textcoords="offset points",
                 )
     ax.set_xlim(-0.02, 1.02)
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, max(float(np.nanmax(curves["risk"].to_numpy(float))) * 1.1, 0.05))
     ax.set_xlabel("coverage = share of balls decided (BetP of the decision ≥ τ)")
     ax.set_ylabel("risk = P(wrong | decided)")
     ax.legend(fontsize=7, loc="upper left")
@@ -492,10 +511,54 @@ def plot_rule_reliability(
     return ax
 
 
+def plot_conflict_warning(warning: pd.DataFrame, *, ax=None, title: str | None = None):
+    """AUROC of the conflict k for a wrong fused decision: one bar per rule per panel key.
+
+    Parameters
+    ----------
+    warning : DataFrame
+        :func:`nao_fusion.studies.rule_comparison.conflict_warning` (``space``, ``cameras``,
+        ``rule``, ``auroc``); groups on the x axis are the (space, cameras) pairs in order of
+        appearance.
+
+    A dashed line marks 0.5 (k ranks wrong and right decisions alike: no warning).
+    """
+    _need(warning, ["space", "cameras", "rule", "auroc"], "warning")
+    if warning.empty:
+        raise ValueError("warning: no rows")
+    groups = list(dict.fromkeys(zip(warning["space"], warning["cameras"], strict=True)))
+    rules = list(pd.unique(warning["rule"]))
+    ax = _ax(ax, figsize=(7, 3.6))
+    x = np.arange(len(groups))
+    width = 0.8 / len(rules)
+    for j, rule in enumerate(rules):
+        w = warning[warning["rule"] == rule].set_index(["space", "cameras"]).reindex(groups)
+        c = method_colour(str(rule), j)
+        ax.bar(
+            x + (j - (len(rules) - 1) / 2) * width,
+            w["auroc"].to_numpy(float),
+            width,
+            color=c,
+            hatch=RULE_HATCH.get(_rule_of(str(rule)), ""),
+            edgecolor="white" if _is_dark(c) else "0.15",
+            lw=0,
+            label=str(rule),
+        )
+    ax.axhline(0.5, color="0.3", lw=0.8, ls="--", label="no warning (AUROC 0.5)")
+    ax.set_xticks(x, [f"{s.upper()} · {c}" for s, c in groups])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("AUROC of k for a wrong fused decision")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    ax.grid(axis="x", visible=False)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
 #: Parts of a set-valued decision, in stacking order, with their fill.
 _SET_PARTS: tuple[tuple[str, str, str], ...] = (
-    ("certain, right", "#1b7837", ""),
-    ("certain, wrong", "#b2182b", ""),
+    ("certain, right", "#2166ac", ""),  # blue / orange: safe for red–green colour blindness
+    ("certain, wrong", "#e08214", ""),
     ("hesitation (2 colours)", "#bdbdbd", "//"),
     ("ignorance (≥ 3 colours)", "#f0f0f0", ".."),
     ("no decision", "#ffffff", "xx"),

@@ -149,7 +149,9 @@ def decision_differences(
     return pd.DataFrame(rows)
 
 
-def distinct_rule_methods(differences: pd.DataFrame) -> dict[str, str | None]:
+def distinct_rule_methods(
+    differences: pd.DataFrame, *, merge: Sequence[str] | None = None
+) -> dict[str, str | None]:
     """Decision columns renamed so that rules taking the same decisions are shown once.
 
     A rule that never decides differently from the reference (Yager's with Dempster's, by
@@ -161,6 +163,11 @@ def distinct_rule_methods(differences: pd.DataFrame) -> dict[str, str | None]:
     ----------
     differences : DataFrame
         :func:`decision_differences` output.
+    merge : sequence of str, optional
+        The rules whose names join the reference's when they agree (e.g. ``["yager"]``, the
+        rule that agrees by theorem, so that the name is the same in every colour space);
+        another rule that agrees is dropped without being named. Default: every rule that
+        agrees is named.
 
     Returns
     -------
@@ -173,7 +180,8 @@ def distinct_rule_methods(differences: pd.DataFrame) -> dict[str, str | None]:
     out: dict[str, str | None] = {}
     for ref, g in differences.groupby("reference_method", sort=False):
         same = g[g["n_differ"] == 0]
-        out[ref] = " = ".join([ref, *same["rule"]])
+        named = same["rule"] if merge is None else same.loc[same["rule"].isin(merge), "rule"]
+        out[ref] = " = ".join([ref, *named])
         out |= dict.fromkeys(same["method"])
         out |= {m: m for m in g.loc[g["n_differ"] > 0, "method"]}
     return out
