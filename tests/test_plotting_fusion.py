@@ -247,7 +247,7 @@ def test_paired_differences_marks_winners():
     ax = pf.plot_paired_differences(diffs)
     markers = [ln for ln in ax.lines if ln.get_marker() == "o"]
     assert [m.get_markerfacecolor() for m in markers][1] == "white"
-    assert markers[0].get_color() == "#2a7f3f" and markers[2].get_color() == "#b03030"
+    assert markers[0].get_color() == "#2166ac" and markers[2].get_color() == "#e08214"
     rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks(), strict=True))
     assert rows == {"wins": 2, "ties": 1, "loses": 0}  # first comparison on top
 

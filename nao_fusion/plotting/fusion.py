@@ -846,7 +846,8 @@ def plot_paired_differences(
     diffs : DataFrame
         One row per comparison: ``label`` column, ``value``, ``ci_low``, ``ci_high`` (e.g.
         :func:`nao_fusion.studies.colour_fusion.paired_difference` results, or claim rows).
-        An interval entirely right of 0 is drawn filled (the better method wins), else open.
+        An interval entirely right of 0 is drawn filled blue (the better method wins), entirely
+        left of 0 filled orange (it loses), else open grey (colourblind-safe pair).
     """
     _need(diffs, [label, "value", "ci_low", "ci_high"], "diffs")
     ax = _ax(ax, figsize=(7, 0.42 * len(diffs) + 1.0))
@@ -856,7 +857,7 @@ def plot_paired_differences(
     lo, hi = diffs["ci_low"].to_numpy(float), diffs["ci_high"].to_numpy(float)
     wins = lo > 0
     loses = hi < 0
-    colour = np.where(wins, "#2a7f3f", np.where(loses, "#b03030", "0.4"))
+    colour = np.where(wins, "#2166ac", np.where(loses, "#e08214", "0.4"))  # blue / orange: CB-safe
     for r, vi, a, b, c, w in zip(rows, v, lo, hi, colour, wins | loses, strict=True):
         ax.plot([a, b], [r, r], color=c, lw=2)
         ax.plot([vi], [r], "o", color=c, mfc=c if w else "white", ms=7)
