@@ -32,6 +32,13 @@ def test_mass_and_decision_tables():
     assert list(d["decision"]) == ["red", "pink", "red"]
     row = d.set_index("rule").loc["Dempster"]
     assert row["bel"] <= row["BetP"] <= row["pl"]
+    # a vacuous mass ties every label: the first label by default, no decision with "reject"
+    vac = {"blind": F.vacuous()}
+    assert decision_table(vac)["decision"].item() == F.labels[0]
+    blind = decision_table(vac, ties="reject").iloc[0]
+    assert blind["decision"] == "(none)" and np.isnan(blind["BetP"])
+    with pytest.raises(ValueError, match="ties"):
+        decision_table(vac, ties="random")
     with pytest.raises(ValueError, match="non-empty dict"):
         mass_table({})
     with pytest.raises(ValueError, match=r"expected batch shape \(\)"):

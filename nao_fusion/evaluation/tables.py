@@ -280,17 +280,22 @@ def mass_table(results: Mapping[str, MassFunction], digits: int = 4) -> pd.DataF
 
 
 def decision_table(
-    results: Mapping[str, MassFunction], criterion: str = "pignistic", digits: int = 4
+    results: Mapping[str, MassFunction],
+    criterion: str = "pignistic",
+    digits: int = 4,
+    *,
+    ties: str = "first",
 ) -> pd.DataFrame:
     """For each mass function: decided label, its bel / BetP / pl, and m(∅), m(Ω).
 
-    The decision is :func:`nao_fusion.core.belief.decide` with ``criterion`` (the thesis decides
-    by maximum pignistic probability, §3.3.1).
+    The decision is :func:`nao_fusion.core.belief.decide` with ``criterion`` and ``ties`` (the
+    thesis decides by maximum pignistic probability, §3.3.1). With ``ties="reject"`` a shared
+    maximum is no decision, ``"(none)"``, and its bel / BetP / pl are NaN (docs/design.md §4.13).
     """
     res = _check_results(results)
     rows = []
     for name, m in res.items():
-        k = int(decide(m, criterion=criterion))
+        k = int(decide(m, criterion=criterion, ties=ties))
         label = m.frame.labels[k] if k >= 0 else "(none)"
         p = m.pignistic(if_empty="nan")
         rows.append(
