@@ -192,6 +192,11 @@ def test_decision_rgb_colours():
     np.testing.assert_allclose(rgb[0], colours.DISPLAY_RGB["red"])
     np.testing.assert_allclose(rgb[2], plotting_colour.NO_COLOUR_RGB)
     assert not np.allclose(rgb[1], colours.DISPLAY_RGB["red"])
+    # every hesitation mix is pale, "no colour" is dark: the two can never look the same
+    n = len(colours.COLOURS)
+    lo_all, up_all = np.meshgrid(np.arange(n), np.arange(n))
+    mixes = plotting_colour.decision_rgb(lo_all, up_all, np.zeros_like(lo_all, dtype=bool))
+    assert mixes.min() - max(plotting_colour.NO_COLOUR_RGB) > 0.2
 
 
 def test_decision_labels():

@@ -25,7 +25,11 @@ __all__ = [
     "scale_legend",
 ]
 
-NO_COLOUR_RGB = (0.85, 0.85, 0.85)
+#: "no colour" (no rule fired) is drawn dark: every hesitation mix is pale (each channel ≥ 0.45),
+#: so the two can never be confused.
+NO_COLOUR_RGB = (0.2, 0.2, 0.2)
+#: the hatch drawn over hesitations in the decision surfaces and in their legend
+HESITATION_HATCH = "////"
 
 
 def _ax(ax, **kw):
@@ -72,8 +76,19 @@ def plot_system_memberships(system: SugenoSystem, *, title: str | None = None):
 
 
 def decision_rgb(lower, upper, certain) -> np.ndarray:
-    """Display colour of ε decisions: the colour if certain, a pale mix of the pair if
-    hesitating, light grey for no colour. Shape (..., 3) float in [0, 1]."""
+    """Display colour of ε decisions.
+
+    Parameters
+    ----------
+    lower, upper, certain : array_like
+        The ε decision of :func:`nao_fusion.core.threshold.decide`.
+
+    Returns
+    -------
+    ndarray, shape (..., 3), float in [0, 1]
+        The colour itself for a certain decision; a pale mix of the two colours for a
+        hesitation (every channel ≥ 0.45); dark grey :data:`NO_COLOUR_RGB` for no colour.
+    """
     lower = np.asarray(lower)
     upper = np.asarray(upper)
     palette = np.array([colours.DISPLAY_RGB[c] for c in colours.COLOURS])
@@ -84,8 +99,21 @@ def decision_rgb(lower, upper, certain) -> np.ndarray:
     return np.where((lower == threshold.NO_COLOUR)[..., None], NO_COLOUR_RGB, out)
 
 
-def scale_legend(ax, *, hesitation: bool = True, loc: str = "upper left", **kw):
-    """Legend patches for the nine colours (and hesitation / no colour)."""
+def scale_legend(
+    ax, *, hesitation: bool = True, hatched: bool = False, loc: str = "upper left", **kw
+):
+    """Legend patches for the nine colours, hesitation and no colour.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    hesitation : bool
+        Add the hesitation patch (a pale mix, here of red and brown).
+    hatched : bool
+        Draw the hesitation patch hatched, as :func:`plot_decision_surface` draws hesitations.
+    loc, **kw
+        Passed to ``ax.legend``.
+    """
     from matplotlib.patches import Patch
 
     handles = [
@@ -93,8 +121,17 @@ def scale_legend(ax, *, hesitation: bool = True, loc: str = "upper left", **kw):
         for c in colours.COLOURS
     ]
     if hesitation:
-        handles.append(Patch(color=(0.75, 0.75, 0.7), label="hesitation (pale mix)"))
-    handles.append(Patch(color=NO_COLOUR_RGB, label="no colour"))
+        red, brown = colours.COLOURS.index("red"), colours.COLOURS.index("brown")
+        pale = decision_rgb(np.array(red), np.array(brown), np.array(False))
+        handles.append(
+            Patch(
+                facecolor=pale,
+                edgecolor="0.35" if hatched else pale,
+                hatch=HESITATION_HATCH if hatched else None,
+                label="hesitation {k, k′}: pale mix\nof the two (e.g. red | brown)",
+            )
+        )
+    handles.append(Patch(color=NO_COLOUR_RGB, label="no colour (no rule fired)"))
     ax.legend(handles=handles, loc=loc, fontsize=7, **kw)
     return ax
 
@@ -110,7 +147,8 @@ def plot_decision_surface(
     s : float
         Saturation of the slice.
     eps : float
-        ε of the decision (certain colours solid, hesitation pale, no colour grey).
+        ε of the decision: certain colours solid, hesitations a pale mix of the two colours
+        and hatched, no colour dark grey (legend: :func:`scale_legend` with ``hatched=True``).
     """
     if system.input_names != ("H", "S", "V"):
         raise ValueError(f"system: expected inputs (H, S, V), got {system.input_names}")
@@ -120,8 +158,15 @@ def plot_decision_surface(
     hh, vv = np.meshgrid(h, v)
     x = np.stack([np.mod(hh, 360), np.full_like(hh, s), vv], axis=-1)
     y = system.evaluate(x)
-    img = decision_rgb(*threshold.decide(y, eps))
+    lower, upper, certain = threshold.decide(y, eps)
+    img = decision_rgb(lower, upper, certain)
     ax.imshow(img, origin="lower", extent=(0, 360, 0, 1), aspect="auto", interpolation="nearest")
+    hesitating = (~np.asarray(certain) & (np.asarray(lower) != threshold.NO_COLOUR)).astype(float)
+    if hesitating.any():
+        with plt.rc_context({"hatch.color": "0.35", "hatch.linewidth": 0.6}):
+            ax.contourf(
+                hh, vv, hesitating, levels=[0.5, 1.5], colors="none", hatches=[HESITATION_HATCH]
+            )
     ax.set_xlabel("H (degree)")
     ax.set_ylabel("V")
     ax.set_title(f"S = {s:g}, ε = {eps:g}")
