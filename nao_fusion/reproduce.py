@@ -258,6 +258,12 @@ def _environment(values: dict[str, str | None]) -> Iterator[None]:
                 os.environ[name] = value
 
 
+#: Longest a single cell may run (s): the slowest full-run cell takes about two minutes; a
+#: kernel that hangs (seen once on an interactive-widget cell under load) fails the run
+#: instead of stalling it.
+CELL_TIMEOUT_S = 900
+
+
 def execute_notebook(path: Path, output: Path) -> None:
     """Execute the notebook ``path`` with papermill into ``output``, without run metadata.
 
@@ -289,6 +295,7 @@ def execute_notebook(path: Path, output: Path) -> None:
             progress_bar=False,
             kernel_name="python3",
             config=kernel_config,
+            execution_timeout=CELL_TIMEOUT_S,
         )
     finally:
         papermill_log.removeFilter(no_dash)
