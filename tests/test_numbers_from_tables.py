@@ -28,7 +28,14 @@ ROOT = Path(__file__).resolve().parent.parent
 FIGURES = ROOT / "figures"
 
 #: Notebooks whose markdown is checked (the others are still being converted).
-CHECKED: tuple[str, ...] = ()
+CHECKED: tuple[str, ...] = (
+    "01_colour_spaces.ipynb",
+    "02_sugeno_colour_detection.ipynb",
+    "03_threshold_tradeoff.ipynb",
+    "04_belief_functions_primer.ipynb",
+    "05_two_camera_fusion.ipynb",
+    "06_three_camera_fusion.ipynb",
+)
 
 _NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")
 _NOT_RESULTS = [
