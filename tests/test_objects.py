@@ -111,7 +111,36 @@ def test_view_plan_turns_test_objects_away_from_learned_yaws():
     assert not plan.equals(ob.view_plan(n_learn_yaws=4, n_test_per_object=5, seed=4))
 
 
+def test_view_plan_draws_blur_for_test_views_only_without_moving_other_draws():
+    kw = dict(n_learn_yaws=4, n_test_per_object=40, seed=3)
+    sharp = ob.view_plan(**kw)
+    blurred = ob.view_plan(test_blur_px=(0.0, 4.0, 8.0), **kw)
+    assert (sharp.blur_px == 0).all()
+    assert (blurred[blurred.split == "learn"].blur_px == 0).all()
+    test = blurred[blurred.split == "test"]
+    assert set(test.blur_px) == {0.0, 4.0, 8.0}
+    # the blurs come from their own stream: yaws, distances, lightings, seeds unchanged
+    assert sharp.drop(columns="blur_px").equals(blurred.drop(columns="blur_px"))
+
+
+def test_motion_blur_spreads_an_edge_and_keeps_the_light():
+    from nao_fusion.sim.scenes import motion_blur
+
+    img = np.zeros((3, 21, 3), np.float32)
+    img[:, 10] = 1.0
+    out = motion_blur(img, 5.0)
+    np.testing.assert_allclose(out.sum(axis=1), img.sum(axis=1), rtol=1e-6)
+    assert (out[1, :, 0] > 0).sum() == 5 and out[1, 10, 0] == pytest.approx(0.2)
+    half = motion_blur(img, 4.0)  # four pixels: two whole, two halves at the ends
+    assert (half[1, :, 0] > 0).sum() == 5 and half[1, 8, 0] == pytest.approx(0.125)
+    assert motion_blur(img, 1.0) is not None and np.array_equal(motion_blur(img, 0.0), img)
+    with pytest.raises(ValueError, match="length_px: expected a finite length"):
+        motion_blur(img, -1.0)
+
+
 def test_view_plan_errors():
+    with pytest.raises(ValueError, match="test_blur_px: expected a non-empty list"):
+        ob.view_plan(test_blur_px=(-1.0,))
     with pytest.raises(ValueError, match="min_yaw_gap_deg"):
         ob.view_plan(n_learn_yaws=6, min_yaw_gap_deg=40)
     with pytest.raises(ValueError, match="test_lightings: unknown lighting"):

@@ -6,7 +6,8 @@ prints and the rendering of a view are the simulator's (:mod:`nao_fusion.sim.obj
 
 A *learning* split (each object at a few known yaw angles, one distance, daylight) and a
 *test* split (other yaws — at least ``min_yaw_gap_deg`` from every learned one — other
-distances and the named lightings of :data:`nao_fusion.sim.lighting.LIGHTINGS`), thesis
+distances, the named lightings of :data:`nao_fusion.sim.lighting.LIGHTINGS` and, optionally,
+motion blurs ``test_blur_px``), thesis
 §4.4.1; the plan is :func:`nao_fusion.sim.objects.view_plan` of the manifest's seed and
 ``[parameters]`` (:func:`plan`). Every view has its own noise seed, so the bytes do not
 depend on the number of worker processes.
@@ -57,10 +58,12 @@ PARAMETERS = (
     "test_lightings",
     "min_yaw_gap_deg",
     "objects",
+    "test_blur_px",
 )
 
-#: zlib level of the PNG images (part of the recorded bytes).
-PNG_COMPRESSION = 6
+#: zlib level of the PNG images (part of the recorded bytes). 3 rather than 6: the same
+#: pixels, files about 5 % larger, encoding about 3 × faster (measured on the objects set).
+PNG_COMPRESSION = 3
 
 
 def view_from_row(row: Mapping) -> objects.ObjectView:
@@ -86,7 +89,7 @@ def plan(manifest: dict) -> pd.DataFrame:
         raise registry.DatasetError(
             f"parameters: unknown keys {unknown} (known: {list(PARAMETERS)})"
         )
-    for key in ("test_distance_m", "test_lightings", "objects"):
+    for key in ("test_distance_m", "test_lightings", "objects", "test_blur_px"):
         if key in par:
             par[key] = tuple(par[key])
     return objects.view_plan(seed=int(manifest["seed"]), **par)

@@ -401,6 +401,10 @@ class ObjectView:
         A key of :data:`nao_fusion.sim.lighting.LIGHTINGS`.
     seed : int
         Seed of the sensors' noise for this view.
+    blur_px : float
+        Horizontal motion blur of every colour image (pixels at each camera's resolution,
+        :func:`nao_fusion.sim.scenes.motion_blur`); 0 = sharp. The Xtion's depth is never
+        blurred.
     """
 
     view_id: str
@@ -410,6 +414,7 @@ class ObjectView:
     distance_m: float
     lighting: str
     seed: int
+    blur_px: float = 0.0
 
 
 def object_scene(view: ObjectView) -> scenes.Scene:
@@ -448,7 +453,9 @@ def render_view(view: ObjectView) -> dict[str, dict[str, np.ndarray]]:
         from the renderer's segmentation), "depth_mm": (H, W) uint16 (Xtion only; 0 =
         invalid, OpenNI's millimetres)}.
     """
-    frames = scenes.render_rig(object_scene(view), view_rig(view), view.seed)
+    frames = scenes.render_rig(
+        object_scene(view), view_rig(view), view.seed, motion_blur_px=float(view.blur_px)
+    )
     out = {}
     for name, fr in frames.items():
         ids = [b for b, (kind, _) in fr.bodies.items() if kind == "object"]
@@ -495,14 +502,18 @@ def view_plan(
     min_yaw_gap_deg: float = 12.0,
     seed: int = 0,
     objects: tuple[str, ...] | None = None,
+    test_blur_px: tuple[float, ...] = (0.0,),
 ) -> pd.DataFrame:
     """The views of the dataset: learning views at known yaws, test views elsewhere.
 
-    Learning: yaws ``0, 360/n, …`` at ``learn_distance_m`` under daylight. Test (thesis
-    §4.4.1: objects turned away from the learned orientations): yaw uniform on the circle
-    but at least ``min_yaw_gap_deg`` from every learned yaw, distance uniform in
-    ``test_distance_m``, lighting drawn from ``test_lightings``. Drawn from
-    ``numpy.random.default_rng(seed)``; every view gets its own noise seed.
+    Learning: yaws ``0, 360/n, …`` at ``learn_distance_m`` under daylight, sharp. Test
+    (thesis §4.4.1: objects turned away from the learned orientations): yaw uniform on the
+    circle but at least ``min_yaw_gap_deg`` from every learned yaw, distance uniform in
+    ``test_distance_m``, lighting drawn from ``test_lightings``, motion blur drawn from
+    ``test_blur_px`` (pixels; repeat a value to draw it more often). Drawn from
+    ``numpy.random.default_rng(seed)``; the blurs from a second stream
+    (``default_rng([seed, 1])``), so adding blur does not move the other draws; every view
+    gets its own noise seed.
 
     Returns
     -------
@@ -526,15 +537,21 @@ def view_plan(
     for name in test_lightings:
         if name not in lighting.LIGHTINGS:
             raise ValueError(f"test_lightings: unknown lighting {name!r}")
+    blurs = np.asarray(test_blur_px, dtype=float)
+    if blurs.ndim != 1 or blurs.size == 0 or not np.all(np.isfinite(blurs) & (blurs >= 0)):
+        raise ValueError(
+            f"test_blur_px: expected a non-empty list of blur lengths ≥ 0 pixels, got {test_blur_px}"
+        )
     names = [o.name for o in OBJECTS] if objects is None else list(objects)
     for name in names:
         _object(name)
     rng = np.random.default_rng(seed)
+    rng_blur = np.random.default_rng([seed, 1])
     learned = 360.0 * np.arange(n_learn_yaws) / n_learn_yaws
     rows = []
     for k, name in enumerate(names):
         for i, yaw in enumerate(learned):
-            rows.append(("learn", name, float(yaw), float(learn_distance_m), "daylight", k, i))
+            rows.append(("learn", name, float(yaw), float(learn_distance_m), "daylight", 0.0, k, i))
         yaws = np.empty(0)
         while yaws.size < n_test_per_object:  # rejection sampling, vectorised per batch
             cand = rng.uniform(0, 360, 4 * n_test_per_object)
@@ -542,10 +559,23 @@ def view_plan(
         yaws = yaws[:n_test_per_object]
         dists = rng.uniform(lo, hi, n_test_per_object)
         lights = rng.choice(np.array(test_lightings), n_test_per_object)
+        blur = rng_blur.choice(blurs, n_test_per_object)
         for i in range(n_test_per_object):
-            rows.append(("test", name, float(yaws[i]), float(dists[i]), str(lights[i]), k, i))
+            rows.append(
+                (
+                    "test",
+                    name,
+                    float(yaws[i]),
+                    float(dists[i]),
+                    str(lights[i]),
+                    float(blur[i]),
+                    k,
+                    i,
+                )
+            )
     df = pd.DataFrame(
-        rows, columns=["split", "object", "yaw_deg", "distance_m", "lighting", "k", "i"]
+        rows,
+        columns=["split", "object", "yaw_deg", "distance_m", "lighting", "blur_px", "k", "i"],
     )
     df["yaw_deg"] = df["yaw_deg"].round(2)
     df["distance_m"] = df["distance_m"].round(3)
@@ -558,6 +588,5 @@ def view_plan(
         for k, i, s in zip(df.k, df.i, df.split, strict=True)
     ]
     df["yaw_gap_deg"] = yaw_gap(df["yaw_deg"].to_numpy(), learned).round(2)
-    return df[
-        ["view_id", "split", "object", "yaw_deg", "distance_m", "lighting", "seed", "yaw_gap_deg"]
-    ].reset_index(drop=True)
+    columns = ["view_id", "split", "object", "yaw_deg", "distance_m", "lighting", "seed"]
+    return df[[*columns, "blur_px", "yaw_gap_deg"]].reset_index(drop=True)

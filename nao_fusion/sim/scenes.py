@@ -55,6 +55,7 @@ __all__ = [
     "ball_truth",
     "build_bodies",
     "cache_dir",
+    "motion_blur",
     "raster",
     "render",
     "render_rig",
@@ -828,7 +829,40 @@ def _rng(seed) -> np.random.Generator:
     )
 
 
-def render(scene: Scene, camera: Camera, seed) -> Frame:
+def motion_blur(radiance: np.ndarray, length_px: float) -> np.ndarray:
+    """Horizontal motion blur of a linear radiance image (a camera panning during exposure).
+
+    The image is convolved with a normalised horizontal line of ``length_px`` pixels (the
+    two end pixels weighted by the fractional part, so the blur grows continuously with
+    ``length_px``), edges replicated. Applied to the *radiance*, before the sensor's noise
+    and tone curve, as a real exposure integrates light. Our choice (thesis: not available):
+    a pan of the robot's head or a moving object, the commonest blur on a walking robot.
+
+    Parameters
+    ----------
+    radiance : ndarray, shape (H, W, 3), float
+        Linear radiance (:func:`raster`).
+    length_px : float
+        Length of the blur (pixels, ≥ 0); ≤ 1 returns the image unchanged.
+
+    Returns
+    -------
+    ndarray, shape (H, W, 3), float32
+    """
+    if not np.isfinite(length_px) or length_px < 0:
+        raise ValueError(f"length_px: expected a finite length ≥ 0 pixels, got {length_px}")
+    img = np.asarray(radiance, dtype=np.float32)
+    if length_px <= 1:
+        return img
+    half = int(np.ceil((length_px + 1) / 2))
+    x = np.arange(-half, half + 1, dtype=np.float64)
+    # weight 1 for |x| ≤ (L − 1)/2, a fractional weight on the two end pixels: total L
+    w = np.clip((length_px + 1) / 2 - np.abs(x), 0.0, 1.0)
+    kernel = (w / w.sum()).astype(np.float32)[None, :]
+    return cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REPLICATE)
+
+
+def render(scene: Scene, camera: Camera, seed, motion_blur_px: float = 0.0) -> Frame:
     """Render ``scene`` through ``camera`` (optics + sensor pipeline) with noise seeded by ``seed``.
 
     Parameters
@@ -839,6 +873,11 @@ def render(scene: Scene, camera: Camera, seed) -> Frame:
     seed : int, numpy.random.SeedSequence or numpy.random.Generator
         Seeds the sensor noise (and JPEG is deterministic), so the result is a pure function
         of ``(scene, camera, seed)``.
+    motion_blur_px : float
+        Horizontal motion blur of the colour image (pixels, :func:`motion_blur`), applied to
+        the radiance before the sensor; 0 (default) leaves the image sharp. The depth image
+        is not blurred (our choice: a structured-light sensor matches one projected pattern
+        per frame).
 
     Returns
     -------
@@ -846,7 +885,8 @@ def render(scene: Scene, camera: Camera, seed) -> Frame:
     """
     rng = _rng(seed)
     ras = raster(scene, camera)
-    image = apply_sensor(ras.radiance, camera.sensor, rng)
+    radiance = ras.radiance if motion_blur_px <= 1 else motion_blur(ras.radiance, motion_blur_px)
+    image = apply_sensor(radiance, camera.sensor, rng)
     depth = None
     if camera.depth is not None:
         depth = apply_depth_sensor(ras.depth_m, camera.depth, camera.intrinsics, rng)
@@ -854,11 +894,12 @@ def render(scene: Scene, camera: Camera, seed) -> Frame:
     return Frame(camera, image, depth, ras.depth_m, ras.segmentation, truth, ras.bodies)
 
 
-def render_rig(scene: Scene, rig: Rig, seed) -> dict[str, Frame]:
+def render_rig(scene: Scene, rig: Rig, seed, motion_blur_px: float = 0.0) -> dict[str, Frame]:
     """Render the same scene, at the same moment, through every camera of ``rig``.
 
     Camera ``i`` gets the ``i``-th child of ``numpy.random.SeedSequence(seed)``, so adding a
-    camera at the end of a rig does not change the others' images.
+    camera at the end of a rig does not change the others' images. ``motion_blur_px`` blurs
+    every camera's colour image (:func:`render`).
 
     Returns
     -------
@@ -876,7 +917,7 @@ def render_rig(scene: Scene, rig: Rig, seed) -> dict[str, Frame]:
         for i in range(len(rig.cameras))
     ]
     return {
-        cam.name: render(scene, cam, child)
+        cam.name: render(scene, cam, child, motion_blur_px)
         for cam, child in zip(rig.cameras, children, strict=True)
     }
 
