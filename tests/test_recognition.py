@@ -187,6 +187,27 @@ def test_end_to_end_on_the_quick_set(quick):
     assert "xtion (shape)" in light.columns
     for cam in of.CAMERAS:
         assert ex["masses"][ex["masses"].camera == cam]["mass"].sum() == pytest.approx(1)
+        # every point has exactly one best and one second match, usable or not
+        m = ex["matches"][ex["matches"].camera == cam].set_index("class")
+        total, per_class = m.loc["(all classes)"], m.drop(index="(all classes)")
+        n_points = len(quick.matches[cam][0].votes)
+        assert total.best_match == total.second_match == n_points
+        assert (per_class.sum() == total).all()
+        assert (
+            per_class.best_match_usable + per_class.best_match_failed == per_class.best_match
+        ).all()
+        assert total.best_match_failed == (~quick.matches[cam][0].usable).sum()
+    cond = rr.condition_rates(quick, "lighting", n_boot=200)
+    assert list(cond.columns) == ["condition", "value", "method", "rate", "ci_low", "ci_high", "n"]
+    assert (cond.ci_low <= cond.rate).all() and (cond.rate <= cond.ci_high).all()
+    wide = light.set_index("lighting")
+    for row in cond.itertuples():
+        assert row.rate == pytest.approx(wide.loc[row.value, row.method])
+    with pytest.raises(ValueError, match="bins: 16 test views fall outside"):
+        rr.condition_rates(quick, "distance_m", bins=[0.0, 0.1], n_boot=0)
+    rates = rr.overall_rates(quick.decisions, quick.truth, n_boot=200)
+    assert (rates.ci_low <= rates.recognition_rate).all()
+    assert (rates.recognition_rate <= rates.ci_high).all()
 
 
 @pytest.mark.slow

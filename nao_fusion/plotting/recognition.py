@@ -19,6 +19,7 @@ __all__ = [
     "draw_keypoints",
     "draw_matches",
     "plot_cloud",
+    "plot_condition_rates",
     "plot_confusion",
     "plot_gallery",
     "plot_rates",
@@ -173,11 +174,16 @@ def plot_shot(ax, descriptor: np.ndarray, title: str = "") -> None:
         ax.set_title(title, fontsize=9)
 
 
-def plot_confusion(ax, cm: pd.DataFrame, title: str = "") -> None:
-    """Row-normalised confusion matrix (rows: true object, columns: decision, + none)."""
+def plot_confusion(ax, cm: pd.DataFrame, title: str = "", colorbar: bool = True):
+    """Row-normalised confusion matrix (rows: true object, columns: decision, + none).
+
+    Cells are coloured by the share of the true object's test views given that decision
+    and annotated with the counts; axes are labelled and, with ``colorbar``, a colour bar
+    gives the share. Returns the image (for a shared colour bar).
+    """
     counts = cm.to_numpy(dtype=float)
     rates = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
-    ax.imshow(rates, vmin=0, vmax=1, cmap="Blues")
+    im = ax.imshow(rates, vmin=0, vmax=1, cmap="Blues")
     for (i, j), c in np.ndenumerate(counts):
         if c:
             ax.text(
@@ -191,21 +197,77 @@ def plot_confusion(ax, cm: pd.DataFrame, title: str = "") -> None:
             )
     ax.set_xticks(range(cm.shape[1]), cm.columns, rotation=90, fontsize=7)
     ax.set_yticks(range(cm.shape[0]), cm.index, fontsize=7)
+    ax.set_xlabel("decided object (none = no decision)", fontsize=8)
+    ax.set_ylabel("true object", fontsize=8)
     ax.grid(False)
+    if colorbar:
+        cb = ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+        cb.set_label("share of the true object's test views", fontsize=7)
+        cb.ax.tick_params(labelsize=7)
     if title:
         ax.set_title(title, fontsize=9)
+    return im
+
+
+def _error_bars(rates: pd.DataFrame, value: str) -> np.ndarray | None:
+    """(2, n) distances from each rate to its interval's ends, or None without intervals."""
+    if not {"ci_low", "ci_high"} <= set(rates.columns):
+        return None
+    v = rates[value].to_numpy(float)
+    return np.stack([v - rates.ci_low.to_numpy(float), rates.ci_high.to_numpy(float) - v])
 
 
 def plot_rates(ax, rates: pd.DataFrame, rule: str = "dempster") -> None:
     """Bar chart of the overall recognition rate of each sensor set (single cameras and the
-    fusions under ``rule``); ``rates`` is
+    fusions under ``rule``) with its 95 % bootstrap interval when ``rates`` has one
+    (``ci_low``, ``ci_high``); ``rates`` is
     :func:`nao_fusion.studies.object_results.overall_rates`."""
     sel = rates[(rates.rule == "none") | (rates.rule == rule)]
     colours = ["#4c72b0" if r == "none" else "#dd8452" for r in sel.rule]
-    ax.bar(sel.combination, sel.recognition_rate, color=colours)
-    for x, v in enumerate(sel.recognition_rate):
-        ax.text(x, v + 0.01, f"{v:.2f}", ha="center", fontsize=8)
-    ax.set_ylim(0, 1.08)
-    ax.set_ylabel("recognition rate")
+    err = _error_bars(sel, "recognition_rate")
+    ax.bar(sel.combination, sel.recognition_rate, color=colours, yerr=err, capsize=3)
+    top = sel.recognition_rate.to_numpy(float) if err is None else sel.ci_high.to_numpy(float)
+    for x, (v, t) in enumerate(zip(sel.recognition_rate, top, strict=True)):
+        ax.text(x, t + 0.015, f"{v:.2f}", ha="center", fontsize=8)
+    ax.set_ylim(0, 1.1)
+    ax.set_ylabel("recognition rate (share of test views)")
+    ax.set_xlabel("sensor set")
     ax.tick_params(axis="x", rotation=30)
-    ax.set_title(f"single cameras (blue) and {rule} fusions (orange)", fontsize=9)
+    n = f", n = {int(sel.n.iloc[0])} test views" if "n" in sel.columns else ""
+    bars = "" if err is None else "; bars: 95 % bootstrap intervals"
+    ax.set_title(f"single cameras (blue) and {rule} fusions (orange){n}{bars}", fontsize=9)
+
+
+def plot_condition_rates(ax, rates: pd.DataFrame, xlabel: str = "") -> None:
+    """Recognition rate per condition value and sensor set, with 95 % intervals.
+
+    ``rates`` is :func:`nao_fusion.studies.object_results.condition_rates` for one
+    condition: grouped points (one group per condition value, one marker per sensor set)
+    with error bars; the number of test views of each value is written under its label.
+    """
+    if rates.empty:
+        raise ValueError("rates: expected rows of condition_rates, got an empty table")
+    values = list(dict.fromkeys(rates["value"]))
+    methods = list(dict.fromkeys(rates["method"]))
+    width = 0.8 / len(methods)
+    markers = "osD^v<>"
+    for m, method in enumerate(methods):
+        d = rates[rates.method == method].set_index("value").reindex(values)
+        x = np.arange(len(values)) + (m - (len(methods) - 1) / 2) * width
+        ax.errorbar(
+            x,
+            d.rate,
+            yerr=_error_bars(d, "rate"),
+            fmt=markers[m % len(markers)],
+            ms=4,
+            capsize=2,
+            label=method,
+        )
+    n = rates.groupby("value", sort=False).n.first().reindex(values)
+    ax.set_xticks(
+        range(len(values)), [f"{v}\nn = {int(k)}" for v, k in zip(values, n, strict=True)]
+    )
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_ylabel("recognition rate")
+    ax.set_xlabel(xlabel or str(rates["condition"].iloc[0]))

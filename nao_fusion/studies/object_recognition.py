@@ -274,8 +274,12 @@ def worked_example(
     Returns
     -------
     dict with DataFrames
-        ``matches`` (Table 4.2/4.3: per camera, number of points whose best / second match
-        is each class, and points failing the ratio test), ``votes`` (Table 4.4: accumulated
+        ``matches`` (Table 4.2/4.3: per camera and class, ``best_match`` / ``second_match``
+        = number of the camera's points whose best / second-best correspondence is in that
+        class, and the best matches split into ``best_match_usable`` (passed the ratio test:
+        the point votes from its two matches) and ``best_match_failed`` (failed it: the point
+        votes Ω); a last row ``(all classes)`` holds the column sums — every point has one
+        best match, so ``best_match`` sums to the camera's number of points), ``votes`` (Table 4.4: accumulated
         votes per hypothesis and camera), ``masses`` (Table 4.5: mass per focal set and
         camera) and ``fused`` (BetP of every object for each sensor set and its decision, as
         :func:`fuse_and_decide` makes it).
@@ -284,25 +288,26 @@ def worked_example(
     match_rows, vote_rows, mass_rows = [], [], []
     for cam in cameras:
         cm = matches[cam]
-        for k, label in enumerate(frame.labels):
-            match_rows.append(
-                {
-                    "camera": cam,
-                    "class": label,
-                    "best_match": int((cm.classes[:, 0] == k).sum()),
-                    "second_match": int((cm.classes[:, 1] == k).sum()),
-                    "best_match_usable": int(((cm.classes[:, 0] == k) & cm.usable).sum()),
-                }
-            )
-        match_rows.append(
+        k = np.arange(frame.n)[:, None]
+        best = cm.classes[None, :, 0] == k  # (classes, points)
+        counts = {
+            "best_match": best.sum(1),
+            "second_match": (cm.classes[None, :, 1] == k).sum(1),
+            "best_match_usable": (best & cm.usable[None, :]).sum(1),
+            "best_match_failed": (best & ~cm.usable[None, :]).sum(1),
+        }
+        rows = [
+            {"camera": cam, "class": label, **{c: int(v[i]) for c, v in counts.items()}}
+            for i, label in enumerate(frame.labels)
+        ]
+        rows.append(
             {
                 "camera": cam,
-                "class": "(ratio test failed)",
-                "best_match": int((~cm.usable).sum()),
-                "second_match": 0,
-                "best_match_usable": 0,
+                "class": "(all classes)",
+                **{c: int(v.sum()) for c, v in counts.items()},
             }
         )
+        match_rows += rows
         acc = accumulated_votes(cm.votes, frame)
         acc.insert(0, "camera", cam)
         vote_rows.append(acc)

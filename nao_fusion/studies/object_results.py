@@ -37,7 +37,9 @@ from nao_fusion.studies.object_recognition import (
 from nao_fusion.vision import features2d
 
 __all__ = [
+    "CONDITION_METHODS",
     "claims",
+    "condition_rates",
     "error_breakdown",
     "learning_cross_validation",
     "method_name",
@@ -141,7 +143,9 @@ def rate_table(
     return wide.reset_index()
 
 
-def overall_rates(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
+def overall_rates(
+    decisions: pd.DataFrame, truth: np.ndarray, n_boot: int = 0, seed: int = 0
+) -> pd.DataFrame:
     """Overall recognition rate of every combination and rule of ``decisions``.
 
     Parameters
@@ -150,17 +154,26 @@ def overall_rates(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
         From :func:`~nao_fusion.studies.object_recognition.fuse_and_decide`.
     truth : ndarray (V,)
         True class index of each test view.
+    n_boot : int
+        Bootstrap resamples of the test views for a 95 % percentile interval of each rate
+        (:func:`nao_fusion.evaluation.tables.rate_table`); 0 = no interval.
+    seed : int
+        Seed of the resamples.
 
     Returns
     -------
     DataFrame
-        ``combination``, ``rule``, ``recognition_rate``, in the order of ``decisions``.
+        ``combination``, ``rule``, ``recognition_rate`` (and ``ci_low``, ``ci_high``, ``n``
+        when ``n_boot`` > 0), in the order of ``decisions``.
     """
     pairs = decisions[["combination", "rule"]].drop_duplicates()
     methods = {method_name(c, r): (c, r) for c, r in pairs.itertuples(index=False)}
-    overall = tables.rate_table(_correct(decisions, truth, methods), n_boot=0)
+    overall = tables.rate_table(_correct(decisions, truth, methods), n_boot=n_boot, seed=seed)
     out = pairs.reset_index(drop=True)
     out["recognition_rate"] = overall.rate.to_numpy()
+    if n_boot > 0:
+        for col in ("ci_low", "ci_high", "n"):
+            out[col] = overall[col].to_numpy()
     return out
 
 
@@ -214,6 +227,62 @@ def rates_by_condition(
     wide = wide.reindex(index=order, columns=list(correct.columns))
     wide.insert(0, "n", tidy.groupby(by, sort=False).n.first().reindex(order).to_numpy())
     return wide.rename_axis(columns=None).reset_index()
+
+
+#: The sensor sets of :func:`condition_rates` (each camera alone and the three-camera fusion).
+CONDITION_METHODS = ("nao", "ip", "xtion", "nao+ip+xtion")
+
+
+def condition_rates(
+    result: RecognitionResult,
+    by: str,
+    bins=None,
+    combinations: tuple[str, ...] = CONDITION_METHODS,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Recognition rate per test condition with bootstrap intervals, tidy layout.
+
+    The same rates as :func:`rates_by_condition` (Dempster for fusions, max BetP), one row
+    per condition value and sensor set, each with a 95 % percentile interval from
+    resampling the test views of that condition
+    (:func:`nao_fusion.evaluation.tables.rates_by_condition`).
+
+    Parameters
+    ----------
+    result : RecognitionResult
+    by : str
+        A column of the test views (``"lighting"``, ``"blur_px"``, ``"distance_m"`` …).
+    bins : sequence of float, optional
+        Bin edges for a numeric column (``pandas.cut``); the condition is then written as
+        the bin's label ``"(lo, hi]"``.
+    combinations : tuple of str
+        Sensor sets (single cameras are reported alone, fusions under Dempster).
+    n_boot, seed : int
+        Bootstrap resamples per condition value and their seed.
+
+    Returns
+    -------
+    DataFrame
+        ``condition`` (the name ``by``), ``value`` (str), ``method``, ``rate``, ``ci_low``,
+        ``ci_high``, ``n``, sorted by condition value then in the order of ``combinations``.
+    """
+    if by not in result.test.columns:
+        raise ValueError(
+            f"by: expected a column of the test views {list(result.test.columns)}, got {by!r}"
+        )
+    key = result.test[by]
+    if bins is not None:
+        key = pd.cut(key, bins)
+        if key.isna().any():
+            raise ValueError(f"bins: {int(key.isna().sum())} test views fall outside {bins}")
+    correct = _correct(result.decisions, result.truth, {c: _reported_rule(c) for c in combinations})
+    tidy = tables.rates_by_condition(
+        correct, key.to_numpy(), name="value", n_boot=n_boot, seed=seed
+    )
+    tidy["value"] = tidy["value"].astype(str)
+    tidy.insert(0, "condition", by)
+    return tidy.reset_index(drop=True)
 
 
 def claims(
