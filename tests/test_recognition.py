@@ -188,7 +188,7 @@ def test_end_to_end_on_the_quick_set(quick):
     for cam in of.CAMERAS:
         assert ex["masses"][ex["masses"].camera == cam]["mass"].sum() == pytest.approx(1)
         # every point has exactly one best and one second match, usable or not
-        m = ex["matches"][ex["matches"].camera == cam].set_index("class")
+        m = ex["matches"][ex["matches"].camera == cam].set_index("class").drop(columns="camera")
         total, per_class = m.loc["(all classes)"], m.drop(index="(all classes)")
         n_points = len(quick.matches[cam][0].votes)
         assert total.best_match == total.second_match == n_points
