@@ -35,7 +35,18 @@ CHECKED: tuple[str, ...] = (
     "04_belief_functions_primer.ipynb",
     "05_two_camera_fusion.ipynb",
     "06_three_camera_fusion.ipynb",
+    "07_heterogeneous_object_recognition.ipynb",
 )
+
+#: Tables a notebook writes under names without its ``NN_`` prefix (the thesis's table numbers
+#: and the rule-comparison tables), as glob patterns.
+EXTRA_TABLES: dict[str, tuple[str, ...]] = {
+    "02": ("table_2_*.csv",),
+    "03": ("table_2_*.csv",),
+    "05": ("table_3_1[12]*.csv",),
+    "06": ("table_3_1[34]*.csv", "rules_*.csv", "fused_set_rates.csv"),
+    "07": ("table_4_*.csv",),
+}
 
 _NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")
 _NOT_RESULTS = [
@@ -101,7 +112,8 @@ def stray_numbers(notebook: Path) -> list[str]:
     """The numbers of a notebook's markdown that no table of that notebook holds."""
     nb = json.loads(notebook.read_text())
     prefix = notebook.name[:2]
-    tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), FIGURES / "claims.csv")
+    extra = [p for pattern in EXTRA_TABLES.get(prefix, ()) for p in sorted(FIGURES.glob(pattern))]
+    tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), *extra, FIGURES / "claims.csv")
     values = np.concatenate([_table_values(tables), np.array(_parameters(nb))])
     stray = []
     for index, cell in enumerate(nb["cells"]):
