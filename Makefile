@@ -44,7 +44,7 @@ unit: venv
 	$(PY) -m pytest -n $(PYTEST_WORKERS) --doctest-modules nao_fusion tests
 
 notebooks: venv
-	NAO_FUSION_QUICK=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
+	NAO_FUSION_QUICK=1 NAO_FUSION_BATCH=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
 
 test: lint unit notebooks
 

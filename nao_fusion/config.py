@@ -10,6 +10,9 @@ line all see the same rules:
     means "do not write" (tests and quick runs must never overwrite the committed figures).
 ``NAO_FUSION_QUICK``
     ``1`` selects small sample sizes (used by ``make test``).
+``NAO_FUSION_BATCH``
+    ``1`` when notebooks run without a person at a front end (``nao-fusion reproduce``,
+    ``make notebooks``): interactive widgets are then drawn once, statically.
 ``TQDM_DISABLE``
     ``1``: no progress bars, even where a function is asked for one (``nao-fusion reproduce``
     sets it for its kernels, so that no bar lands in a committed notebook).
@@ -40,6 +43,16 @@ def progress_enabled() -> bool:
     overrides it, so the package's bars ask here first.
     """
     return not _flag("TQDM_DISABLE")
+
+
+def batch_run() -> bool:
+    """True when ``NAO_FUSION_BATCH`` says no one is at a notebook front end.
+
+    Notebooks then draw a widget's view once instead of creating the widget: nbclient can
+    deadlock on an ``ipywidgets.interact`` cell (its output widget), which stalled two full
+    reproductions here, and a batch run has no one to move the slider anyway.
+    """
+    return _flag("NAO_FUSION_BATCH")
 
 
 def data_dir() -> Path:

@@ -370,6 +370,7 @@ def reproduce(
     kernel_environment = {
         "NAO_FUSION_FIGURES": str(outputs.figures),
         "NAO_FUSION_QUICK": "1" if quick else "0",
+        "NAO_FUSION_BATCH": "1",  # widgets drawn statically (config.batch_run)
         "TQDM_DISABLE": "1",  # tqdm ≥ 4.66 reads TQDM_* defaults from the environment
         "MPLBACKEND": None,  # the inline backend, so executed notebooks keep their figures
     }

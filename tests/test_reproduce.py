@@ -221,3 +221,20 @@ def test_only_the_dash_comm_warning_is_filtered():
     assert not no_dash.filter(record("No handler found for comm target 'dash'"))
     assert no_dash.filter(record("No handler found for comm target 'other'"))
     assert no_dash.filter(record("Kernel died"))
+
+
+def test_batch_runs_draw_widgets_statically(monkeypatch):
+    """Interactive cells check config.batch_run(); reproduce and make notebooks set it."""
+    from nao_fusion import config
+
+    monkeypatch.delenv("NAO_FUSION_BATCH", raising=False)
+    assert config.batch_run() is False
+    monkeypatch.setenv("NAO_FUSION_BATCH", "1")
+    assert config.batch_run() is True
+    import json
+
+    for path in sorted((config.REPO_ROOT / "notebooks").glob("*.ipynb")):
+        for cell in json.loads(path.read_text())["cells"]:
+            source = "".join(cell["source"])
+            if cell["cell_type"] == "code" and "interact(" in source:
+                assert "config.batch_run()" in source, f"{path.name}: interact without batch check"
