@@ -151,3 +151,22 @@ def test_claims_are_paired_differences():
     assert row.condition == "nao+ip+xtion vs nao; synthetic"
     assert ((cl.verdict == "holds") == (cl.ci_low > 0)).all()
     assert set(cl.kind) == {"thesis", "question"}
+
+
+def test_rate_table_merges_rules_that_decide_alike():
+    decisions = _decisions(
+        {
+            ("nao", "none"): [0, 1, 1, 1, -1],
+            ("ip", "none"): [0, 0, 0, 1, 2],
+            ("nao+ip", "dempster"): [0, 0, 1, 1, 2],
+            ("nao+ip", "yager"): [0, 0, 1, 1, 2],
+            ("nao+ip", "florea"): [0, 0, 1, 0, 2],
+        },
+        conflict=0.1,
+    )
+    tab = rr.rate_table(decisions, TRUTH, ("nao", "ip"))
+    assert list(tab.columns) == [
+        "object", "n", "nao", "ip", "nao+ip (dempster = yager)", "nao+ip (florea)"
+    ]  # fmt: skip
+    full = rr.rate_table(decisions, TRUTH, ("nao", "ip"), merge_equal=False)
+    assert "nao+ip (yager)" in full.columns

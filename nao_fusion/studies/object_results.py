@@ -104,11 +104,17 @@ def rate_table(
     truth: np.ndarray,
     sensors: tuple[str, ...],
     rules: tuple[str, ...] = RULES,
+    *,
+    merge_equal: bool = True,
 ) -> pd.DataFrame:
     """Recognition rate per object and overall (thesis Tables 4.6–4.8), wide layout.
 
     :func:`nao_fusion.evaluation.tables.rate_table` of each camera of ``sensors`` alone and
-    of their fusion under each rule, pivoted to one column per method.
+    of their fusion under each rule, pivoted to one column per method. With ``merge_equal``,
+    a rule whose decisions equal the first rule's on every test view shares its column
+    (``<set> (dempster = yager)``): Dempster and Yager always take the same max-BetP
+    decision (BetP_Yager = (1 − k)·BetP_Dempster + k/|Ω|), so two columns would show one
+    number twice.
 
     Parameters
     ----------
@@ -131,7 +137,22 @@ def rate_table(
         raise ValueError(f"sensors: expected two or more cameras to fuse, got {sensors!r}")
     frame = object_frame()
     fused = "+".join(sensors)
-    methods = {c: (c, "none") for c in sensors} | {method_name(fused, r): (fused, r) for r in rules}
+    rules = list(rules)
+    if merge_equal and len(rules) > 1:
+        decided = {
+            r: decisions[(decisions.combination == fused) & (decisions.rule == r)]
+            .sort_values("view")
+            .decision.to_numpy()
+            for r in rules
+        }
+        same = [r for r in rules[1:] if np.array_equal(decided[r], decided[rules[0]])]
+        kept = [rules[0], *(r for r in rules[1:] if r not in same)]
+        label = {rules[0]: " = ".join([rules[0], *same])}
+    else:
+        kept, label = rules, {}
+    methods = {c: (c, "none") for c in sensors} | {
+        method_name(fused, label.get(r, r)): (fused, r) for r in kept
+    }
     correct = _correct(decisions, truth, methods)
     tidy = tables.rate_table(correct, truth, labels=frame.labels, class_column="object", n_boot=0)
     order = [*frame.labels, "all"]
