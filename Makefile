@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-from-lock
 UV := $(PYTHON) -m uv
 PYTEST_WORKERS ?= 2
 
-.PHONY: venv test unit notebooks lint format reproduce bench lock clean-venv system-deps
+.PHONY: venv quick-data test unit notebooks lint format reproduce bench lock clean-venv system-deps
 
 venv: $(STAMP)
 
@@ -40,7 +40,13 @@ lint: venv
 format: venv
 	$(VENV)/bin/ruff format .
 
-unit: venv
+# The quick datasets several tests read, built (or verified) once before pytest spreads the
+# tests over workers, so that two workers never build the same dataset at once.
+quick-data: venv
+	$(VENV)/bin/nao-fusion data build balls_quick
+	$(VENV)/bin/nao-fusion data build objects_quick
+
+unit: quick-data
 	$(PY) -m pytest -n $(PYTEST_WORKERS) --doctest-modules nao_fusion tests
 
 notebooks: venv

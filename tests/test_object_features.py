@@ -42,7 +42,7 @@ def test_features_errors():
 
 @pytest.mark.slow
 def test_extraction_is_deterministic_and_independent_of_workers():
-    views = registry.load_table("objects_quick", "views", build_missing=False)
+    views = registry.load_table("objects_quick", "views", progress=False)
     root = registry.dataset_dir("objects_quick")
     some = views.groupby("split").head(2).reset_index(drop=True)
     pool = of.extract_all(some, root, workers=2, progress=False)
