@@ -31,11 +31,14 @@ import logging
 import os
 import tempfile
 import time
+import tomllib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from nao_fusion import config
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "ReproduceError",
@@ -329,6 +332,96 @@ def _outputs(out: Path | None, quick: bool) -> _Outputs:
     return outputs
 
 
+#: Caption and thesis correspondence of every figure, short captions of the main tables.
+CAPTIONS = Path(__file__).with_name("figure_captions.toml")
+
+_GALLERY_HEAD = [
+    "# Reproduction outputs",
+    "",
+    "Written by `make reproduce` (`nao-fusion reproduce`); do not edit by hand. Figures are",
+    "named after the notebook that draws them (`NN_…`), tables after the thesis table they",
+    "stand for (`table_2_5_hsv.csv` …). The thesis's own numbers are not available: every",
+    "value here was measured by this repository on simulated scenes and real colour-naming",
+    "data. `claims.csv` says, claim by claim, whether the thesis's claims hold on our data.",
+    'Captions come from `nao_fusion/figure_captions.toml`; "Fig. 2.17 analogue" means the',
+    "figure plays the part of the thesis figure of that caption",
+    "([docs/thesis.md](../docs/thesis.md)), not that it copies it: the thesis's figures are not",
+    "available.",
+    "",
+]
+
+
+def load_captions(path: Path = CAPTIONS) -> dict[str, dict]:
+    """``{"figures": {stem: {"caption", "thesis"}}, "tables": {file name: caption}}``."""
+    with Path(path).open("rb") as f:
+        data = tomllib.load(f)
+    return {"figures": data.get("figures", {}), "tables": data.get("tables", {})}
+
+
+def caption_coverage(figures: Path, captions: dict | None = None) -> tuple[list[str], list[str]]:
+    """(figure stems of ``figures/*.png`` without a caption, captions without a figure), sorted."""
+    captions = load_captions() if captions is None else captions
+    stems = {p.stem for p in Path(figures).glob("*.png")}
+    known = set(captions["figures"])
+    return sorted(stems - known), sorted(known - stems)
+
+
+def _group(name: str) -> str:
+    return name[:2] if name[:2].isdigit() and name[2:3] == "_" else "other"
+
+
+def write_gallery(figures: Path, captions: dict | None = None) -> Path:
+    """Write ``figures/README.md``: every figure (PNG, with its SVG) with its caption and the
+    thesis figure it stands for, and every table with its row count, both by notebook.
+
+    A figure without a caption is still listed (a reproduction never fails on a caption; the
+    test of the captions file does); the output is sorted, hence byte-deterministic.
+    """
+    figures = Path(figures)
+    captions = load_captions() if captions is None else captions
+    figure_captions, table_captions = captions["figures"], captions["tables"]
+    lines = list(_GALLERY_HEAD)
+    groups: dict[str, list[Path]] = {}
+    for p in sorted(figures.glob("*.png")):
+        groups.setdefault(_group(p.name), []).append(p)
+    for key in sorted(groups):
+        lines += [f"## Notebook {key}" if key != "other" else "## Other figures", ""]
+        for p in groups[key]:
+            svg = p.with_suffix(".svg")
+            extra = f" ([SVG]({svg.name}))" if svg.exists() else ""
+            lines += [f"### {p.stem}{extra}", ""]
+            entry = figure_captions.get(p.stem)
+            if entry is None:
+                log.warning("gallery: figure %s has no caption in %s", p.stem, CAPTIONS.name)
+                lines += ["*No caption yet (add one to `nao_fusion/figure_captions.toml`).*", ""]
+            else:
+                caption = " ".join(str(entry.get("caption", "")).split())
+                thesis = " ".join(str(entry.get("thesis", "")).split())
+                lines += [f"**Thesis:** {thesis}." if thesis else "", "", caption, ""]
+            lines += [f"![{p.stem}]({p.name})", ""]
+    tables: dict[str, list[Path]] = {}
+    for t in sorted(figures.glob("*.csv")):
+        tables.setdefault(_group(t.name), []).append(t)
+    if tables:
+        lines += ["## Tables", ""]
+        for key in sorted(tables):
+            lines += [f"### Notebook {key}" if key != "other" else "### Summary and thesis tables"]
+            lines.append("")
+            for t in tables[key]:
+                with t.open(encoding="utf-8") as f:
+                    n_rows = sum(1 for _ in f) - 1
+                text = f"- [{t.name}]({t.name}) — {n_rows} rows"
+                caption = table_captions.get(t.name)
+                if caption:
+                    text += f": {' '.join(str(caption).split())}"
+                lines.append(text)
+            lines.append("")
+    lines = [line for i, line in enumerate(lines) if line or (i and lines[i - 1])]
+    out = figures / "README.md"
+    out.write_text("\n".join(lines), encoding="utf-8", newline="\n")
+    return out
+
+
 def reproduce(
     *, quick: bool = False, only: Sequence[str] | None = None, out: Path | None = None
 ) -> Path:
@@ -389,7 +482,7 @@ def reproduce(
         from nao_fusion.evaluation import claims
 
         merged = claims.merge_claims(outputs.figures)
-        claims.write_gallery(outputs.figures)
+        write_gallery(outputs.figures)
         if merged is not None and outputs.figures == config.REPO_ROOT / "figures":
             claims.update_results_block(config.REPO_ROOT / "README.md", merged)
     print(f"reproduce: {len(paths)} notebook(s) in {time.perf_counter() - start:.1f} s")

@@ -1,4 +1,4 @@
-"""Claims rows, claims merging and the figures gallery."""
+"""Claims rows and claims merging (the figures gallery: tests/test_reproduce.py)."""
 
 import pandas as pd
 import pytest
@@ -33,7 +33,7 @@ def test_claim_verdicts_and_floor():
         reporting.claim("c", 3, "thesis", "x", "somewhere", "m", 0, 0, 0, 1)
 
 
-def test_merge_and_gallery(tmp_path):
+def test_merge(tmp_path):
     pd.DataFrame([reporting.claim("b", 4, "thesis", "x", "§4", "m", 1, 0.5, 1.5, 3)]).to_csv(
         tmp_path / "claims_ch4.csv", index=False
     )
@@ -43,11 +43,6 @@ def test_merge_and_gallery(tmp_path):
     out = reporting.merge_claims(tmp_path)
     merged = pd.read_csv(out)
     assert merged["claim_id"].tolist() == ["a", "b"]
-    (tmp_path / "04_demo.png").write_bytes(b"png")
-    (tmp_path / "04_demo.svg").write_bytes(b"svg")
-    text = reporting.write_gallery(tmp_path).read_text()
-    assert "![04_demo](04_demo.png)" in text and "[SVG](04_demo.svg)" in text
-    assert "[claims.csv](claims.csv) — 2 rows" in text
 
 
 def test_merge_without_claims(tmp_path):

@@ -238,3 +238,75 @@ def test_batch_runs_draw_widgets_statically(monkeypatch):
             source = "".join(cell["source"])
             if cell["cell_type"] == "code" and "interact(" in source:
                 assert "config.batch_run()" in source, f"{path.name}: interact without batch check"
+
+
+# --- the figures gallery (figures/README.md) ---------------------------------------------
+
+FIGURES = config.REPO_ROOT / "figures"
+#: Digits that name something rather than measure it (a caption holds no numbers).
+NAMES_WITH_DIGITS = re.compile(r"CIEDE2000|ΔE76|PCR6|SHOT352|\b[23]D\b|chapters? \d(–\d)?")
+
+
+def test_every_figure_has_a_caption_and_every_caption_a_figure():
+    missing, stale = reproduce.caption_coverage(FIGURES)
+    assert not missing, f"figures without a caption in nao_fusion/figure_captions.toml: {missing}"
+    assert not stale, f"captions in nao_fusion/figure_captions.toml without a figure: {stale}"
+
+
+def test_captions_are_complete_and_carry_no_numbers():
+    captions = reproduce.load_captions()
+    for stem, entry in captions["figures"].items():
+        assert set(entry) == {"caption", "thesis"}, stem
+        assert entry["caption"].strip() and entry["thesis"].strip(), stem
+        words = NAMES_WITH_DIGITS.sub("", entry["caption"])
+        assert not re.search(r"\d", words), f"{stem}: numbers belong to the tables"
+        thesis = entry["thesis"]
+        assert thesis == "ours (not in the thesis)" or re.match(
+            r"(Figs?\.|Tables?) \d\.\d+", thesis
+        ), f"{stem}: {thesis!r}"
+    for name in captions["tables"]:
+        assert (FIGURES / name).exists(), f"caption of a missing table: {name}"
+
+
+def test_thesis_correspondences_are_in_the_caption_list():
+    """Every figure or table number a caption claims appears in docs/thesis.md."""
+    thesis = (config.REPO_ROOT / "docs" / "thesis.md").read_text(encoding="utf-8")
+    for stem, entry in reproduce.load_captions()["figures"].items():
+        for number in re.findall(r"\d\.\d+", entry["thesis"]):
+            assert re.search(rf"\b{re.escape(number)}\b", thesis), f"{stem}: {number}"
+
+
+def test_committed_gallery_holds_every_caption():
+    text = (FIGURES / "README.md").read_text(encoding="utf-8")
+    captions = reproduce.load_captions()
+    for stem, entry in captions["figures"].items():
+        assert f"### {stem}" in text and f"![{stem}]({stem}.png)" in text, stem
+        assert " ".join(entry["caption"].split()) in text, stem
+        assert entry["thesis"] in text, stem
+    for name, caption in captions["tables"].items():
+        assert f"[{name}]({name})" in text and " ".join(caption.split()) in text, name
+
+
+def test_gallery_from_a_folder(tmp_path, caplog):
+    (tmp_path / "04_demo.png").write_bytes(b"png")
+    (tmp_path / "04_demo.svg").write_bytes(b"svg")
+    (tmp_path / "07_new.png").write_bytes(b"png")  # no caption: listed, warned, not fatal
+    (tmp_path / "claims.csv").write_text("a,b\n1,2\n3,4\n")
+    (tmp_path / "04_demo.csv").write_text("x\n1\n")
+    captions = {
+        "figures": {"04_demo": {"caption": "A demo figure.", "thesis": "Fig. 2.17 analogue"}},
+        "tables": {"claims.csv": "every claim."},
+    }
+    out = reproduce.write_gallery(tmp_path, captions)
+    text = out.read_text(encoding="utf-8")
+    assert "![04_demo](04_demo.png)" in text and "[SVG](04_demo.svg)" in text
+    assert "**Thesis:** Fig. 2.17 analogue." in text and "A demo figure." in text
+    assert "### 07_new" in text and "No caption yet" in text
+    assert "07_new" in caplog.text
+    assert "[claims.csv](claims.csv) — 2 rows: every claim." in text
+    assert "- [04_demo.csv](04_demo.csv) — 1 rows" in text
+    assert text.index("## Notebook 04") < text.index("## Notebook 07") < text.index("## Tables")
+    assert "\n\n\n" not in text
+    first = out.read_bytes()
+    assert reproduce.write_gallery(tmp_path, captions).read_bytes() == first  # deterministic
+    assert reproduce.caption_coverage(tmp_path, captions) == (["07_new"], [])

@@ -1,8 +1,8 @@
-"""Reproduction outputs: the claims table and the gallery of ``figures/``.
+"""Reproduction outputs: the claims table and the README results block.
 
 Each chapter notebook writes its own claims file (``claims_ch2_3.csv``, ``claims_ch4.csv``)
 with :func:`claim`; ``nao-fusion reproduce`` then merges them into ``claims.csv``
-(:func:`merge_claims`) and writes ``figures/README.md`` (:func:`write_gallery`).
+(:func:`merge_claims`); the figures gallery is written by :mod:`nao_fusion.reproduce`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ __all__ = [
     "merge_claims",
     "results_markdown",
     "update_results_block",
-    "write_gallery",
 ]
 
 #: Markers of the block of README that :func:`update_results_block` rewrites.
@@ -148,41 +147,6 @@ def merge_claims(figures: Path) -> Path | None:
     table = table[ordered + [c for c in table.columns if c not in ordered]]
     out = figures / "claims.csv"
     table.to_csv(out, index=False, float_format="%.6g", lineterminator="\n")
-    return out
-
-
-def write_gallery(figures: Path) -> Path:
-    """Write ``figures/README.md``: every figure (PNG, with its SVG) and every table, by notebook."""
-    figures = Path(figures)
-    lines = [
-        "# Reproduction outputs",
-        "",
-        "Written by `make reproduce` (`nao-fusion reproduce`); do not edit by hand. Figures are",
-        "named after the notebook that draws them (`NN_…`), tables after the thesis table they",
-        "stand for (`table_2_5_hsv.csv` …). The thesis's own numbers are not available: every",
-        "value here was measured by this repository on simulated scenes and real colour-naming",
-        "data. `claims.csv` says, claim by claim, whether the thesis's claims hold on our data.",
-        "",
-    ]
-    pngs = sorted(figures.glob("*.png"))
-    groups: dict[str, list[Path]] = {}
-    for p in pngs:
-        groups.setdefault(p.name[:2] if p.name[:2].isdigit() else "other", []).append(p)
-    for key, paths in groups.items():
-        lines += [f"## Notebook {key}", ""]
-        for p in paths:
-            svg = p.with_suffix(".svg")
-            extra = f" ([SVG]({svg.name}))" if svg.exists() else ""
-            lines += [f"### {p.stem}{extra}", "", f"![{p.stem}]({p.name})", ""]
-    tables = sorted(figures.glob("*.csv"))
-    if tables:
-        lines += ["## Tables", ""]
-        for t in tables:
-            n_rows = sum(1 for _ in t.open()) - 1
-            lines.append(f"- [{t.name}]({t.name}) — {n_rows} rows")
-        lines.append("")
-    out = figures / "README.md"
-    out.write_text("\n".join(lines), encoding="utf-8")
     return out
 
 
