@@ -413,7 +413,7 @@ def write_gallery(figures: Path, captions: dict | None = None) -> Path:
                 text = f"- [{t.name}]({t.name}) — {n_rows} rows"
                 caption = table_captions.get(t.name)
                 if caption:
-                    text += f": {' '.join(str(caption).split())}"
+                    text += f" — {' '.join(str(caption).split())}"
                 lines.append(text)
             lines.append("")
     lines = [line for i, line in enumerate(lines) if line or (i and lines[i - 1])]

@@ -303,7 +303,7 @@ def test_gallery_from_a_folder(tmp_path, caplog):
     assert "**Thesis:** Fig. 2.17 analogue." in text and "A demo figure." in text
     assert "### 07_new" in text and "No caption yet" in text
     assert "07_new" in caplog.text
-    assert "[claims.csv](claims.csv) — 2 rows: every claim." in text
+    assert "[claims.csv](claims.csv) — 2 rows — every claim." in text
     assert "- [04_demo.csv](04_demo.csv) — 1 rows" in text
     assert text.index("## Notebook 04") < text.index("## Notebook 07") < text.index("## Tables")
     assert "\n\n\n" not in text
