@@ -160,14 +160,14 @@ def test_end_to_end_on_the_quick_set(quick):
     # tables and claims have the documented shape
     tab = rr.rate_table(quick.decisions, quick.truth, ("nao", "ip", "xtion"))
     assert tab.object.tolist()[-1] == "overall" and len(tab) == 9
-    assert list(tab.columns) == [
-        "object",
-        "n",
-        "nao",
-        "ip",
-        "xtion",
-        *(f"nao+ip+xtion ({r})" for r in rec.RULES),
-    ]
+    assert list(tab.columns[:5]) == ["object", "n", "nao", "ip", "xtion"]
+    fused = [c for c in tab.columns[5:]]
+    assert fused[0].startswith("nao+ip+xtion (dempster")
+    # every rule appears once, alone or merged with the rules that decide alike
+    named = [r for c in fused for r in c.split("(")[1].rstrip(")").split(" = ")]
+    assert sorted(named) == sorted(rec.RULES)
+    full = rr.rate_table(quick.decisions, quick.truth, ("nao", "ip", "xtion"), merge_equal=False)
+    assert list(full.columns[5:]) == [f"nao+ip+xtion ({r})" for r in rec.RULES]
     cl = rr.claims(quick.decisions, quick.truth, n_boot=500)
     from nao_fusion.evaluation.claims import CLAIM_COLUMNS
 
