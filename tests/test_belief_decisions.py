@@ -88,3 +88,29 @@ def test_decide_set_edge_cases():
     assert int(decide_set(f.vacuous())) == f.omega
     empty = MassFunction(f, np.array([0], np.uint32), np.array([1.0]))
     assert int(decide_set(empty)) == 0
+
+
+@SETTINGS
+@given(two_or_three_sources())
+def test_max_belief_and_max_plausibility_also_agree_for_dempster_and_yager(src):
+    """On singletons bel_Y = (1 − k)·bel_D and pl_Y = (1 − k)·pl_D + k: same orderings again.
+
+    So comparing Dempster's and Yager's rules by max-bel or max-pl decisions shows nothing
+    either; they differ only through thresholds (rejection τ, interval dominance, calibration).
+    """
+    _, masses = src
+    k = np.asarray(conflict(masses))
+    d = combine(masses, rule="dempster")
+    y = combine(masses, rule="yager")
+    for criterion in ("belief", "plausibility"):
+        np.testing.assert_array_equal(
+            decide(d, criterion, ties="reject"), decide(y, criterion, ties="reject")
+        )
+    singleton = 1 << np.arange(d.frame.n)
+    for b in range(d.batch_shape[0]):
+        bel_d = np.array([float(d[b].belief(int(s))) for s in singleton])
+        bel_y = np.array([float(y[b].belief(int(s))) for s in singleton])
+        pl_d = np.array([float(d[b].plausibility(int(s))) for s in singleton])
+        pl_y = np.array([float(y[b].plausibility(int(s))) for s in singleton])
+        np.testing.assert_allclose(bel_y, (1 - k[b]) * bel_d, atol=1e-12)
+        np.testing.assert_allclose(pl_y, (1 - k[b]) * pl_d + k[b], atol=1e-12)

@@ -3,6 +3,8 @@
 Dempster's and Yager's rules always take the same maximum-BetP decision: with the same
 discounted masses and conflict k, BetP_Yager = (1 − k)·BetP_Dempster + k/|Ω|, an increasing
 function of the same numbers (``tests/test_belief_decisions.py`` proves it as a property).
+The same holds for the max-belief and max-plausibility decisions: on singletons
+bel_Yager = (1 − k)·bel_Dempster and pl_Yager = (1 − k)·pl_Dempster + k.
 A table of their max-BetP accuracies therefore shows one number twice. What does differ, and
 what this module measures for each camera set, colour space and rule:
 
