@@ -14,6 +14,7 @@ from matplotlib.collections import PolyCollection
 from nao_fusion.core import colours
 from nao_fusion.evaluation.rates import detection_rates
 from nao_fusion.plotting import fusion as pf
+from nao_fusion.plotting import rules as pr
 from nao_fusion.studies import colour_fusion, colour_observations
 
 
@@ -53,25 +54,25 @@ def trials(obs):
 
 
 def test_method_colour():
-    assert pf.method_colour("nao+ip/dempster") == pf.METHOD_STYLE["dempster"]
-    assert pf.method_colour("nao+ip/dempster = yager") == pf.METHOD_STYLE["dempster"]
+    assert pr.method_colour("nao+ip/dempster") == pr.METHOD_STYLE["dempster"]
+    assert pr.method_colour("nao+ip/dempster = yager") == pr.METHOD_STYLE["dempster"]
     with pytest.raises(TypeError, match="method: expected a str"):
-        pf.method_colour(3)
+        pr.method_colour(3)
 
 
 def test_rule_palette_is_grey_and_apart_from_the_colour_names():
     from matplotlib.colors import to_rgb
 
-    for rule in pf.RULE_MARKER:
-        r, g, b = to_rgb(pf.METHOD_STYLE[rule])
+    for rule in pr.RULE_MARKER:
+        r, g, b = to_rgb(pr.METHOD_STYLE[rule])
         assert max(r, g, b) - min(r, g, b) < 1e-9  # a grey: no hue to mistake for a colour name
-    assert len({pf.RULE_MARKER[r] for r in pf.RULE_MARKER}) == len(pf.RULE_MARKER)
-    assert len({str(pf.RULE_LINESTYLE[r]) for r in pf.RULE_LINESTYLE}) == len(pf.RULE_LINESTYLE)
-    two, three = pf.method_style("nao+ip/dempster"), pf.method_style("nao+ip+webcam/dempster")
+    assert len({pr.RULE_MARKER[r] for r in pr.RULE_MARKER}) == len(pr.RULE_MARKER)
+    assert len({str(pr.RULE_LINESTYLE[r]) for r in pr.RULE_LINESTYLE}) == len(pr.RULE_LINESTYLE)
+    two, three = pr.method_style("nao+ip/dempster"), pr.method_style("nao+ip+webcam/dempster")
     assert two["color"] == three["color"] and (two["ls"], two["mfc"]) != (three["ls"], three["mfc"])
-    assert pf.method_style("nao")["marker"] == "s"
-    assert pf.method_colour("ip") == pf.METHOD_STYLE["ip"]
-    assert pf.method_colour("something", 3) == "C3"
+    assert pr.method_style("nao")["marker"] == "s"
+    assert pr.method_colour("ip") == pr.METHOD_STYLE["ip"]
+    assert pr.method_colour("something", 3) == "C3"
 
 
 def test_rates_vs_eps_lines_and_bands(obs):
@@ -156,7 +157,7 @@ def test_rule_risk_coverage_draws_the_table(fusions):
     from nao_fusion.studies import rule_comparison
 
     rc = rule_comparison.risk_coverage_by_rule(fusions, taus=[0.0, 0.3, 0.6, 0.9])
-    ax = pf.plot_rule_risk_coverage(rc)
+    ax = pr.plot_rule_risk_coverage(rc)
     curves = [ln for ln in ax.lines if not ln.get_label().startswith("_")]
     for line in curves:
         g = rc[rc["rule"] == line.get_label()].sort_values("tau")
@@ -164,14 +165,14 @@ def test_rule_risk_coverage_draws_the_table(fusions):
     assert [ln.get_label() for ln in curves] == list(rule_comparison.RULES)
     assert len(ax.texts) <= len(rule_comparison.RULES)  # τ = 0.5 written once per rule
     with pytest.raises(ValueError, match="several cameras"):
-        pf.plot_rule_risk_coverage(pd.concat([rc, rc.assign(cameras="x")]))
+        pr.plot_rule_risk_coverage(pd.concat([rc, rc.assign(cameras="x")]))
 
 
 def test_rule_reliability_diagram(fusions):
     from nao_fusion.studies import rule_comparison
 
     summary, bins = rule_comparison.calibration_by_rule(fusions, n_bins=5)
-    ax = pf.plot_rule_reliability(bins, summary)
+    ax = pr.plot_rule_reliability(bins, summary)
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     ece = summary.set_index("rule")["ece"]
     assert f"dempster (ECE {ece['dempster']:.3f})" in texts
@@ -184,14 +185,14 @@ def test_set_rates_bars_stack_to_one(obs, fusions):
     from nao_fusion.studies import rule_comparison
 
     rates = rule_comparison.set_rates_by_rule(fusions, obs, 0.25, n_boot=20)
-    ax = pf.plot_set_rates(rates)
+    ax = pr.plot_set_rates(rates)
     n = rates["rule"].nunique()
     widths = np.array([p.get_width() for p in ax.patches]).reshape(5, n)
     np.testing.assert_allclose(widths.sum(axis=0), 1.0, atol=1e-9)
     reliable = rates[rates.metric == "reliable"].set_index("rule")["value"]
     np.testing.assert_allclose(widths[0], reliable.reindex(pd.unique(rates["rule"])))
     with pytest.raises(ValueError, match="rates: missing metric"):
-        pf.plot_set_rates(rates[rates.metric != "gross"])
+        pr.plot_set_rates(rates[rates.metric != "gross"])
 
 
 def test_eps_decisions_texts():
@@ -274,9 +275,9 @@ def test_conflict_warning_bars_are_the_aurocs(fusions):
     from nao_fusion.studies import rule_comparison
 
     warning = rule_comparison.conflict_warning(fusions)
-    ax = pf.plot_conflict_warning(warning)
+    ax = pr.plot_conflict_warning(warning)
     heights = [p.get_height() for p in ax.patches]
     np.testing.assert_allclose(heights, warning["auroc"])  # one group: bars in rule order
     assert [t.get_text() for t in ax.get_xticklabels()] == ["HSV · nao+ip"]
     with pytest.raises(ValueError, match=r"warning: missing column"):
-        pf.plot_conflict_warning(warning.drop(columns="auroc"))
+        pr.plot_conflict_warning(warning.drop(columns="auroc"))

@@ -13,6 +13,7 @@ import pandas as pd
 
 from nao_fusion.core import colours, threshold
 from nao_fusion.core.fuzzy import LinguisticVariable, SugenoSystem
+from nao_fusion.plotting.style import new_axes
 
 __all__ = [
     "decision_rgb",
@@ -32,15 +33,9 @@ NO_COLOUR_RGB = (0.2, 0.2, 0.2)
 HESITATION_HATCH = "////"
 
 
-def _ax(ax, **kw):
-    if ax is None:
-        _, ax = plt.subplots(**kw)
-    return ax
-
-
 def plot_memberships(variable: LinguisticVariable, ax=None, n: int = 721):
     """Membership functions of one input variable (like thesis Figs 2.13 and 2.14)."""
-    ax = _ax(ax)
+    ax = new_axes(ax)
     lo, hi = variable.range
     x = np.linspace(lo, hi, n)
     mu = variable.memberships(x)
@@ -152,7 +147,7 @@ def plot_decision_surface(
     """
     if system.input_names != ("H", "S", "V"):
         raise ValueError(f"system: expected inputs (H, S, V), got {system.input_names}")
-    ax = _ax(ax)
+    ax = new_axes(ax)
     h = np.linspace(0, 360, n)
     v = np.linspace(0, 1, 201)
     hh, vv = np.meshgrid(h, v)
@@ -195,7 +190,7 @@ def plot_hue_circle(h_deg, s, rgb, ax=None, *, size: float = 14, title: str | No
 
 def plot_ab_plane(a, b, rgb, ax=None, *, size: float = 14, title: str | None = None):
     """Points in the CIE a*b* plane, drawn in their own colour."""
-    ax = _ax(ax)
+    ax = new_axes(ax)
     ax.scatter(
         np.asarray(a), np.asarray(b), c=np.asarray(rgb), s=size, edgecolors="0.3", linewidths=0.2
     )
@@ -211,7 +206,7 @@ def plot_ab_plane(a, b, rgb, ax=None, *, size: float = 14, title: str | None = N
 
 def plot_risk_coverage(curves: dict[str, pd.DataFrame], ax=None):
     """Selective risk against coverage (one curve per system), ε marked along each curve."""
-    ax = _ax(ax)
+    ax = new_axes(ax)
     for name, df in curves.items():
         (line,) = ax.plot(df["coverage"], df["selective_risk"], marker=".", label=name)
         for e in (0.1, 0.2, 0.3, 0.4, 0.5):

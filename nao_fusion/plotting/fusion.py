@@ -19,79 +19,26 @@ import pandas as pd
 
 from nao_fusion.core import colours, threshold
 from nao_fusion.plotting.colour import decision_rgb
+from nao_fusion.plotting.rules import (
+    RULE_HATCH,
+    method_colour,
+    method_style,
+    rule_of,
+)
+from nao_fusion.plotting.style import is_dark, new_axes, require_columns
 
 __all__ = [
     "CONDITION_LABELS",
-    "METHOD_STYLE",
-    "RULE_HATCH",
-    "RULE_LINESTYLE",
-    "RULE_MARKER",
     "crop_around",
-    "method_colour",
-    "method_style",
     "plot_accuracy_bars",
     "plot_ball_views",
     "plot_condition",
-    "plot_conflict_warning",
     "plot_eps_decisions",
     "plot_eps_grid",
     "plot_paired_differences",
     "plot_rates_vs_eps",
-    "plot_rule_reliability",
-    "plot_rule_risk_coverage",
-    "plot_set_rates",
     "plot_worked_example",
 ]
-
-#: Fixed colours of the methods, so that a camera or rule looks the same in every figure.
-#: Rules are greys and black (told apart by marker, line style and hatch,
-#: :data:`RULE_MARKER`, :data:`RULE_LINESTYLE`, :data:`RULE_HATCH`), so that no rule can be
-#: mistaken for one of the nine colour names whose display colours fill the colour figures.
-METHOD_STYLE: dict[str, str] = {
-    "nao": "#4c72b0",
-    "ip": "#dd8452",
-    "webcam": "#55a868",
-    "dempster": "#000000",
-    "yager": "#4d4d4d",
-    "florea": "#8c8c8c",
-    "pcr6": "#262626",
-    "dubois_prade": "#666666",
-    "mean": "#b3b3b3",
-    "disjunctive": "#a6a6a6",
-}
-
-#: Marker of each rule (and of the single cameras: squares).
-RULE_MARKER: dict[str, str] = {
-    "dempster": "o",
-    "yager": "s",
-    "florea": "^",
-    "pcr6": "D",
-    "dubois_prade": "v",
-    "mean": "X",
-    "disjunctive": "P",
-}
-
-#: Line style of each rule.
-RULE_LINESTYLE: dict[str, str] = {
-    "dempster": "-",
-    "yager": "--",
-    "florea": ":",
-    "pcr6": "-.",
-    "dubois_prade": (0, (5, 1, 1, 1, 1, 1)),
-    "mean": (0, (1, 2)),
-    "disjunctive": (0, (8, 2)),
-}
-
-#: Bar hatch of each rule.
-RULE_HATCH: dict[str, str] = {
-    "dempster": "",
-    "yager": "//",
-    "florea": "..",
-    "pcr6": "xx",
-    "dubois_prade": "--",
-    "mean": "oo",
-    "disjunctive": "++",
-}
 
 #: Axis label, with its unit, of each condition column of the balls tables.
 CONDITION_LABELS: dict[str, str] = {
@@ -102,76 +49,6 @@ CONDITION_LABELS: dict[str, str] = {
 }
 
 _METRIC_LINE = {"gross": "-", "reliable": "--", "error": ":", "coverage": "-."}
-
-
-def _rule_of(method: str) -> str:
-    """The rule (or camera) of a method name: ``"nao+ip/dempster = yager"`` → ``"dempster"``."""
-    return method.rsplit("/", 1)[-1].split(" = ")[0].strip()
-
-
-def method_colour(method: str, fallback_index: int = 0) -> str:
-    """Colour of a method: a camera (``"nao"``) or a rule, also as ``"nao+ip/dempster"``.
-
-    A fused method takes its rule's colour (a merged name such as ``"dempster = yager"``
-    takes its first rule's); an unknown name takes the matplotlib cycle colour
-    ``fallback_index``.
-    """
-    if not isinstance(method, str):
-        raise TypeError(f"method: expected a str, got {type(method).__name__}")
-    key = _rule_of(method)
-    if key in METHOD_STYLE:
-        return METHOD_STYLE[key]
-    return f"C{fallback_index % 10}"
-
-
-def method_style(method: str, fallback_index: int = 0) -> dict:
-    """Line/marker style of a method, for ``ax.plot(..., **method_style(m))``.
-
-    Colour from :func:`method_colour`; a rule's marker and line style from
-    :data:`RULE_MARKER` / :data:`RULE_LINESTYLE`; a single camera: squares, dotted thin line.
-    A fused method of three or more cameras (``"nao+ip+webcam/dempster"``) has open markers
-    and a dashed line, so that two camera sets fused by the same rule look different.
-
-    Returns
-    -------
-    dict
-        ``color``, ``marker``, ``ls``, ``lw``, ``mfc``.
-    """
-    colour = method_colour(method, fallback_index)
-    rule = _rule_of(method)
-    fused = "/" in method or rule in RULE_MARKER
-    if not fused:
-        return {"color": colour, "marker": "s", "ls": ":", "lw": 1.0, "mfc": colour}
-    n_cameras = len(method.rsplit("/", 1)[0].split("+")) if "/" in method else 2
-    wide = n_cameras >= 3
-    return {
-        "color": colour,
-        "marker": RULE_MARKER.get(rule, "o"),
-        "ls": "--" if wide else RULE_LINESTYLE.get(rule, "-"),
-        "lw": 1.8,
-        "mfc": "white" if wide else colour,
-    }
-
-
-def _is_dark(colour) -> bool:
-    from matplotlib.colors import to_rgb
-
-    r, g, b = to_rgb(colour)
-    return 0.299 * r + 0.587 * g + 0.114 * b < 0.5
-
-
-def _ax(ax, **kw):
-    if ax is None:
-        _, ax = plt.subplots(**kw)
-    return ax
-
-
-def _need(df: pd.DataFrame, columns: Sequence[str], what: str) -> None:
-    if not isinstance(df, pd.DataFrame):
-        raise TypeError(f"{what}: expected a pandas DataFrame, got {type(df).__name__}")
-    missing = [c for c in columns if c not in df.columns]
-    if missing:
-        raise ValueError(f"{what}: missing column(s) {missing} (have {list(df.columns)})")
 
 
 def plot_rates_vs_eps(
@@ -199,13 +76,13 @@ def plot_rates_vs_eps(
     colour : str
         Row subset: ``"all"`` (overall) or one colour term.
     """
-    _need(rates, ["eps", "colour", "metric", "value", "ci_low", "ci_high"], "rates")
+    require_columns(rates, ["eps", "colour", "metric", "value", "ci_low", "ci_high"], "rates")
     if hue is not None:
-        _need(rates, [hue], "rates")
+        require_columns(rates, [hue], "rates")
     sub = rates[(rates["colour"] == colour) & rates["metric"].isin(metrics)]
     if sub.empty:
         raise ValueError(f"rates: no rows for colour {colour!r} and metrics {list(metrics)}")
-    ax = _ax(ax)
+    ax = new_axes(ax)
     groups = [(None, sub)] if hue is None else list(sub.groupby(hue, sort=False))
     for i, (name, g) in enumerate(groups):
         c = method_colour(str(name), i) if name is not None else "C0"
@@ -245,7 +122,7 @@ def plot_accuracy_bars(
     colour_order : sequence of str, optional
         Groups on the x axis (default ``"all"`` then the nine colours present).
     """
-    _need(table, ["method", "colour", rate, "ci_low", "ci_high"], "table")
+    require_columns(table, ["method", "colour", rate, "ci_low", "ci_high"], "table")
     methods = list(pd.unique(table["method"])) if methods is None else list(methods)
     unknown = set(methods) - set(table["method"])
     if unknown:
@@ -255,13 +132,13 @@ def plot_accuracy_bars(
         colour_order = [c for c in ("all", *colours.COLOURS) if c in present]
     wide = table.pivot(index="colour", columns="method", values=[rate, "ci_low", "ci_high"])
     wide = wide.reindex(list(colour_order))
-    ax = _ax(ax, figsize=(10, 3.6))
+    ax = new_axes(ax, figsize=(10, 3.6))
     x = np.arange(len(colour_order))
     width = 0.84 / len(methods)
     used: dict[str, int] = {}
     for j, m in enumerate(methods):
         c = method_colour(m, j)
-        rule = _rule_of(m)
+        rule = rule_of(m)
         hatch = RULE_HATCH.get(rule, "")
         if used.get(c, 0):  # same rule, another camera set
             hatch = (hatch or "") + ["", "xx", "||", "--"][used[c] % 4]
@@ -271,7 +148,7 @@ def plot_accuracy_bars(
         hi = wide[("ci_high", m)].to_numpy(dtype=float)
         yerr = np.vstack([v - lo, hi - v])
         pos = x + (j - (len(methods) - 1) / 2) * width
-        edge = "white" if _is_dark(c) else "0.15"
+        edge = "white" if is_dark(c) else "0.15"
         ax.bar(pos, v, width, label=m, color=c, hatch=hatch, edgecolor=edge, lw=0)
         ax.errorbar(pos, v, yerr=np.nan_to_num(yerr), fmt="none", ecolor="0.25", lw=0.8)
     ax.set_xticks(x, list(colour_order))
@@ -316,7 +193,7 @@ def plot_condition(
     xlabel : str, optional
         Axis label (default :data:`CONDITION_LABELS` of ``by``, which carries the unit).
     """
-    _need(table, [by, "method", "rate", "ci_low", "ci_high"], "table")
+    require_columns(table, [by, "method", "rate", "ci_low", "ci_high"], "table")
     methods = list(pd.unique(table["method"])) if methods is None else list(methods)
     unknown = set(methods) - set(table["method"])
     if unknown:
@@ -324,7 +201,7 @@ def plot_condition(
     values = sorted(pd.unique(table[by])) if order is None else list(order)
     if numeric is None:
         numeric = order is None and pd.api.types.is_numeric_dtype(table[by])
-    ax = _ax(ax)
+    ax = new_axes(ax)
     if numeric:
         x = np.asarray(values, dtype=float)
         span = float(np.ptp(x)) if len(x) > 1 else 1.0
@@ -368,256 +245,6 @@ def plot_condition(
     return ax
 
 
-def _one_panel(table: pd.DataFrame, what: str) -> None:
-    for key in ("space", "cameras"):
-        if key in table.columns and table[key].nunique() > 1:
-            raise ValueError(
-                f"{what}: rows of several {key} values {sorted(table[key].unique())}; "
-                f"select one (a panel per {key})"
-            )
-
-
-def plot_rule_risk_coverage(
-    curves: pd.DataFrame,
-    *,
-    taus: Sequence[float] = (0.5,),
-    ax=None,
-    title: str | None = None,
-):
-    """Risk–coverage of each rule: decide only when the decided colour's fused BetP ≥ τ.
-
-    Parameters
-    ----------
-    curves : DataFrame
-        :func:`nao_fusion.studies.rule_comparison.risk_coverage_by_rule` rows of one colour
-        space and camera set (``rule``, ``tau``, ``coverage``, ``risk``).
-    taus : sequence of float
-        τ values circled and written on each curve (default 0.5).
-
-    The marked τ values are written along each curve; a rule with no decided trial at a τ has no
-    risk there (NaN, not drawn).
-    """
-    _need(curves, ["rule", "tau", "coverage", "risk"], "curves")
-    _one_panel(curves, "curves")
-    if curves.empty:
-        raise ValueError("curves: no rows")
-    ax = _ax(ax)
-    for j, (rule, g) in enumerate(curves.groupby("rule", sort=False)):
-        g = g.sort_values("tau")
-        style = method_style(str(rule), j)
-        ax.plot(
-            g["coverage"],
-            g["risk"],
-            color=style["color"],
-            marker=style["marker"],
-            ls=style["ls"],
-            lw=style["lw"],
-            mfc=style["mfc"],
-            ms=4,
-            label=str(rule),
-        )
-        for tau in taus:
-            row = g.iloc[int(np.argmin(np.abs(g["tau"].to_numpy() - tau)))]
-            if np.isfinite(row["risk"]) and row["coverage"] > 0:
-                ax.plot(
-                    [row["coverage"]],
-                    [row["risk"]],
-                    marker=style["marker"],
-                    ms=9,
-                    mfc="none",
-                    mec=style["color"],
-                    mew=1.5,
-                    ls="none",
-                )
-                ax.annotate(
-                    f"τ={row['tau']:g}",
-                    (row["coverage"], row["risk"]),
-                    fontsize=7,
-                    color=style["color"],
-                    xytext=(6, -12 - 9 * j),
-                    textcoords="offset points",
-                )
-    ax.set_xlim(-0.02, 1.02)
-    ax.set_ylim(0, max(float(np.nanmax(curves["risk"].to_numpy(float))) * 1.1, 0.05))
-    ax.set_xlabel("coverage = share of balls decided (BetP of the decision ≥ τ)")
-    ax.set_ylabel("risk = P(wrong | decided)")
-    ax.legend(fontsize=7, loc="upper left")
-    if title:
-        ax.set_title(title)
-    return ax
-
-
-def plot_rule_reliability(
-    bins: pd.DataFrame,
-    summary: pd.DataFrame | None = None,
-    *,
-    ax=None,
-    title: str | None = None,
-):
-    """Reliability diagram of each rule: accuracy against the mean BetP of each bin.
-
-    Parameters
-    ----------
-    bins : DataFrame
-        The bin table of :func:`nao_fusion.studies.rule_comparison.calibration_by_rule` for one
-        colour space and camera set (``rule``, ``confidence``, ``accuracy``, ``n``).
-    summary : DataFrame, optional
-        Its summary table (``rule``, ``ece``): the ECE is written in the legend.
-
-    Marker area grows with the number of balls in the bin; the diagonal is perfect
-    calibration (points below it: the rule is over-confident).
-    """
-    _need(bins, ["rule", "confidence", "accuracy", "n"], "bins")
-    _one_panel(bins, "bins")
-    if bins.empty:
-        raise ValueError("bins: no rows")
-    ece = {}
-    if summary is not None:
-        _need(summary, ["rule", "ece"], "summary")
-        _one_panel(summary, "summary")
-        ece = summary.set_index("rule")["ece"].to_dict()
-    ax = _ax(ax)
-    ax.plot([0, 1], [0, 1], color="0.6", lw=0.8, ls="-", zorder=0, label="perfect calibration")
-    total = float(bins["n"].sum())
-    for j, (rule, g) in enumerate(bins.groupby("rule", sort=False)):
-        g = g.sort_values("confidence")
-        style = method_style(str(rule), j)
-        label = str(rule) + (f" (ECE {ece[rule]:.3f})" if rule in ece else "")
-        ax.plot(
-            g["confidence"],
-            g["accuracy"],
-            color=style["color"],
-            ls=style["ls"],
-            lw=1.2,
-            label=label,
-        )
-        ax.scatter(
-            g["confidence"],
-            g["accuracy"],
-            s=12 + 600 * g["n"].to_numpy(float) / max(total, 1.0),
-            marker=style["marker"],
-            facecolors=style["mfc"],
-            edgecolors=style["color"],
-            zorder=3,
-        )
-    ax.set_xlim(0, 1)
-    ax.set_ylim(0, 1.02)
-    ax.set_aspect("equal")
-    ax.set_xlabel("BetP of the decided colour (bin mean)")
-    ax.set_ylabel("share of those decisions that are right")
-    ax.legend(fontsize=7, loc="upper left")
-    if title:
-        ax.set_title(title)
-    return ax
-
-
-def plot_conflict_warning(warning: pd.DataFrame, *, ax=None, title: str | None = None):
-    """AUROC of the conflict k for a wrong fused decision: one bar per rule per panel key.
-
-    Parameters
-    ----------
-    warning : DataFrame
-        :func:`nao_fusion.studies.rule_comparison.conflict_warning` (``space``, ``cameras``,
-        ``rule``, ``auroc``); groups on the x axis are the (space, cameras) pairs in order of
-        appearance.
-
-    A dashed line marks 0.5 (k ranks wrong and right decisions alike: no warning).
-    """
-    _need(warning, ["space", "cameras", "rule", "auroc"], "warning")
-    if warning.empty:
-        raise ValueError("warning: no rows")
-    groups = list(dict.fromkeys(zip(warning["space"], warning["cameras"], strict=True)))
-    rules = list(pd.unique(warning["rule"]))
-    ax = _ax(ax, figsize=(7, 3.6))
-    x = np.arange(len(groups))
-    width = 0.8 / len(rules)
-    for j, rule in enumerate(rules):
-        w = warning[warning["rule"] == rule].set_index(["space", "cameras"]).reindex(groups)
-        c = method_colour(str(rule), j)
-        ax.bar(
-            x + (j - (len(rules) - 1) / 2) * width,
-            w["auroc"].to_numpy(float),
-            width,
-            color=c,
-            hatch=RULE_HATCH.get(_rule_of(str(rule)), ""),
-            edgecolor="white" if _is_dark(c) else "0.15",
-            lw=0,
-            label=str(rule),
-        )
-    ax.axhline(0.5, color="0.3", lw=0.8, ls="--", label="no warning (AUROC 0.5)")
-    ax.set_xticks(x, [f"{s.upper()} · {c}" for s, c in groups])
-    ax.set_ylim(0, 1)
-    ax.set_ylabel("AUROC of k for a wrong fused decision")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    ax.grid(axis="x", visible=False)
-    if title:
-        ax.set_title(title)
-    return ax
-
-
-#: Parts of a set-valued decision, in stacking order, with their fill.
-_SET_PARTS: tuple[tuple[str, str, str], ...] = (
-    ("certain, right", "#2166ac", ""),  # blue / orange: safe for red–green colour blindness
-    ("certain, wrong", "#e08214", ""),
-    ("hesitation (2 colours)", "#bdbdbd", "//"),
-    ("ignorance (≥ 3 colours)", "#f0f0f0", ".."),
-    ("no decision", "#ffffff", "xx"),
-)
-
-
-def plot_set_rates(
-    rates: pd.DataFrame,
-    *,
-    methods: Sequence[str] | None = None,
-    ax=None,
-    title: str | None = None,
-):
-    """Set-valued decisions as stacked bars: certain right / wrong, hesitation, ignorance, none.
-
-    Parameters
-    ----------
-    rates : DataFrame (tidy)
-        :func:`nao_fusion.studies.rule_comparison.set_rates_by_rule` rows of one colour space
-        and camera set (``rule``, ``metric``, ``value``; metrics ``reliable``, ``error``,
-        ``hesitation``, ``ignorance``, ``no_decision``, ``gross``).
-    methods : sequence of str, optional
-        Bars and their order (values of ``rule``; default: order of appearance).
-
-    The gross rate (true colour in the decided set) is marked by a black tick on each bar.
-    """
-    _need(rates, ["rule", "metric", "value"], "rates")
-    _one_panel(rates, "rates")
-    wide = rates.pivot_table(index="rule", columns="metric", values="value", sort=False)
-    need = ["reliable", "error", "hesitation", "ignorance", "no_decision", "gross"]
-    missing = [m for m in need if m not in wide.columns]
-    if missing:
-        raise ValueError(f"rates: missing metric(s) {missing}")
-    methods = list(wide.index) if methods is None else list(methods)
-    unknown = set(methods) - set(wide.index)
-    if unknown:
-        raise ValueError(f"methods: {sorted(unknown)} not in rates")
-    wide = wide.reindex(methods)
-    ax = _ax(ax, figsize=(7, 0.5 * len(methods) + 1.2))
-    rows = np.arange(len(methods))[::-1]
-    left = np.zeros(len(methods))
-    for (label, colour, hatch), metric in zip(
-        _SET_PARTS, ["reliable", "error", "hesitation", "ignorance", "no_decision"], strict=True
-    ):
-        v = np.nan_to_num(wide[metric].to_numpy(float))
-        ax.barh(rows, v, left=left, color=colour, hatch=hatch, edgecolor="0.3", lw=0.5, label=label)
-        left += v
-    gross = wide["gross"].to_numpy(float)
-    ax.scatter(gross, rows, marker="|", s=250, color="k", lw=2, zorder=3, label="gross rate")
-    ax.set_yticks(rows, methods)
-    ax.set_xlim(0, 1)
-    ax.set_xlabel("share of test balls")
-    ax.grid(axis="y", visible=False)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    if title:
-        ax.set_title(title)
-    return ax
-
-
 def plot_eps_decisions(
     y,
     truth,
@@ -651,7 +278,7 @@ def plot_eps_decisions(
             f"y, truth: expected two 1-D arrays of the same length, got {y.shape}, {truth.shape}"
         )
     lower, upper, certain = threshold.decide(y, eps)
-    ax = _ax(ax, figsize=(8, 0.35 * len(y) + 1.2))
+    ax = new_axes(ax, figsize=(8, 0.35 * len(y) + 1.2))
     n = len(y)
     for name in colours.COLOURS:
         c = colours.SCALE[name]
@@ -730,7 +357,7 @@ def plot_eps_grid(
     for i, (ax, e) in enumerate(zip(np.atleast_1d(axes), eps_values, strict=True)):
         title = f"ε = {e:g}"
         if rates is not None:
-            _need(rates, ["eps", "metric", "value"], "rates")
+            require_columns(rates, ["eps", "metric", "value"], "rates")
             r = rates[np.isclose(rates["eps"], e)]
             if "colour" in r.columns:
                 r = r[r["colour"] == "all"]
@@ -797,8 +424,8 @@ def plot_worked_example(example: dict[str, pd.DataFrame], *, title: str | None =
             comb[r],
             w,
             color=c,
-            hatch=RULE_HATCH.get(_rule_of(r), ""),
-            edgecolor="white" if _is_dark(c) else "0.15",
+            hatch=RULE_HATCH.get(rule_of(r), ""),
+            edgecolor="white" if is_dark(c) else "0.15",
             lw=0,
             label=r,
         )
@@ -821,8 +448,8 @@ def plot_worked_example(example: dict[str, pd.DataFrame], *, title: str | None =
             betp.loc[src, keep],
             w,
             color=c,
-            hatch=RULE_HATCH.get(_rule_of(src), ""),
-            edgecolor="white" if _is_dark(c) else "0.15",
+            hatch=RULE_HATCH.get(rule_of(src), ""),
+            edgecolor="white" if is_dark(c) else "0.15",
             lw=0,
             label=label,
         )
@@ -849,8 +476,8 @@ def plot_paired_differences(
         An interval entirely right of 0 is drawn filled blue (the better method wins), entirely
         left of 0 filled orange (it loses), else open grey (colourblind-safe pair).
     """
-    _need(diffs, [label, "value", "ci_low", "ci_high"], "diffs")
-    ax = _ax(ax, figsize=(7, 0.42 * len(diffs) + 1.0))
+    require_columns(diffs, [label, "value", "ci_low", "ci_high"], "diffs")
+    ax = new_axes(ax, figsize=(7, 0.42 * len(diffs) + 1.0))
     n = len(diffs)
     rows = np.arange(n)[::-1]
     v = diffs["value"].to_numpy(float)

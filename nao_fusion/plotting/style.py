@@ -9,6 +9,7 @@ metadata, CSV with a fixed float format.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib as mpl
@@ -81,3 +82,27 @@ def save_table(table: pd.DataFrame, name: str, *, float_format: str = "%.6g") ->
 def _check_name(name: str) -> None:
     if not isinstance(name, str) or not name or "/" in name or name.startswith("."):
         raise ValueError(f"name: expected a plain file stem such as '04_primer', got {name!r}")
+
+
+def is_dark(colour) -> bool:
+    """True for a colour dark enough to need white text or edges on it (luma < 0.5)."""
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(colour)
+    return 0.299 * r + 0.587 * g + 0.114 * b < 0.5
+
+
+def new_axes(ax, **kw):
+    """``ax``, or a new Axes (``plt.subplots(**kw)``) when ``ax`` is None."""
+    if ax is None:
+        _, ax = plt.subplots(**kw)
+    return ax
+
+
+def require_columns(df: pd.DataFrame, columns: Sequence[str], what: str) -> None:
+    """A clear error when ``df`` (named ``what``) is not a DataFrame holding ``columns``."""
+    if not isinstance(df, pd.DataFrame):
+        raise TypeError(f"{what}: expected a pandas DataFrame, got {type(df).__name__}")
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise ValueError(f"{what}: missing column(s) {missing} (have {list(df.columns)})")
