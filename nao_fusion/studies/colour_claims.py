@@ -23,8 +23,8 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from nao_fusion.core import belief, threshold
-from nao_fusion.evaluation import claims, statistics
+from nao_fusion.core import belief, colours, threshold
+from nao_fusion.evaluation import claims, rates, statistics
 from nao_fusion.studies.colour_fusion import (
     compare_camera_sets,
     fused_masses,
@@ -77,6 +77,20 @@ CLAIMS_CH2_3 = {
 }
 
 
+def _camera_outputs_at_two_eps(obs, space, camera, eps_low, eps_high, split):
+    """One camera's outputs y and truths on a split, for a comparison of ``eps_low < eps_high``."""
+    ycol = f"y_{check_space(space)}"
+    check_observations(obs, ycol)
+    if not eps_low < eps_high:
+        raise ValueError(
+            f"eps_low, eps_high: expected eps_low < eps_high, got {eps_low}, {eps_high}"
+        )
+    sub = obs[(obs["split"] == check_split(split)) & (obs["camera"] == camera)]
+    if sub.empty:
+        raise ValueError(f"camera: no {split!r} rows for camera {camera!r}")
+    return sub[ycol].to_numpy(), sub["truth"].to_numpy()
+
+
 def eps_tradeoff(
     obs: pd.DataFrame,
     space: str,
@@ -103,20 +117,11 @@ def eps_tradeoff(
         One row per metric: ``metric``, ``eps_low``, ``eps_high``, ``rate_low``,
         ``rate_high``, ``change``, ``ci_low``, ``ci_high``, ``n``.
     """
-    ycol = f"y_{check_space(space)}"
-    check_observations(obs, ycol)
-    if not eps_low < eps_high:
-        raise ValueError(
-            f"eps_low, eps_high: expected eps_low < eps_high, got {eps_low}, {eps_high}"
-        )
     bad = [m for m in metrics if m not in threshold.METRICS or m == "selective_risk"]
     if bad:
         allowed = [m for m in threshold.METRICS if m != "selective_risk"]
         raise ValueError(f"metrics: expected per-trial rates among {allowed}, got {bad}")
-    sub = obs[(obs["split"] == check_split(split)) & (obs["camera"] == camera)]
-    if sub.empty:
-        raise ValueError(f"camera: no {split!r} rows for camera {camera!r}")
-    y, truth = sub[ycol].to_numpy(), sub["truth"].to_numpy()
+    y, truth = _camera_outputs_at_two_eps(obs, space, camera, eps_low, eps_high, split)
     low = threshold.outcomes(y, truth, eps_low)[list(metrics)].to_numpy()
     high = threshold.outcomes(y, truth, eps_high)[list(metrics)].to_numpy()
     diff = high - low
@@ -131,7 +136,7 @@ def eps_tradeoff(
             "change": diff.mean(axis=0),
             "ci_low": lo,
             "ci_high": hi,
-            "n": len(sub),
+            "n": len(y),
         }
     )
 
@@ -155,16 +160,7 @@ def certain_precision_change(
     Positive: the decisions that a larger ε makes certain are less often right — the thesis's
     "more certain, less reliable".
     """
-    ycol = f"y_{check_space(space)}"
-    check_observations(obs, ycol)
-    if not eps_low < eps_high:
-        raise ValueError(
-            f"eps_low, eps_high: expected eps_low < eps_high, got {eps_low}, {eps_high}"
-        )
-    sub = obs[(obs["split"] == check_split(split)) & (obs["camera"] == camera)]
-    if sub.empty:
-        raise ValueError(f"camera: no {split!r} rows for camera {camera!r}")
-    y, truth = sub[ycol].to_numpy(), sub["truth"].to_numpy()
+    y, truth = _camera_outputs_at_two_eps(obs, space, camera, eps_low, eps_high, split)
     precision = [
         1.0 - threshold.outcomes(y, truth, e)["selective_risk"].to_numpy()
         for e in (eps_low, eps_high)
@@ -172,12 +168,17 @@ def certain_precision_change(
     return statistics.conditional_difference(*precision, n_boot=n_boot, seed=seed)
 
 
+def _estimate(d: statistics.PairedDifference) -> tuple[float, float, float, int]:
+    return d.value, d.ci_low, d.ci_high, d.n
+
+
 def _uncertainty_difference(obs, cameras, space, eps, rule, n_boot, seed, reliability=None):
     """Per camera of the set: P(not certain | camera alone) − P(not certain | fused set)."""
     fused = fused_masses(obs, cameras, space, eps, rules=[rule], reliability=reliability)
     truth = fused.trials["truth"].to_numpy()
     sets = np.atleast_1d(np.asarray(belief.decide_set(fused.fused[rule])))
-    fused_uncertain = np.array([bin(int(s)).count("1") != 1 for s in sets], dtype=float)
+    fused_certain = rates.set_outcomes(sets, truth, len(colours.COLOURS))["coverage"]
+    fused_uncertain = 1.0 - fused_certain.to_numpy()
     out = {}
     for cam in cameras:
         y = camera_outputs(obs, cam, space, fused.trials["trial"])
@@ -240,10 +241,11 @@ def claims_chapter2_3(
     rows: list[dict] = []
     ref = two[0]
 
-    def row(key, space, metric, d, measured, *, condition, suffix="", floor=0.0, value=None):
+    def row(key, space, metric, estimate, measured, *, condition, suffix="", floor=0.0):
+        """``estimate``: (value, ci_low, ci_high, n)."""
         kind, text, source = CLAIMS_CH2_3[key]
         chapter = 2 if key.startswith(("single", "eps")) else 3
-        value, low, high = (d.value, d.ci_low, d.ci_high) if value is None else value
+        value, low, high, n = estimate
         rows.append(
             claims.claim(
                 f"ch{chapter}_{key}{suffix}_{space}",
@@ -255,7 +257,7 @@ def claims_chapter2_3(
                 value,
                 low,
                 high,
-                d.n if hasattr(d, "n") else d,
+                n,
                 condition=condition,
                 measured=measured,
                 floor=floor,
@@ -272,11 +274,10 @@ def claims_chapter2_3(
             "single_unreliable",
             space,
             f"1 - reliable detection rate ({ref} camera)",
-            int(r["n"]),
+            (1 - r["value"], 1 - r["ci_high"], 1 - r["ci_low"], int(r["n"])),
             f"reliable detection rate {r['value']:.3f}; claim: above {unreliable_above:g}",
             condition=f"{cond}, {ref} camera",
             floor=unreliable_above,
-            value=(1 - r["value"], 1 - r["ci_high"], 1 - r["ci_low"]),
         )
 
         lo_eps, hi_eps = eps_range
@@ -285,7 +286,7 @@ def claims_chapter2_3(
             "eps_precision",
             space,
             f"precision of certain decisions (eps={lo_eps:g}) - (eps={hi_eps:g})",
-            p,
+            _estimate(p),
             f"precision {p.rate_a:.3f} -> {p.rate_b:.3f}",
             condition=f"{space.upper()}, {ref} camera, eps {lo_eps:g} -> {hi_eps:g}, test split",
         )
@@ -300,7 +301,7 @@ def claims_chapter2_3(
                     "fusion_less_uncertain",
                     space,
                     f"uncertain({cam}) - uncertain({label}/{rule} set decision)",
-                    d,
+                    _estimate(d),
                     f"not certain: {cam}={d.rate_a:.3f}, {label}/{rule}={d.rate_b:.3f}",
                     condition=cond,
                     suffix=f"_{label.replace('+', '_')}_{cam}",
@@ -322,7 +323,7 @@ def claims_chapter2_3(
                     key,
                     space,
                     f"rate({fused}) - rate({cam})",
-                    d,
+                    _estimate(d),
                     f"{fused}={d.rate_a:.3f}, {cam}={d.rate_b:.3f}",
                     condition=cond,
                     suffix=f"_{cam}",
@@ -334,7 +335,7 @@ def claims_chapter2_3(
             "three_beat_two",
             space,
             f"rate({fused3}) - rate({fused2})",
-            d,
+            _estimate(d),
             f"{fused3}={d.rate_a:.3f}, {fused2}={d.rate_b:.3f}",
             condition=cond,
         )
