@@ -140,3 +140,10 @@ def test_set_outcomes_by_hand():
     assert o.selective_risk.tolist()[:2] == [0, 1] and o.selective_risk.isna().sum() == 3
     with pytest.raises(ValueError, match="below 2"):
         set_outcomes(np.array([8]), np.array([0]), 3)
+
+
+def test_describe_masses_leaves_out_negligible_sets():
+    col = pd.Series({"{red}": 0.6149, "{pink, red}": 0.001, "Ω": 0.3841})
+    assert tables.describe_masses(col) == "m({red}) = 0.61, m(Ω) = 0.38"
+    with pytest.raises(TypeError, match="column"):
+        tables.describe_masses([0.5])

@@ -104,3 +104,15 @@ def test_decision_differences_merge_yager_into_dempster(obs):
         rule_comparison.decision_differences(trials, [("nao", "kinect")], ["yager"])
     with pytest.raises(ValueError, match="differences: expected"):
         rule_comparison.distinct_rule_methods(pd.DataFrame({"rule": []}))
+
+
+def test_risk_at_coverage_interpolates_one_curve(fusions):
+    rc = rule_comparison.risk_coverage_by_rule(fusions)
+    g = rc[(rc.cameras == "nao+ip") & (rc.rule == "dempster") & rc.risk.notna()]
+    g = g.sort_values("coverage")
+    got = rule_comparison.risk_at_coverage(rc, "hsv", "nao+ip", "dempster", 0.5)
+    assert got == pytest.approx(np.interp(0.5, g.coverage, g.risk))
+    with pytest.raises(ValueError, match="no decided points"):
+        rule_comparison.risk_at_coverage(rc, "lab", "nao+ip", "dempster")
+    with pytest.raises(ValueError, match="coverage"):
+        rule_comparison.risk_at_coverage(rc, "hsv", "nao+ip", "dempster", 1.5)

@@ -21,6 +21,7 @@ __all__ = [
     "confusion_matrix",
     "correct_table",
     "decision_table",
+    "describe_masses",
     "focal_set_name",
     "mass_table",
     "rate_table",
@@ -277,6 +278,18 @@ def mass_table(results: Mapping[str, MassFunction], digits: int = 4) -> pd.DataF
     table = pd.DataFrame(data, index=[focal_set_name(frame, k) for k in masks])
     table.index.name = "focal set"
     return table.round(digits)
+
+
+def describe_masses(column: pd.Series, min_mass: float = 5e-3, digits: int = 2) -> str:
+    """``"m({red}) = 0.62, m(Ω) = 0.38"``: one column of :func:`mass_table`, in words.
+
+    Focal sets whose mass is below ``min_mass`` in absolute value are left out (they would
+    print as 0.00), the rest in table order with ``digits`` decimals.
+    """
+    if not isinstance(column, pd.Series):
+        raise TypeError(f"column: expected a pandas Series, got {type(column).__name__}")
+    kept = column[column.abs() > min_mass]
+    return ", ".join(f"m({s}) = {v:.{digits}f}" for s, v in kept.items())
 
 
 def decision_table(

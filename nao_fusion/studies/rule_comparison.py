@@ -45,6 +45,7 @@ __all__ = [
     "decision_differences",
     "distinct_rule_methods",
     "fuse_camera_sets",
+    "risk_at_coverage",
     "risk_coverage_by_rule",
     "set_rates_by_rule",
 ]
@@ -223,6 +224,32 @@ def risk_coverage_by_rule(
         parts.append(curve.assign(space=space, cameras=cameras, rule=rule))
     out = pd.concat(parts, ignore_index=True)
     return out[["space", "cameras", "rule", "tau", "coverage", "risk", "n_decided", "n"]]
+
+
+def risk_at_coverage(
+    curves: pd.DataFrame, space: str, cameras: str, rule: str, coverage: float = 0.5
+) -> float:
+    """Selective risk of one rule's curve at a given coverage, linearly interpolated.
+
+    Compares rules at the **same coverage** rather than the same τ (Yager's BetP is pulled
+    towards 1/|Ω|, so at one τ it decides less often by construction).
+
+    Parameters
+    ----------
+    curves : DataFrame
+        From :func:`risk_coverage_by_rule`.
+    space, cameras, rule : str
+        The curve.
+    coverage : float
+        Fraction of trials decided, in [0, 1].
+    """
+    if not 0.0 <= coverage <= 1.0:
+        raise ValueError(f"coverage: expected a number in [0, 1], got {coverage!r}")
+    g = curves[(curves["space"] == space) & (curves["cameras"] == cameras)]
+    g = g[(g["rule"] == rule) & g["risk"].notna()].sort_values("coverage")
+    if g.empty:
+        raise ValueError(f"curves: no decided points for {space}, {cameras}, {rule}")
+    return float(np.interp(coverage, g["coverage"], g["risk"]))
 
 
 def calibration_by_rule(
