@@ -221,3 +221,8 @@ def test_leave_one_yaw_out_on_learning_views(quick):
     one = quick.views[quick.views.yaw_deg == 0]
     with pytest.raises(ValueError, match="at least 2 learned yaws"):
         rr.learning_cross_validation(quick.features, one, "nao")
+    table = rr.learning_cross_validation_rates(quick.features, quick.views, ["nao", "xtion"])
+    assert table.loc["nao", "exact"] == pytest.approx(cv.correct.mean())
+    assert table.loc["xtion", "exact or same-shape partner"] == pytest.approx(
+        (cv3.correct | cv3.same_shape).mean()
+    )

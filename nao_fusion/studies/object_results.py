@@ -42,6 +42,7 @@ __all__ = [
     "condition_rates",
     "error_breakdown",
     "learning_cross_validation",
+    "learning_cross_validation_rates",
     "method_name",
     "overall_rates",
     "rate_table",
@@ -467,3 +468,28 @@ def learning_cross_validation(
             }
         )
     return pd.DataFrame(rows)
+
+
+def learning_cross_validation_rates(
+    features: dict, views: pd.DataFrame, cameras, cfg: RecognitionConfig | None = None
+) -> pd.DataFrame:
+    """Leave-one-yaw-out rates per camera: exact, and counting a design partner as right.
+
+    :func:`learning_cross_validation` summarised per camera: ``exact`` (the object itself),
+    ``exact or same-shape partner`` (what 3D can know: the meshes of a pair are identical) and
+    ``exact or same-print partner`` (what 2D can know: the prints of a pair are identical).
+
+    Returns
+    -------
+    DataFrame
+        Indexed by camera, one column per rate.
+    """
+    rows = {}
+    for cam in cameras:
+        cv = learning_cross_validation(features, views, cam, cfg)
+        rows[cam] = {
+            "exact": cv.correct.mean(),
+            "exact or same-shape partner": (cv.correct | cv.same_shape).mean(),
+            "exact or same-print partner": (cv.correct | cv.same_print).mean(),
+        }
+    return pd.DataFrame(rows).T
