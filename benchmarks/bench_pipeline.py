@@ -51,12 +51,12 @@ def main(quick: bool = False) -> pd.DataFrame:
 def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     """Stage and whole-chain timings of one colour space on one frame."""
     from nao_fusion.core import belief, masses, rulebases
-    from nao_fusion.studies.colour_observations import camera_reliability
+    from nao_fusion.studies.colour_observations import discount_reliability
     from nao_fusion.studies.frame_pipeline import recognise_frame
     from nao_fusion.vision import balls as vb
 
     system = rulebases.load(space)
-    rel = camera_reliability(obs, space, 0.25).to_dict()
+    rel = discount_reliability(obs, space, 0.25).to_dict()
     found = {c: vb.find_balls(images[c]) for c in cams}
     ball = {c: found[c][0] for c in cams}
     colour = {c: vb.mean_colour(images[c], ball[c], space) for c in cams}

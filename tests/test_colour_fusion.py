@@ -106,7 +106,7 @@ def test_fuse_bad_input(obs, kwargs, message):
 
 
 def test_compare_camera_sets_matches_fuse_per_set(obs):
-    rel = cf.camera_reliability(obs, "hsv", 0.25)
+    rel = cf.discount_reliability(obs, "hsv", 0.25)
     both = cf.compare_camera_sets(
         obs, [("nao", "ip"), ("nao", "ip", "web")], "hsv", 0.25, rules=["dempster", "yager"]
     )

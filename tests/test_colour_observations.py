@@ -13,7 +13,7 @@ def test_fuzzy_outputs_nan_where_unseen(obs):
 
 
 def test_reliability_orders_cameras_by_noise(obs, camera_noise):
-    r = co.camera_reliability(obs, "hsv", 0.25)
+    r = co.discount_reliability(obs, "hsv", 0.25)
     assert set(r.index) == set(camera_noise)
     assert r["ip"] > r["web"] and ((0 <= r) & (r <= 1)).all()
 
@@ -55,7 +55,7 @@ def test_observations_from_balls_keeps_only_found_colours():
 
 def test_bad_space_and_split_are_named(obs):
     with pytest.raises(ValueError, match="space: expected one of"):
-        co.camera_reliability(obs, "rgb", 0.25)
+        co.discount_reliability(obs, "rgb", 0.25)
     with pytest.raises(ValueError, match="split: expected one of"):
         co.single_camera_rates(obs, "hsv", 0.25, split="train")
     with pytest.raises(TypeError, match="obs: expected a pandas DataFrame"):

@@ -57,7 +57,7 @@ def test_decoy_camera_keeps_marginals_and_loses_information(obs):
         a = np.sort(decoy.loc[decoy.split == split, "y_hsv"].to_numpy())
         b = np.sort(ip.loc[ip.split == split, "y_hsv"].to_numpy())
         np.testing.assert_array_equal(a, b)  # same outputs, other balls
-    rel = co.camera_reliability(d, "hsv", 0.25)
+    rel = co.discount_reliability(d, "hsv", 0.25)
     assert rel["decoy"] < 0.5 * rel["ip"]
     assert (decoy["truth"] == ip.loc[decoy.index, "truth"]).all()
     with pytest.raises(ValueError, match="already in obs"):

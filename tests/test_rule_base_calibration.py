@@ -20,8 +20,8 @@ def test_calibrated_rule_base_uses_only_the_calibration_split(obs):
     assert [str(r) for r in again.rules] == [str(r) for r in calibrated.rules]
     # and it is at least as good as the shipped base on the calibration observations
     y = co.add_fuzzy_outputs(obs, ["hsv"], systems={"hsv": calibrated})
-    base = co.camera_reliability(obs, "hsv", 0.25).mean()
-    refit = co.camera_reliability(y, "hsv", 0.25).mean()
+    base = co.discount_reliability(obs, "hsv", 0.25).mean()
+    refit = co.discount_reliability(y, "hsv", 0.25).mean()
     assert refit >= base - 0.02
 
 
@@ -44,9 +44,9 @@ def test_calibration_held_out_never_sees_the_held_out_condition(obs):
     pd.testing.assert_series_equal(again.iloc[0], table.iloc[0])
 
 
-def test_cross_fitted_reliability_scores_each_ball_with_a_rule_base_that_never_saw_it(obs):
-    crossed = rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=2, seed=1)
-    fitted = co.camera_reliability(
+def test_cross_fitted_discount_reliability_scores_each_ball_with_a_rule_base_that_never_saw_it(obs):
+    crossed = rbc.cross_fitted_discount_reliability(obs, "hsv", 0.25, folds=2, seed=1)
+    fitted = co.discount_reliability(
         co.add_fuzzy_outputs(obs, ["hsv"], systems={"hsv": rbc.calibrate_rule_base(obs, "hsv")}),
         "hsv",
         0.25,
@@ -55,7 +55,7 @@ def test_cross_fitted_reliability_scores_each_ball_with_a_rule_base_that_never_s
     assert ((crossed >= 0) & (crossed <= 1)).all()
     # the in-sample reliabilities are at least as optimistic, camera by camera, on average
     assert crossed.mean() <= fitted.mean() + 1e-12
-    again = rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=2, seed=1)
+    again = rbc.cross_fitted_discount_reliability(obs, "hsv", 0.25, folds=2, seed=1)
     pd.testing.assert_series_equal(crossed, again)
     with pytest.raises(ValueError, match="folds"):
-        rbc.cross_fitted_reliability(obs, "hsv", 0.25, folds=1)
+        rbc.cross_fitted_discount_reliability(obs, "hsv", 0.25, folds=1)

@@ -116,3 +116,32 @@ def test_risk_at_coverage_interpolates_one_curve(fusions):
         rule_comparison.risk_at_coverage(rc, "lab", "nao+ip", "dempster")
     with pytest.raises(ValueError, match="coverage"):
         rule_comparison.risk_at_coverage(rc, "hsv", "nao+ip", "dempster", 1.5)
+
+
+def test_decision_criteria_agree_for_dempster_and_yager_and_match_decide(fusions):
+    table = rule_comparison.decision_criteria_by_rule(fusions, n_boot=50, seed=0)
+    assert set(table["criterion"]) == set(rule_comparison.CRITERIA)
+    # by theorem Yager decides as Dempster under every criterion
+    yager = table[table["rule"] == "yager"]
+    assert (yager["n_differ_reference"] == 0).all()
+    pignistic = table[table["criterion"] == "pignistic"]
+    assert (pignistic["n_differ_pignistic"] == 0).all()
+    # each rate is the share of decide(...) == truth, inside its interval
+    fused = fusions[("hsv", "nao+ip")]
+    truth = fused.trials["truth"].to_numpy()
+    for criterion in rule_comparison.CRITERIA:
+        d = belief.decide(fused.fused["florea"], criterion, ties="reject")
+        row = table[
+            (table["cameras"] == "nao+ip")
+            & (table["rule"] == "florea")
+            & (table["criterion"] == criterion)
+        ].iloc[0]
+        assert row["rate"] == pytest.approx(np.mean(d == truth))
+        assert row["ci_low"] <= row["rate"] <= row["ci_high"]
+
+
+def test_decision_criteria_refuse_unknown_criterion_and_missing_reference(fusions):
+    with pytest.raises(ValueError, match="criteria"):
+        rule_comparison.decision_criteria_by_rule(fusions, criteria=["median"])
+    with pytest.raises(ValueError, match="reference"):
+        rule_comparison.decision_criteria_by_rule(fusions, reference="pcr6", n_boot=0)

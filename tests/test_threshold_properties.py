@@ -12,7 +12,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_fusion.core import threshold
+from nao_fusion.core import belief, colours, masses, threshold
 
 finite_y = st.floats(0.5, 9.4999, allow_nan=False)
 
@@ -42,3 +42,19 @@ def test_coverage_rises_and_gross_falls_with_eps_trial_by_trial(y, e1, e2, seed)
         & ((upper_l == lower_s) | (upper_l == upper_s))
     )
     assert inside.all()
+
+
+@settings(max_examples=200, deadline=None)
+@given(finite_y, st.floats(0, 0.4999))
+def test_single_camera_max_betp_decision_is_the_nearest_colour_whatever_eps(y, eps):
+    """A camera alone decides the colour constant nearest its y for every ε < 0.5.
+
+    So tuning ε cannot change a single camera's max-BetP rate: a comparison "fusion vs one
+    camera, each at its own ε" only tunes the fusion's ε (``colour_claims.claims_at_selected_eps``).
+    """
+    d = colours.circular_scale_distance(np.full(9, y), np.arange(1, 10, dtype=float))
+    nearest = np.sort(d)
+    if nearest[1] - nearest[0] < 1e-6:  # a midpoint between two constants: a tie
+        return
+    m = masses.from_fuzzy_output(np.array([y]), eps, masses.colour_frame())
+    assert int(belief.decide(m, "pignistic", ties="reject")[0]) == int(np.argmin(d))

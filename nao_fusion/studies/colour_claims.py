@@ -37,9 +37,21 @@ from nao_fusion.studies.colour_observations import (
     check_split,
     single_camera_rates,
 )
+from nao_fusion.studies.eps_selection import (
+    DEFAULT_GRID,
+    rates_against_eps,
+    select_eps,
+    trials_at_selected_eps,
+)
 from nao_fusion.studies.rule_comparison import camera_outputs, camera_set_outcomes
 
-__all__ = ["CLAIMS_CH2_3", "certain_precision_change", "claims_chapter2_3", "eps_tradeoff"]
+__all__ = [
+    "CLAIMS_CH2_3",
+    "certain_precision_change",
+    "claims_at_selected_eps",
+    "claims_chapter2_3",
+    "eps_tradeoff",
+]
 
 #: Claims of chapters 2–3 tested by :func:`claims_chapter2_3`: id stem → (kind, statement,
 #: source). A ``thesis`` claim's source is a section docs/thesis.md quotes.
@@ -72,6 +84,17 @@ CLAIMS_CH2_3 = {
     "three_beat_two": (
         "question",
         "Three cameras do better than two",
+        "§3.3.3 (title only): our question",
+    ),
+    "two_beat_single_tuned_eps": (
+        "thesis",
+        "Fusing two cameras beats each single camera, the fusion at the eps chosen on the "
+        "calibration split",
+        "§1.3",
+    ),
+    "three_beat_two_tuned_eps": (
+        "question",
+        "Three cameras do better than two, each set at the eps chosen on the calibration split",
         "§3.3.3 (title only): our question",
     ),
 }
@@ -189,6 +212,28 @@ def _uncertainty_difference(obs, cameras, space, eps, rule, n_boot, seed, reliab
     return out
 
 
+def _claim_row(key, space, metric, estimate, measured, *, condition, suffix="", floor=0.0):
+    """One row of :data:`CLAIMS_CH2_3` claim ``key``; ``estimate``: (value, ci_low, ci_high, n)."""
+    kind, text, source = CLAIMS_CH2_3[key]
+    chapter = 2 if key.startswith(("single", "eps")) else 3
+    value, low, high, n = estimate
+    return claims.claim(
+        f"ch{chapter}_{key}{suffix}_{space}",
+        chapter,
+        kind,
+        text,
+        source,
+        metric,
+        value,
+        low,
+        high,
+        n,
+        condition=condition,
+        measured=measured,
+        floor=floor,
+    )
+
+
 def claims_chapter2_3(
     obs: pd.DataFrame,
     eps: float = 0.25,
@@ -212,7 +257,7 @@ def claims_chapter2_3(
     as :func:`nao_fusion.studies.rule_base_calibration.calibrate_rule_base`) in the same
     ``claims.csv``. ``reliability`` (space → camera → discount reliability r) replaces the
     default reliabilities (each camera's reliable detection rate on the calibration split),
-    e.g. with :func:`~nao_fusion.studies.rule_base_calibration.cross_fitted_reliability`
+    e.g. with :func:`~nao_fusion.studies.rule_base_calibration.cross_fitted_discount_reliability`
     for a rule base fitted on that split.
 
     Per colour space (:data:`CLAIMS_CH2_3`):
@@ -241,28 +286,8 @@ def claims_chapter2_3(
     rows: list[dict] = []
     ref = two[0]
 
-    def row(key, space, metric, estimate, measured, *, condition, suffix="", floor=0.0):
-        """``estimate``: (value, ci_low, ci_high, n)."""
-        kind, text, source = CLAIMS_CH2_3[key]
-        chapter = 2 if key.startswith(("single", "eps")) else 3
-        value, low, high, n = estimate
-        rows.append(
-            claims.claim(
-                f"ch{chapter}_{key}{suffix}_{space}",
-                chapter,
-                kind,
-                text,
-                source,
-                metric,
-                value,
-                low,
-                high,
-                n,
-                condition=condition,
-                measured=measured,
-                floor=floor,
-            )
-        )
+    def row(*args, **kwargs):
+        rows.append(_claim_row(*args, **kwargs))
 
     for space in spaces:
         cond = f"{space.upper()}, eps={eps:g}, test split"
@@ -345,3 +370,63 @@ def claims_chapter2_3(
         if variant_note:
             r["condition"] = f"{r['condition']}; {variant_note}"
     return rows
+
+
+def claims_at_selected_eps(
+    obs: pd.DataFrame,
+    *,
+    grid: Sequence[float] = DEFAULT_GRID,
+    two: Sequence[str] = ("nao", "ip"),
+    three: Sequence[str] = ("nao", "ip", "webcam"),
+    rule: str = "dempster",
+    spaces: Sequence[str] = ("hsv", "lab"),
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> tuple[list[dict], pd.DataFrame]:
+    """ "Two beat one" and "three beat two" with each fused set at its own calibrated ε.
+
+    Each fused set's ε is chosen on the calibration split
+    (:func:`nao_fusion.studies.eps_selection.select_eps`), then every method is scored on
+    the test split at its own ε and compared ball by ball (paired bootstrap). A single
+    camera's max-BetP decision is the colour constant nearest its output y whatever ε < 0.5
+    (a property, ``tests/test_threshold_properties.py``), so only the fused sets' ε matters.
+
+    Returns
+    -------
+    (rows, chosen)
+        ``rows``: claims rows (:func:`nao_fusion.evaluation.claims.claim`) —
+        ``two_beat_single_tuned_eps`` per camera of ``two`` and ``three_beat_two_tuned_eps``,
+        per space. ``chosen``: :func:`~nao_fusion.studies.eps_selection.select_eps` for every
+        space, one row per (space, method).
+    """
+    sets = [list(two), list(three)]
+    fused2, fused3 = f"{set_label(two)}/{rule}", f"{set_label(three)}/{rule}"
+    rows: list[dict] = []
+    chosen_parts = []
+    for space in spaces:
+        chosen = select_eps(rates_against_eps(obs, space, sets, grid=grid, rules=[rule]))
+        chosen_parts.append(chosen)
+        eps_of = dict(zip(chosen["method"], chosen["eps"], strict=True))
+        trials = trials_at_selected_eps(obs, space, sets, eps_of, rules=[rule])
+        cond = (
+            f"{space.upper()}, eps chosen on the calibration split "
+            f"({fused2} {eps_of[fused2]:g}, {fused3} {eps_of[fused3]:g}), test split"
+        )
+        comparisons = [("two_beat_single_tuned_eps", fused2, cam, f"_{cam}") for cam in two]
+        comparisons.append(("three_beat_two_tuned_eps", fused3, fused2, ""))
+        for key, a, b, suffix in comparisons:
+            d = statistics.PairedDifference(
+                **paired_difference(trials, a, b, n_boot=n_boot, seed=seed)
+            )
+            rows.append(
+                _claim_row(
+                    key,
+                    space,
+                    f"rate({a}, eps {eps_of[a]:g}) - rate({b}, eps {eps_of[b]:g})",
+                    _estimate(d),
+                    f"{a}={d.rate_a:.3f}, {b}={d.rate_b:.3f}",
+                    condition=cond,
+                    suffix=suffix,
+                )
+            )
+    return rows, pd.concat(chosen_parts, ignore_index=True)

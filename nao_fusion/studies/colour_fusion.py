@@ -28,10 +28,10 @@ from nao_fusion.core import belief, colours, masses
 from nao_fusion.evaluation import statistics, tables
 from nao_fusion.studies.colour_observations import (
     SPACE_COLUMNS,
-    camera_reliability,
     check_observations,
     check_space,
     check_split,
+    discount_reliability,
 )
 
 __all__ = [
@@ -146,7 +146,7 @@ def fused_masses(
         Dempster on total conflict gives the vacuous mass).
     reliability : Series or dict, optional
         Camera → discount reliability r in [0, 1]; default
-        :func:`~nao_fusion.studies.colour_observations.camera_reliability` on the calibration
+        :func:`~nao_fusion.studies.colour_observations.discount_reliability` on the calibration
         split with the same ε.
     split : str
         Split to evaluate (default ``"test"``).
@@ -164,7 +164,7 @@ def fused_masses(
     if set(cameras) - set(have):
         raise ValueError(f"cameras: {sorted(set(cameras) - set(have))} not in obs (have {have})")
     if reliability is None:
-        reliability = camera_reliability(obs, space, eps)
+        reliability = discount_reliability(obs, space, eps)
     reliability = pd.Series(reliability, dtype=float)
     missing = [c for c in cameras if c not in reliability.index]
     if missing:
@@ -263,7 +263,7 @@ def compare_camera_sets(
     if not sets:
         raise ValueError("camera_sets: expected at least one camera set")
     if reliability is None:
-        reliability = camera_reliability(obs, space, eps)
+        reliability = discount_reliability(obs, space, eps)
     out = None
     for cams in sets:
         trials = fuse(obs, cams, space, eps, rules=rules, reliability=reliability, split=split)

@@ -14,7 +14,7 @@ and any condition columns (lighting, distance …) passed through. :func:`add_fu
 adds the Sugeno output ``y_<space>`` of each row.
 
 Protocol: each camera's reliability is its reliable detection rate on the **calibration**
-split (:func:`camera_reliability`); every reported rate is on the **test** split only.
+split (:func:`discount_reliability`); every reported rate is on the **test** split only.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ __all__ = [
     "SPACE_COLUMNS",
     "SPLITS",
     "add_fuzzy_outputs",
-    "camera_reliability",
     "check_observations",
     "check_space",
     "check_split",
+    "discount_reliability",
     "load_observations",
     "observations_from_balls",
     "single_camera_rates",
@@ -213,10 +213,14 @@ def single_camera_rates(
     return table.rename(columns={"group": "camera"}).assign(space=space)
 
 
-def camera_reliability(
+def discount_reliability(
     obs: pd.DataFrame, space: str, eps: float, *, split: str = "calibration"
 ) -> pd.Series:
-    """Reliability of each camera: its reliable detection rate on the calibration split.
+    """The discount reliability r of each camera: its reliable detection rate on a split.
+
+    Three things are called "reliability" here (docs/glossary.md): this is the factor r of
+    Shafer discounting, whose value we set to the camera's *reliable detection rate* on the
+    calibration split; it is not the thesis's "reliability" of a decision system.
 
     Thesis §3.3.1 "Discounting Factor and the Reliability of Sources": the values and how
     they were obtained are not available. Our choice (docs/design.md): the share of
@@ -226,7 +230,7 @@ def camera_reliability(
     Returns
     -------
     Series
-        Indexed by camera, values in [0, 1].
+        ``r``, indexed by camera, values in [0, 1].
     """
     ycol = f"y_{check_space(space)}"
     check_observations(obs, ycol)
@@ -234,4 +238,4 @@ def camera_reliability(
     if sub.empty:
         raise ValueError(f"obs: no rows in the {split!r} split")
     out = threshold.outcomes(sub[ycol].to_numpy(), sub["truth"].to_numpy(), eps)
-    return out["reliable"].groupby(sub["camera"].to_numpy()).mean().rename("reliability")
+    return out["reliable"].groupby(sub["camera"].to_numpy()).mean().rename("r")

@@ -26,8 +26,8 @@ from nao_fusion.studies.colour_fusion import (
 from nao_fusion.studies.colour_observations import (
     SPACE_COLUMNS,
     SPLITS,
-    camera_reliability,
     check_observations,
+    discount_reliability,
 )
 
 __all__ = [
@@ -204,7 +204,7 @@ def discounting_trials(
         Combination rule.
     reliability : Series or dict, optional
         Discounting reliabilities; default
-        :func:`~nao_fusion.studies.colour_observations.camera_reliability` (calibration split).
+        :func:`~nao_fusion.studies.colour_observations.discount_reliability` (calibration split).
         "Not discounted" is reliability 1 for every camera.
 
     Returns
@@ -215,7 +215,7 @@ def discounting_trials(
     """
     sets = _check_sets(camera_sets)
     if reliability is None:
-        reliability = camera_reliability(obs, space, eps)
+        reliability = discount_reliability(obs, space, eps)
     reliability = pd.Series(reliability, dtype=float)
     variants = (("disc", reliability), ("raw", pd.Series(1.0, index=reliability.index)))
     out = None
@@ -266,7 +266,7 @@ def decoy_control(
         ``"reliability"``: the calibration reliability of every camera (a Series), the
         decoy's included.
     """
-    reliability = camera_reliability(obs, space, eps)
+    reliability = discount_reliability(obs, space, eps)
     trials = discounting_trials(obs, camera_sets, space, eps, rule=rule, reliability=reliability)
     rates = []
     for cams in _check_sets(camera_sets):

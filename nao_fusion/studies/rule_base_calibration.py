@@ -20,12 +20,12 @@ from nao_fusion.studies.colour_fusion import compare_camera_sets, recognition_ta
 from nao_fusion.studies.colour_observations import (
     SPACE_COLUMNS,
     add_fuzzy_outputs,
-    camera_reliability,
     check_observations,
     check_space,
+    discount_reliability,
 )
 
-__all__ = ["calibrate_rule_base", "calibration_held_out", "cross_fitted_reliability"]
+__all__ = ["calibrate_rule_base", "calibration_held_out", "cross_fitted_discount_reliability"]
 
 
 def calibrate_rule_base(
@@ -81,7 +81,7 @@ def calibrate_rule_base(
     return system
 
 
-def cross_fitted_reliability(
+def cross_fitted_discount_reliability(
     obs: pd.DataFrame,
     space: str,
     eps: float,
@@ -117,7 +117,7 @@ def cross_fitted_reliability(
     Returns
     -------
     Series
-        Camera → reliability in [0, 1], named ``"reliability"``.
+        Camera → discount reliability r in [0, 1], named ``"r"``.
     """
     check_observations(obs)
     check_space(space)
@@ -134,7 +134,7 @@ def cross_fitted_reliability(
         held = calib["trial"].map(group).to_numpy() == g
         system = calibrate_rule_base(calib[~held], space, min_support=min_support)
         scored_parts.append(add_fuzzy_outputs(calib[held], [space], systems={space: system}))
-    return camera_reliability(pd.concat(scored_parts), space, eps)
+    return discount_reliability(pd.concat(scored_parts), space, eps)
 
 
 def calibration_held_out(
@@ -174,7 +174,7 @@ def calibration_held_out(
         seen = obs[obs[by] != value]
         system = calibrate_rule_base(seen, space)
         scored = add_fuzzy_outputs(obs, [space], systems={space: system})
-        reliability = camera_reliability(scored[scored[by] != value], space, eps)
+        reliability = discount_reliability(scored[scored[by] != value], space, eps)
         trials = compare_camera_sets(
             scored[scored[by] == value],
             [two, three],

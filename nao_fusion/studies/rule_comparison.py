@@ -36,12 +36,14 @@ from nao_fusion.evaluation import calibration, rates, statistics
 from nao_fusion.studies.colour_fusion import FusedTrials, fused_masses, set_label
 
 __all__ = [
+    "CRITERIA",
     "RULES",
     "calibration_by_rule",
     "camera_outputs",
     "camera_set_outcomes",
     "conflict_warning",
     "decision_confidence",
+    "decision_criteria_by_rule",
     "decision_differences",
     "distinct_rule_methods",
     "fuse_camera_sets",
@@ -52,6 +54,10 @@ __all__ = [
 
 #: The rules compared: the thesis's three (§3.3.1–3.3.2).
 RULES: tuple[str, ...] = ("dempster", "yager", "florea")
+
+#: Point decisions of a fused mass compared by :func:`decision_criteria_by_rule`: the thesis's
+#: maximum BetP, and maximum belief / plausibility of a singleton (:func:`belief.decide`).
+CRITERIA: tuple[str, ...] = ("pignistic", "belief", "plausibility")
 
 
 def decision_confidence(m: belief.MassFunction) -> tuple[np.ndarray, np.ndarray]:
@@ -190,6 +196,82 @@ def distinct_rule_methods(
         out |= dict.fromkeys(same["method"])
         out |= {m: m for m in g.loc[g["n_differ"] > 0, "method"]}
     return out
+
+
+def decision_criteria_by_rule(
+    fusions: dict[tuple[str, str], FusedTrials],
+    *,
+    criteria: Sequence[str] = CRITERIA,
+    reference: str = "dempster",
+    n_boot: int = 2000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> pd.DataFrame:
+    """Each rule's point decision under each criterion: its rate, and where it departs.
+
+    Dempster's and Yager's rules agree under all three criteria by theorem (module
+    docstring), so their rows are identical and say nothing new; what can differ is Florea's
+    rule (its mass moves to unions that contain the disagreeing colours) and the criterion
+    itself (max bel favours colours with mass on the singleton alone, max pl the colours no
+    camera excluded). Ties are no decision (:func:`belief.decide`, ``ties="reject"``).
+    Thesis: the max-BetP decision only (§3.3.1); the other criteria are our extension
+    (docs/design.md §4.9).
+
+    Parameters
+    ----------
+    fusions : dict
+        From :func:`fuse_camera_sets`; must hold ``reference`` among its rules.
+    criteria : sequence of str
+        Criteria of :func:`nao_fusion.core.belief.decide`.
+    reference : str
+        The rule whose decisions the others are counted against, criterion by criterion.
+    n_boot, seed, level
+        Percentile bootstrap of each rate (:func:`nao_fusion.evaluation.statistics.bootstrap_interval`).
+
+    Returns
+    -------
+    DataFrame
+        ``space``, ``cameras``, ``rule``, ``criterion``, ``rate`` (decision = truth),
+        ``ci_low``, ``ci_high``, ``no_decision`` (share of ties), ``n_differ_reference``
+        (trials where the decision differs from ``reference``'s under the same criterion),
+        ``n_differ_pignistic`` (differs from the same rule's max-BetP decision), ``n``.
+    """
+    bad = [c for c in criteria if c not in CRITERIA]
+    if bad or not criteria:
+        raise ValueError(f"criteria: expected a non-empty subset of {CRITERIA}, got {criteria!r}")
+    rows = []
+    for (space, cameras), fused in fusions.items():
+        if reference not in fused.fused:
+            raise ValueError(
+                f"reference: rule {reference!r} not among the fused rules {sorted(fused.fused)}"
+            )
+        truth = fused.trials["truth"].to_numpy()
+        decisions = {
+            (rule, c): np.asarray(belief.decide(m, c, ties="reject"))
+            for rule, m in fused.fused.items()
+            for c in dict.fromkeys(("pignistic", *criteria))
+        }
+        names = [(rule, c) for rule in fused.fused for c in criteria]
+        correct = np.column_stack([decisions[k] == truth for k in names]).astype(float)
+        low, high = statistics.bootstrap_interval(correct, n_boot=n_boot, seed=seed, level=level)
+        for j, (rule, c) in enumerate(names):
+            d = decisions[(rule, c)]
+            rows.append(
+                {
+                    "space": space,
+                    "cameras": cameras,
+                    "rule": rule,
+                    "criterion": c,
+                    "rate": float(correct[:, j].mean()),
+                    "ci_low": float(low[j]),
+                    "ci_high": float(high[j]),
+                    "no_decision": float((d < 0).mean()),
+                    "n_differ_reference": int((d != decisions[(reference, c)]).sum()),
+                    "n_differ_pignistic": int((d != decisions[(rule, "pignistic")]).sum()),
+                    "n": int(truth.size),
+                }
+            )
+    return pd.DataFrame(rows)
 
 
 def _each_rule(fusions: dict[tuple[str, str], FusedTrials]):
