@@ -81,5 +81,5 @@ def test_claims_at_selected_eps_name_the_chosen_eps(obs):
         "ch3_three_beat_two_tuned_eps_hsv",
     ]
     eps_two = chosen.set_index("method").loc["nao+ip/dempster", "eps"]
-    assert f"eps {eps_two:g}" in rows[0]["metric"]
+    assert f"eps {eps_two:g}" in rows[0]["measured"] and f"{eps_two:g}" in rows[0]["condition"]
     assert {r["kind"] for r in rows} == {"thesis", "question"}

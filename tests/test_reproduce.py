@@ -310,3 +310,9 @@ def test_gallery_from_a_folder(tmp_path, caplog):
     first = out.read_bytes()
     assert reproduce.write_gallery(tmp_path, captions).read_bytes() == first  # deterministic
     assert reproduce.caption_coverage(tmp_path, captions) == (["07_new"], [])
+
+
+def test_every_committed_table_has_a_caption():
+    captions = reproduce.load_captions()["tables"]
+    missing = sorted(p.name for p in FIGURES.glob("*.csv") if p.name not in captions)
+    assert not missing, f"tables without a caption in nao_fusion/figure_captions.toml: {missing}"

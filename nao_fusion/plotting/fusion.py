@@ -37,6 +37,7 @@ __all__ = [
     "plot_eps_grid",
     "plot_paired_differences",
     "plot_rates_vs_eps",
+    "plot_selected_eps",
     "plot_worked_example",
 ]
 
@@ -98,6 +99,57 @@ def plot_rates_vs_eps(
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(title or ("overall" if colour == "all" else colour))
+    return ax
+
+
+def plot_selected_eps(
+    curves: pd.DataFrame,
+    chosen: pd.DataFrame,
+    *,
+    methods: Sequence[str] | None = None,
+    ax=None,
+    title: str | None = None,
+):
+    """Recognition rate against ε on both splits, with each method's ε chosen on calibration.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`nao_fusion.studies.eps_selection.rates_against_eps` for one space, calibration
+        and test rows together (columns ``split``, ``eps``, ``method``, ``rate``).
+    chosen : DataFrame
+        :func:`nao_fusion.studies.eps_selection.select_eps` for the same space.
+    methods : sequence of str, optional
+        Methods to draw (default: every fused method, ``"<set>/<rule>"``).
+
+    Calibration curves are dashed, test curves solid, one grey per method; the ring marks the
+    chosen ε on the test curve (the number reported).
+    """
+    require_columns(curves, ["split", "eps", "method", "rate"], "curves")
+    require_columns(chosen, ["method", "eps"], "chosen")
+    if methods is None:
+        methods = [m for m in pd.unique(curves["method"]) if "/" in m]
+    unknown = set(methods) - set(curves["method"]) or set(methods) - set(chosen["method"])
+    if unknown:
+        raise ValueError(f"methods: {sorted(unknown)} not in both curves and chosen")
+    eps_of = dict(zip(chosen["method"], chosen["eps"], strict=True))
+    ax = new_axes(ax, figsize=(6, 3.6))
+    greys = ("0.1", "0.55", "0.35", "0.7")  # one grey per method: no clash with colour names
+    for j, m in enumerate(methods):
+        style = {"color": greys[j % len(greys)]}
+        for split, line in (("calibration", "--"), ("test", "-")):
+            g = curves[(curves["method"] == m) & (curves["split"] == split)].sort_values("eps")
+            if g.empty:
+                continue
+            ax.plot(g["eps"], g["rate"], line, color=style["color"], label=f"{m} · {split}", lw=1.2)
+            if split == "test":
+                at = g[np.isclose(g["eps"], eps_of[m])]
+                ax.plot(at["eps"], at["rate"], "o", mfc="none", mec=style["color"], ms=9, mew=1.5)
+    ax.set_xlabel("threshold ε of the masses (colour-scale units)")
+    ax.set_ylabel("recognition rate")
+    ax.legend(fontsize=7, frameon=False)
+    if title:
+        ax.set_title(title)
     return ax
 
 

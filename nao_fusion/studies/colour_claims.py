@@ -372,6 +372,11 @@ def claims_chapter2_3(
     return rows
 
 
+def _at_eps(method: str, eps_of: dict) -> str:
+    """ "eps 0.15" for a fused set; a single camera's decision does not depend on ε."""
+    return f"eps {eps_of[method]:g}" if "/" in method else "any eps"
+
+
 def claims_at_selected_eps(
     obs: pd.DataFrame,
     *,
@@ -422,9 +427,10 @@ def claims_at_selected_eps(
                 _claim_row(
                     key,
                     space,
-                    f"rate({a}, eps {eps_of[a]:g}) - rate({b}, eps {eps_of[b]:g})",
+                    f"rate({a}) - rate({b}), fused sets at their calibrated eps",
                     _estimate(d),
-                    f"{a}={d.rate_a:.3f}, {b}={d.rate_b:.3f}",
+                    f"{a}={d.rate_a:.3f} ({_at_eps(a, eps_of)}), "
+                    f"{b}={d.rate_b:.3f} ({_at_eps(b, eps_of)})",
                     condition=cond,
                     suffix=suffix,
                 )

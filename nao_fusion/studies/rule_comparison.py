@@ -21,7 +21,7 @@ what this module measures for each camera set, colour space and rule:
   the ground of the thesis's §1.3 claim that fusion reduces uncertain and imprecise cases.
 
 Thesis: not available (the thesis scores the max-BetP decision only); these comparisons are our
-extension (docs/design.md §4.9).
+extension (docs/design.md §4.20).
 """
 
 from __future__ import annotations
@@ -215,7 +215,7 @@ def decision_criteria_by_rule(
     itself (max bel favours colours with mass on the singleton alone, max pl the colours no
     camera excluded). Ties are no decision (:func:`belief.decide`, ``ties="reject"``).
     Thesis: the max-BetP decision only (§3.3.1); the other criteria are our extension
-    (docs/design.md §4.9).
+    (docs/design.md §4.20).
 
     Parameters
     ----------
