@@ -388,7 +388,7 @@ def claims_at_selected_eps(
     n_boot: int = 2000,
     seed: int = 0,
 ) -> tuple[list[dict], pd.DataFrame]:
-    """ "Two beat one" and "three beat two" with each fused set at its own calibrated ε.
+    """Claims "two beat one" and "three beat two" with each fused set at its calibrated ε.
 
     Each fused set's ε is chosen on the calibration split
     (:func:`nao_fusion.studies.eps_selection.select_eps`), then every method is scored on
