@@ -373,7 +373,7 @@ def claims_chapter2_3(
 
 
 def _at_eps(method: str, eps_of: dict) -> str:
-    """ "eps 0.15" for a fused set; a single camera's decision does not depend on ε."""
+    """The ε of a method as the claims print it: a fused set's, or "any eps" for one camera."""
     return f"eps {eps_of[method]:g}" if "/" in method else "any eps"
 
 
