@@ -161,9 +161,13 @@ def object_mesh(shape: str) -> Path:
         raise ValueError(f"shape: expected one of {tuple(SHAPES)}, got {shape!r}")
     spec = SHAPES[shape]
     key = hashlib.sha256(repr(spec).encode()).hexdigest()[:10]
-    path = scenes.cache_dir() / f"object_v{OBJECTS_VERSION}_{shape}_{key}.obj"
-    if path.exists():
-        return path
+    return scenes.cached_file(
+        f"object_v{OBJECTS_VERSION}_{shape}_{key}.obj", lambda: _object_mesh_bytes(shape)
+    )
+
+
+def _object_mesh_bytes(shape: str) -> bytes:
+    spec = SHAPES[shape]
     import pybullet_data
 
     v, vt, vn, faces = _read_obj(Path(pybullet_data.getDataPath()) / spec.source)
@@ -181,8 +185,7 @@ def object_mesh(shape: str) -> Path:
         n /= np.linalg.norm(n, axis=1, keepdims=True)
         lines += [f"vn {x:.6f} {y:.6f} {z:.6f}" for x, y, z in n]
     lines += faces
-    scenes._write_atomic(path, ("\n".join(lines) + "\n").encode())
-    return path
+    return ("\n".join(lines) + "\n").encode()
 
 
 # --------------------------------------------------------------------------------------------
@@ -313,16 +316,17 @@ def print_texture(name: str, size: int = 512) -> np.ndarray:
 
 
 def print_png(name: str) -> Path:
-    """Write (once) :func:`print_texture` as PNG into the cache directory; return the path."""
+    """Write (once) :func:`print_texture` as PNG into the cache directory; the checked path."""
     if name not in PRINTS:
         raise ValueError(f"name: expected one of {tuple(PRINTS)}, got {name!r}")
-    path = scenes.cache_dir() / f"print_v{OBJECTS_VERSION}_{name}.png"
-    if not path.exists():
+
+    def make() -> bytes:
         ok, buf = cv2.imencode(".png", print_texture(name)[..., ::-1])
         if not ok:  # pragma: no cover - OpenCV failure
             raise RuntimeError(f"could not encode print {name}")
-        scenes._write_atomic(path, buf.tobytes())
-    return path
+        return buf.tobytes()
+
+    return scenes.cached_file(f"print_v{OBJECTS_VERSION}_{name}.png", make)
 
 
 # --------------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ import contextlib
 import ctypes
 import hashlib
 import os
+import stat
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -55,6 +56,7 @@ __all__ = [
     "ball_truth",
     "build_bodies",
     "cache_dir",
+    "cached_file",
     "motion_blur",
     "raster",
     "render",
@@ -307,23 +309,93 @@ class Scene:
 _FLOOR_KINDS = ("parquet", "tiles", "carpet")
 
 
-def cache_dir() -> Path:
-    """Directory of generated meshes and textures (``$NAO_FUSION_SIM_CACHE`` or a temp dir).
+#: Environment variable that moves the simulator cache (default: :func:`cache_dir`).
+CACHE_ENV = "NAO_FUSION_SIM_CACHE"
 
-    Every file in it is a deterministic function of its name, so it can be deleted at any time.
+
+def cache_dir() -> Path:
+    """Directory of generated meshes and textures: ``$NAO_FUSION_SIM_CACHE``, else the
+    per-user cache directory (``platformdirs.user_cache_dir("nao-fusion") / "sim"``, e.g.
+    ``~/.cache/nao-fusion/sim`` on Linux).
+
+    Every file in it is a deterministic function of its name, so it can be deleted at any
+    time; :func:`cached_file` checks each one against its checksum before use. Our choice
+    (docs/design.md §4.22): a folder of the user's own, never a predictable name in the
+    shared ``/tmp``, where another local user could create it first and plant files.
+
+    Raises
+    ------
+    PermissionError
+        The directory belongs to another user or others may write into it (the message says
+        how to fix it).
     """
-    env = os.environ.get("NAO_FUSION_SIM_CACHE")
-    path = Path(env) if env else Path(tempfile.gettempdir()) / f"nao_fusion_sim_{os.getuid()}"
-    path.mkdir(parents=True, exist_ok=True)
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        path = Path(env).expanduser()
+    else:
+        import platformdirs
+
+        path = Path(platformdirs.user_cache_dir("nao-fusion", appauthor=False)) / "sim"
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    info = path.stat()
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        raise PermissionError(
+            f"{path}: the simulator cache belongs to another user (uid {info.st_uid}); set "
+            f"{CACHE_ENV} to a directory of your own"
+        )
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise PermissionError(
+            f"{path}: the simulator cache is writable by other users (mode "
+            f"{stat.S_IMODE(info.st_mode):o}), who could plant files in it; `chmod go-w` it or "
+            f"set {CACHE_ENV} to a private directory"
+        )
     return path
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
-    if path.exists():
-        return
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    """Write ``data`` to ``path`` through a private temporary file and a rename."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def cached_file(name: str, make) -> Path:
+    """``cache_dir() / name``, checked before use; (re)made by ``make()`` when needed.
+
+    The SHA-256 of the bytes ``make()`` returned is kept beside the file (``<name>.sha256``).
+    On every call the file is hashed and compared with it: a file that is missing,
+    truncated, altered or without its checksum is made again (same bytes: every cached file
+    is a deterministic function of its name), so one damaged file never breaks a build.
+
+    Parameters
+    ----------
+    name : str
+        File name inside the cache (it carries the generator version and parameters).
+    make : callable
+        ``make() -> bytes``, the file's content.
+
+    Returns
+    -------
+    Path
+        The verified file.
+    """
+    folder = cache_dir()
+    path = folder / name
+    digest_path = folder / f"{name}.sha256"
+    with contextlib.suppress(OSError, UnicodeDecodeError):
+        expected = digest_path.read_text(encoding="ascii").strip()
+        if path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == expected:
+            return path
+    data = make()
+    _write_atomic(path, data)
+    _write_atomic(digest_path, (hashlib.sha256(data).hexdigest() + "\n").encode("ascii"))
+    return path
 
 
 def sphere_obj(n_lat: int = 32, n_lon: int = 64) -> Path:
@@ -332,9 +404,12 @@ def sphere_obj(n_lat: int = 32, n_lon: int = 64) -> Path:
     ``n_lat × n_lon`` = 32 × 64 gives 3 968 triangles; pybullet's default sphere has 10 facets
     around, which shows as a polygon outline and facetted shading at 30 px radius.
     """
-    path = cache_dir() / f"sphere_v{GENERATOR_VERSION}_{n_lat}x{n_lon}.obj"
-    if path.exists():
-        return path
+    return cached_file(
+        f"sphere_v{GENERATOR_VERSION}_{n_lat}x{n_lon}.obj", lambda: _sphere_bytes(n_lat, n_lon)
+    )
+
+
+def _sphere_bytes(n_lat: int, n_lon: int) -> bytes:
     theta = np.pi * np.arange(n_lat + 1) / n_lat
     phi = 2 * np.pi * np.arange(n_lon + 1) / n_lon
     th, ph = np.meshgrid(theta, phi, indexing="ij")
@@ -357,20 +432,19 @@ def sphere_obj(n_lat: int = 32, n_lon: int = 64) -> Path:
     lines += [f"vt {u:.6f} {v:.6f}" for u, v in uv.reshape(-1, 2)]
     lines += [f"vn {x:.6f} {y:.6f} {z:.6f}" for x, y, z in xyz.reshape(-1, 3)]
     lines += [f"f {p}/{p}/{p} {q}/{q}/{q} {r}/{r}/{r}" for p, q, r in faces]
-    _write_atomic(path, ("\n".join(lines) + "\n").encode())
-    return path
+    return ("\n".join(lines) + "\n").encode()
 
 
 def quad_obj(repeat_u: float, repeat_v: float) -> Path:
     """A unit square in the xy plane (normal +z) with UVs tiled ``repeat_u × repeat_v`` times."""
-    path = cache_dir() / f"quad_v{GENERATOR_VERSION}_{repeat_u:.3f}x{repeat_v:.3f}.obj"
     text = (
         "v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\n"
         f"vt 0 0\nvt {repeat_u:.3f} 0\nvt {repeat_u:.3f} {repeat_v:.3f}\nvt 0 {repeat_v:.3f}\n"
         "vn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
     )
-    _write_atomic(path, text.encode())
-    return path
+    return cached_file(
+        f"quad_v{GENERATOR_VERSION}_{repeat_u:.3f}x{repeat_v:.3f}.obj", lambda: text.encode()
+    )
 
 
 def _smooth_noise(rng: np.random.Generator, size: int, cells: int) -> np.ndarray:
@@ -425,16 +499,18 @@ def procedural_texture(kind: str, tint, seed: int, size: int = 512) -> np.ndarra
 
 
 def texture_png(kind: str, tint, seed: int) -> Path:
-    """Write (once) :func:`procedural_texture` as PNG in :func:`cache_dir` and return the path."""
+    """Write (once) :func:`procedural_texture` as PNG in :func:`cache_dir`; the checked path."""
     key = hashlib.sha256(repr((kind, tuple(np.round(tint, 4)), seed)).encode()).hexdigest()[:12]
-    path = cache_dir() / f"tex_v{GENERATOR_VERSION}_{kind}_{key}.png"
-    if not path.exists():
+    name = f"tex_v{GENERATOR_VERSION}_{kind}_{key}.png"
+
+    def make() -> bytes:
         rgb = procedural_texture(kind, tint, seed)
         ok, buf = cv2.imencode(".png", rgb[..., ::-1])
         if not ok:  # pragma: no cover - OpenCV failure
-            raise RuntimeError(f"could not encode texture {path.name}")
-        _write_atomic(path, buf.tobytes())
-    return path
+            raise RuntimeError(f"could not encode texture {name}")
+        return buf.tobytes()
+
+    return cached_file(name, make)
 
 
 # --------------------------------------------------------------------------------------------
