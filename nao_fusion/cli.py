@@ -18,18 +18,36 @@ def _data(args: argparse.Namespace) -> int:
 
     try:
         return _data_command(args, datasets)
-    except (datasets.DatasetError, ValueError) as error:
+    except (datasets.DatasetError, ValueError, TypeError, OSError) as error:
+        # a bad manifest, a refused build, a busy lock, an unreadable file: a message,
+        # never a traceback
         print(f"error: {error}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print(
+            "interrupted: the workers were stopped and the unfinished build removed; "
+            "nothing was installed or recorded.",
+            file=sys.stderr,
+        )
+        return 130
 
 
 def _data_command(args: argparse.Namespace, datasets) -> int:
     if args.data_command == "list":
-        print(datasets.list_datasets().to_string(index=False))
-        return 0
+        table = datasets.list_datasets()
+        print(table.drop(columns="problem").to_string(index=False))
+        broken = table[table["problem"] != ""]
+        for problem in broken["problem"]:
+            print(f"error: {problem}", file=sys.stderr)
+        return 1 if len(broken) else 0
     if args.data_command == "build":
         datasets.build(
-            args.name, progress=True, jobs=args.jobs, force=args.force, record=args.record
+            args.name,
+            progress=True,
+            jobs=args.jobs,
+            force=args.force,
+            record=args.record,
+            wait=args.wait,
         )
         return 0
     problems = datasets.verify(args.name)
@@ -73,6 +91,28 @@ def _bench(args: argparse.Namespace) -> int:
     return module.main((["--quick"] if args.quick else []) + list(args.names))
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected a whole number ≥ 1, got {value} (leave --jobs out for all cores)"
+        )
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds ≥ 0, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected finite seconds ≥ 0, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nao-fusion", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -82,7 +122,18 @@ def build_parser() -> argparse.ArgumentParser:
     build = data_sub.add_parser("build", help="build a dataset from its manifest")
     build.add_argument("name", help="manifest name, e.g. balls or balls_quick")
     build.add_argument(
-        "--jobs", type=int, default=None, help="worker processes (default: all cores)"
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        help="worker processes, at least 1 (default: all cores)",
+    )
+    build.add_argument(
+        "--wait",
+        type=_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="while another build of the same dataset runs, wait at most this long, then "
+        "give up (0: refuse at once; default: wait until it has finished)",
     )
     build.add_argument(
         "--force",

@@ -81,12 +81,14 @@ def test_a_view_row_is_an_object_view():
 
 def test_manifest_errors(tmp_path):
     bad = tmp_path / "bad.toml"
-    bad.write_text(TINY.replace('generator = "objects"', 'generator = "teapots"'))
+    good = TINY.replace('name = "tiny"', 'name = "bad"')
+    bad.write_text(good.replace('generator = "objects"', 'generator = "teapots"'))
     with pytest.raises(registry.DatasetError, match="generator must be one of"):
         registry.read_manifest("bad", manifest_dir=tmp_path)
-    bad.write_text(TINY.replace("n_learn_yaws = 1", "n_learn_yaws = 1\ncolour = 3"))
+    bad.write_text(good.replace("n_learn_yaws = 1", "n_learn_yaws = 1\ncolour = 3"))
     with pytest.raises(registry.DatasetError, match="parameters: unknown keys"):
         od.plan(registry.read_manifest("bad", manifest_dir=tmp_path))
+    bad.write_text(good)
     with pytest.raises(ValueError, match="table: expected one of"):
         registry.load_table("bad", "balls", manifest_dir=tmp_path, data_root=tmp_path)
     with pytest.raises(ValueError, match=r"name: no manifest nope\.toml"):

@@ -39,13 +39,39 @@ import pandas as pd
 from nao_fusion.core import colours
 from nao_fusion.data import registry
 
-__all__ = ["TABLES", "SceneTask", "count", "generate", "plan", "scene_rows", "tune_detection"]
+__all__ = [
+    "PARAMETERS",
+    "TABLES",
+    "SceneTask",
+    "check",
+    "count",
+    "generate",
+    "plan",
+    "scene_rows",
+    "tune_detection",
+]
 
 #: The tables of a ``balls`` dataset, in :func:`nao_fusion.data.registry.load_table` order.
 TABLES = ("balls", "frames")
 
 #: zlib level of the PNG images (part of the recorded bytes).
 PNG_COMPRESSION = 3
+
+#: Keys of a ``balls`` manifest's ``[parameters]`` (:func:`check`).
+PARAMETERS = (
+    "rig",
+    "colours",
+    "balls_per_scene",
+    "lightings",
+    "distances_m",
+    "replicates",
+    "n_distractors",
+    "ball_radius_m",
+    "hough",
+)
+
+#: The rigs a manifest may name (``parameters.rig``).
+RIGS = ("chapter3", "chapter4")
 
 
 @dataclass(frozen=True)
@@ -83,30 +109,89 @@ class SceneTask:
     parameters: dict
 
 
-def plan(manifest: dict) -> list[SceneTask]:
-    """The scenes of a ``balls`` manifest, in order (``DatasetError`` on bad parameters)."""
-    par, split = manifest["parameters"], manifest["split"]
-    names = tuple(par.get("colours", colours.COLOURS))
-    for c in names:
-        colours.colour_index(c)
-    per_scene = int(par["balls_per_scene"])
-    if per_scene < 1 or len(names) % per_scene:
-        raise registry.DatasetError(
-            f"parameters.balls_per_scene: expected a divisor of {len(names)} colours, "
+def check(manifest: dict) -> None:
+    """Validate a ``balls`` manifest's ``[parameters]`` and ``[split]``.
+
+    Types and ranges of every key of :data:`PARAMETERS` (a non-empty list of known colours
+    without repeats, ``balls_per_scene`` dividing their number, non-empty lists of known
+    lightings and of distances in [0.5, 4] m, at least one replicate, the Hough parameters as
+    :func:`nao_fusion.vision.balls.check_hough_params` accepts them) and
+    ``split.calibration_replicates`` in [0, replicates].
+
+    Raises
+    ------
+    ManifestError
+        Naming the key (``parameters.lightings`` …) and what was expected.
+    """
+    from nao_fusion.sim.lighting import LIGHTINGS
+    from nao_fusion.vision import balls as vb
+
+    par = registry.manifest_table(manifest["parameters"], "parameters")
+    required = ("balls_per_scene", "lightings", "distances_m", "replicates")
+    registry.manifest_keys(par, "parameters", PARAMETERS, required)
+    if "rig" in par:
+        registry.manifest_str(par["rig"], "parameters.rig", RIGS)
+    names = par.get("colours", list(colours.COLOURS))
+    names = registry.manifest_list(
+        names,
+        "parameters.colours",
+        lambda v, k: registry.manifest_str(v, k, colours.COLOURS),
+        unique=True,
+    )
+    per_scene = registry.manifest_int(
+        par["balls_per_scene"], "parameters.balls_per_scene", minimum=1
+    )
+    if len(names) % per_scene:
+        raise registry.ManifestError(
+            f"parameters.balls_per_scene: expected a divisor of the {len(names)} colours, "
             f"got {per_scene}"
         )
-    n_cal = int(split["calibration_replicates"])
-    if not 0 <= n_cal <= int(par["replicates"]):
-        raise registry.DatasetError(
-            "split.calibration_replicates: must lie in [0, parameters.replicates]"
+    registry.manifest_list(
+        par["lightings"],
+        "parameters.lightings",
+        lambda v, k: registry.manifest_str(v, k, LIGHTINGS),
+    )
+    registry.manifest_list(
+        par["distances_m"],
+        "parameters.distances_m",
+        lambda v, k: registry.manifest_number(v, k, minimum=0.5, maximum=4.0),
+    )
+    replicates = registry.manifest_int(par["replicates"], "parameters.replicates", minimum=1)
+    if "n_distractors" in par:
+        registry.manifest_int(
+            par["n_distractors"], "parameters.n_distractors", minimum=0, maximum=20
         )
-    from nao_fusion.sim.lighting import LIGHTINGS
+    if "ball_radius_m" in par:
+        registry.manifest_number(
+            par["ball_radius_m"], "parameters.ball_radius_m", minimum=0.01, maximum=0.3
+        )
+    if "hough" in par:
+        try:
+            vb.check_hough_params(registry.manifest_table(par["hough"], "parameters.hough"))
+        except (TypeError, ValueError) as exc:
+            raise registry.ManifestError(f"parameters.hough: {exc}") from None
+    split = registry.manifest_table(manifest["split"], "split")
+    registry.manifest_keys(
+        split, "split", ("method", "calibration_replicates"), ("calibration_replicates",)
+    )
+    if "method" in split:
+        registry.manifest_str(split["method"], "split.method", ("replicate",))
+    registry.manifest_int(
+        split["calibration_replicates"],
+        "split.calibration_replicates",
+        minimum=0,
+        maximum=replicates,
+    )
 
-    for light in par["lightings"]:
-        if light not in LIGHTINGS:
-            raise registry.DatasetError(
-                f"parameters.lightings: unknown {light!r} (known: {sorted(LIGHTINGS)})"
-            )
+
+def plan(manifest: dict) -> list[SceneTask]:
+    """The scenes of a ``balls`` manifest, in order (:func:`check` first: ``ManifestError``
+    on bad parameters)."""
+    check(manifest)
+    par, split = manifest["parameters"], manifest["split"]
+    names = tuple(par.get("colours", colours.COLOURS))
+    per_scene = int(par["balls_per_scene"])
+    n_cal = int(split["calibration_replicates"])
     rng = np.random.default_rng(np.random.SeedSequence(manifest["seed"], spawn_key=(0,)))
     tasks = []
     for light in par["lightings"]:
@@ -259,11 +344,12 @@ def scene_rows(task: SceneTask, out_dir: str) -> tuple[list[dict], list[dict], d
     return ball_rows, frame_rows, hashes
 
 
-def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) -> None:
+def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) -> list[str]:
     """The ``balls`` generator: render, detect and measure every scene into ``out_dir``.
 
-    Writes ``images/*.png``, ``balls.csv`` and ``frames.csv`` (module docstring). Signature
-    of a :data:`nao_fusion.data.registry.GENERATORS` kind.
+    Writes ``images/*.png``, ``balls.csv`` and ``frames.csv`` (module docstring) and returns
+    their paths relative to ``out_dir``. Signature of a
+    :data:`nao_fusion.data.registry.GENERATORS` kind.
     """
     out_dir = Path(out_dir)
     (out_dir / "images").mkdir(parents=True, exist_ok=True)
@@ -279,6 +365,7 @@ def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) ->
     frames = pd.DataFrame([r for res in results for r in res[1]])
     registry.write_csv(balls, out_dir / "balls.csv")
     registry.write_csv(frames, out_dir / "frames.csv")
+    return [*(name for res in results for name in res[2]), "balls.csv", "frames.csv"]
 
 
 def tune_detection(

@@ -35,6 +35,7 @@ __all__ = [
     "PARAMETERS",
     "TABLES",
     "VIEW_FIELDS",
+    "check",
     "count",
     "generate",
     "plan",
@@ -75,20 +76,80 @@ def view_from_row(row: Mapping) -> objects.ObjectView:
     return objects.ObjectView(**{k: row[k] for k in VIEW_FIELDS})
 
 
+def check(manifest: dict) -> None:
+    """Validate an ``objects`` manifest's ``[parameters]`` and ``[split]``.
+
+    Every key is one of :data:`PARAMETERS`, with its type and range: at least one learned yaw
+    and one test view per object, distances in [0.3, 2] m (``test_distance_m`` = [min, max]),
+    non-empty lists of known lightings, of known objects (no repeats) and of blurs ≥ 0 pixels,
+    ``min_yaw_gap_deg`` in [0, 180). The split holds text only. The combinations
+    (e.g. the yaw gap against the number of learned yaws) are checked by
+    :func:`~nao_fusion.sim.objects.view_plan`.
+
+    Raises
+    ------
+    ManifestError
+        Naming the key (``parameters.test_lightings`` …) and what was expected.
+    """
+    from nao_fusion.sim import lighting
+
+    par = registry.manifest_table(manifest["parameters"], "parameters")
+    registry.manifest_keys(par, "parameters", PARAMETERS)
+    for key in ("n_learn_yaws", "n_test_per_object"):
+        if key in par:
+            registry.manifest_int(par[key], f"parameters.{key}", minimum=1, maximum=10_000)
+    if "learn_distance_m" in par:
+        registry.manifest_number(
+            par["learn_distance_m"], "parameters.learn_distance_m", minimum=0.3, maximum=2.0
+        )
+    if "test_distance_m" in par:
+        registry.manifest_list(
+            par["test_distance_m"],
+            "parameters.test_distance_m",
+            lambda v, k: registry.manifest_number(v, k, minimum=0.3, maximum=2.0),
+            length=2,
+        )
+    if "test_lightings" in par:
+        registry.manifest_list(
+            par["test_lightings"],
+            "parameters.test_lightings",
+            lambda v, k: registry.manifest_str(v, k, lighting.LIGHTINGS),
+        )
+    if "min_yaw_gap_deg" in par:
+        registry.manifest_number(
+            par["min_yaw_gap_deg"], "parameters.min_yaw_gap_deg", minimum=0.0, maximum=179.999
+        )
+    if "objects" in par:
+        registry.manifest_list(
+            par["objects"],
+            "parameters.objects",
+            lambda v, k: registry.manifest_str(v, k, [o.name for o in objects.OBJECTS]),
+            unique=True,
+        )
+    if "test_blur_px" in par:
+        registry.manifest_list(
+            par["test_blur_px"],
+            "parameters.test_blur_px",
+            lambda v, k: registry.manifest_number(v, k, minimum=0.0, maximum=100.0),
+        )
+    split = registry.manifest_table(manifest["split"], "split")
+    for key, value in split.items():
+        registry.manifest_str(value, f"split.{key}")
+
+
 def plan(manifest: dict) -> pd.DataFrame:
     """:func:`~nao_fusion.sim.objects.view_plan` of a manifest's ``seed`` and ``[parameters]``.
 
     Raises
     ------
-    DatasetError
-        A parameter that is not one of :data:`PARAMETERS`.
+    ManifestError
+        A parameter that is not one of :data:`PARAMETERS`, or of the wrong type or range
+        (:func:`check`).
+    ValueError
+        A combination :func:`~nao_fusion.sim.objects.view_plan` refuses.
     """
-    par = dict(manifest.get("parameters", {}))
-    unknown = sorted(set(par) - set(PARAMETERS))
-    if unknown:
-        raise registry.DatasetError(
-            f"parameters: unknown keys {unknown} (known: {list(PARAMETERS)})"
-        )
+    check(manifest)
+    par = dict(manifest["parameters"])
     for key in ("test_distance_m", "test_lightings", "objects", "test_blur_px"):
         if key in par:
             par[key] = tuple(par[key])
@@ -100,17 +161,21 @@ def count(manifest: dict) -> int:
     return len(plan(manifest))
 
 
-def _render_files(job: tuple[dict, str]) -> None:
-    """Render one view (a plan row) and write its PNGs into ``out_dir/views``."""
+def _render_files(job: tuple[dict, str]) -> list[str]:
+    """Render one view (a plan row), write its PNGs into ``out_dir/views``; their names."""
     row, out_dir = job
     view = view_from_row(row)
+    written = []
     for cam, item in objects.render_view(view).items():
-        base = Path(out_dir) / "views" / f"{view.view_id}_{cam}"
+        base = f"views/{view.view_id}_{cam}"
         files = {"rgb": item["rgb"], "mask": item["mask"].astype(np.uint8) * 255}
         if "depth_mm" in item:
             files["depth"] = item["depth_mm"]
         for kind, image in files.items():
-            Path(f"{base}_{kind}.png").write_bytes(registry.encode_png(image, PNG_COMPRESSION))
+            rel = f"{base}_{kind}.png"
+            (Path(out_dir) / rel).write_bytes(registry.encode_png(image, PNG_COMPRESSION))
+            written.append(rel)
+    return written
 
 
 def _camera_table(views: pd.DataFrame) -> pd.DataFrame:
@@ -139,12 +204,13 @@ def _camera_table(views: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) -> None:
+def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) -> list[str]:
     """The ``objects`` generator: render every view of a manifest into ``out_dir``.
 
-    Writes ``views.csv``, ``cameras.csv`` and ``views/*.png`` (module docstring); views are
-    rendered by ``jobs`` spawned processes, each its own pybullet client. Signature of a
-    :data:`nao_fusion.data.registry.GENERATORS` kind.
+    Writes ``views.csv``, ``cameras.csv`` and ``views/*.png`` (module docstring) and returns
+    their paths relative to ``out_dir``; views are rendered by ``jobs`` spawned processes,
+    each its own pybullet client. Signature of a :data:`nao_fusion.data.registry.GENERATORS`
+    kind.
     """
     out = Path(out_dir)
     views = plan(manifest)
@@ -154,7 +220,7 @@ def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) ->
     for obj in objects.OBJECTS:  # write the cached meshes and prints once, before the workers
         objects.object_mesh(obj.shape)
         objects.print_png(obj.print)
-    registry.run_jobs(
+    written = registry.run_jobs(
         _render_files,
         [(row, str(out)) for row in views.to_dict("records")],
         jobs=jobs,
@@ -162,6 +228,7 @@ def generate(manifest: dict, out_dir: Path, jobs: int | None, progress: bool) ->
         desc=f"building {manifest['name']}",
         unit="view",
     )
+    return ["views.csv", "cameras.csv", *(rel for files in written for rel in files)]
 
 
 def read_view(root: Path, view_id: str, camera: str) -> dict[str, np.ndarray]:

@@ -26,6 +26,9 @@ disc's median S (highlights of glossy plastic are bright and desaturated).
 from __future__ import annotations
 
 import functools
+import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -41,6 +44,7 @@ __all__ = [
     "TUNING_GRID",
     "Ball",
     "Detections",
+    "check_hough_params",
     "detection_channel",
     "detection_rates",
     "find_balls",
@@ -123,7 +127,90 @@ def _check_image(image, argument: str = "image") -> np.ndarray:
         raise ValueError(f"{argument}: expected an (H, W, 3) colour image, got shape {arr.shape}")
     if arr.dtype != np.uint8:
         raise ValueError(f"{argument}: expected dtype uint8, got {arr.dtype}")
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise ValueError(f"{argument}: expected at least one pixel, got shape {arr.shape}")
     return arr
+
+
+#: Largest radius (pixels) :func:`find_balls` accepts: far above any image here, far below
+#: the C ``int`` OpenCV converts it to.
+MAX_RADIUS_PX = 100_000
+
+#: Largest Gaussian σ (pixels) of the blur before the transform.
+MAX_BLUR_PX = 50.0
+
+
+def _real(params: Mapping, key: str, low: float, high: float, *, open_low: bool) -> float:
+    value = params[key]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{key}: expected a number, got {value!r} ({type(value).__name__})")
+    v = float(value)
+    if not (math.isfinite(v) and (v > low if open_low else v >= low) and v <= high):
+        bracket = "(" if open_low else "["
+        raise ValueError(f"{key}: expected a finite number in {bracket}{low:g}, {high:g}], got {v}")
+    return v
+
+
+def _pixels(params: Mapping, key: str, low: int) -> int:
+    value = params[key]
+    integral = isinstance(value, numbers.Integral) or (
+        isinstance(value, float) and math.isfinite(value) and value.is_integer()
+    )
+    if isinstance(value, bool) or not integral:
+        raise TypeError(f"{key}: expected a whole number of pixels, got {value!r}")
+    v = int(value)
+    if not low <= v <= MAX_RADIUS_PX:
+        raise ValueError(f"{key}: expected pixels in [{low}, {MAX_RADIUS_PX}], got {v}")
+    return v
+
+
+def check_hough_params(params: Mapping | None = None) -> dict:
+    """:data:`HOUGH_DEFAULTS` overridden by ``params``, every value checked.
+
+    ``channel`` one of the channels; ``blur`` σ in [0, 50] px; ``dp`` in (0, 100];
+    ``param1`` (Canny high threshold) > 0; ``param2`` (circle perfectness of
+    ``HOUGH_GRADIENT_ALT``) in (0, 1); ``min_dist`` > 0 px; ``min_radius`` ≥ 0 and
+    ``max_radius`` ≥ 1 whole pixels, ``min_radius ≤ max_radius ≤ 100 000`` — so that OpenCV
+    never sees a value it would reject with ``cv2.error`` or silently misread (a NaN blur,
+    an empty radius range).
+
+    Raises
+    ------
+    TypeError
+        A value of the wrong type (naming the parameter).
+    ValueError
+        An unknown parameter, or a value out of range (naming the parameter).
+    """
+    params = {} if params is None else params
+    if not isinstance(params, Mapping):
+        raise TypeError(
+            f"params: expected a mapping of Hough parameters, got {type(params).__name__}"
+        )
+    unknown = set(params) - set(HOUGH_DEFAULTS)
+    if unknown:
+        raise ValueError(
+            f"params: unknown Hough parameter(s) {sorted(unknown, key=str)}; "
+            f"expected {sorted(HOUGH_DEFAULTS)}"
+        )
+    p = {**HOUGH_DEFAULTS, **params}
+    if not isinstance(p["channel"], str) or p["channel"] not in CHANNELS:
+        raise ValueError(f"channel: expected one of {CHANNELS}, got {p['channel']!r}")
+    out = {
+        "channel": p["channel"],
+        "blur": _real(p, "blur", 0.0, MAX_BLUR_PX, open_low=False),
+        "dp": _real(p, "dp", 0.0, 100.0, open_low=True),
+        "param1": _real(p, "param1", 0.0, 1e6, open_low=True),
+        "param2": _real(p, "param2", 0.0, 1.0 - 1e-9, open_low=True),
+        "min_dist": _real(p, "min_dist", 0.0, 1e6, open_low=True),
+        "min_radius": _pixels(p, "min_radius", 0),
+        "max_radius": _pixels(p, "max_radius", 1),
+    }
+    if out["min_radius"] > out["max_radius"]:
+        raise ValueError(
+            f"min_radius, max_radius: expected min_radius ≤ max_radius, got "
+            f"{out['min_radius']} > {out['max_radius']}"
+        )
+    return out
 
 
 def detection_channel(image, channel: str = "saturation", *, order: str = "rgb") -> np.ndarray:
@@ -186,7 +273,10 @@ def find_balls(image, *, order: str = "rgb", **params) -> Detections:
     Raises
     ------
     ValueError
-        Wrong image shape/dtype, unknown parameter or channel.
+        Wrong image shape/dtype or an empty image, unknown parameter or channel, a parameter
+        out of range (:func:`check_hough_params`).
+    TypeError
+        A parameter of the wrong type.
 
     Examples
     --------
@@ -196,12 +286,7 @@ def find_balls(image, *, order: str = "rgb", **params) -> Detections:
     >>> len(d), [round(v) for v in d[0]]
     (1, [80, 60, 20])
     """
-    unknown = set(params) - set(HOUGH_DEFAULTS)
-    if unknown:
-        raise ValueError(
-            f"params: unknown Hough parameter(s) {sorted(unknown)}; expected {sorted(HOUGH_DEFAULTS)}"
-        )
-    p = {**HOUGH_DEFAULTS, **params}
+    p = check_hough_params(params)
     chan = detection_channel(image, p["channel"], order=order)
     if p["blur"] > 0:
         chan = cv2.GaussianBlur(chan, (0, 0), float(p["blur"]))
