@@ -24,7 +24,8 @@ masses), then merges equal focal sets of each row by a sort along the last axis 
 segment sum — no Python loop over rows. Large batches are processed in chunks of rows.
 The associative parts (conjunctive, disjunctive — hence Dempster, Yager, Florea) fold the
 sources one by one, merging in between, once the products exceed 64 per row, so many
-sources do not blow up; Dubois–Prade and PCR6 always enumerate all sources at once.
+sources do not blow up; Dubois–Prade and PCR6 always enumerate all sources at once, up to
+:data:`MAX_TERMS_PER_ROW` products per row (:class:`CombinationSizeError` beyond).
 
 References
 ----------
@@ -59,8 +60,10 @@ import numpy as np
 
 __all__ = [
     "MAX_LABELS",
+    "MAX_TERMS_PER_ROW",
     "RULES",
     "SUM_TOLERANCE",
+    "CombinationSizeError",
     "Frame",
     "MassFunction",
     "TotalConflictError",
@@ -100,6 +103,14 @@ _CHUNK_TERMS = 1 << 17  # rows × terms processed at once (bounds the temporary 
 _FOLD_ABOVE = 64  # associative rules fold source by source above this many terms per row
 _DENSE_LIMIT = 1 << 27  # largest number of dense entries to_dense() will allocate
 _DENSE_RULES = ("conjunctive", "dempster", "disjunctive", "yager", "florea", "mean")
+_ENUMERATING_RULES = ("dubois_prade", "pcr6")  # not associative: every product at once
+
+MAX_TERMS_PER_ROW = 1 << 22
+"""Most products of focal sets per mass function that Dubois–Prade or PCR6 may enumerate.
+
+4 194 304 terms: a few hundred MB of temporaries and about a second per mass function.
+Beyond, :func:`combine` raises :class:`CombinationSizeError` before allocating anything
+(docs/design.md §4.23)."""
 _KINDS = ("mass", "belief", "plausibility", "commonality", "implicability")
 
 
@@ -111,6 +122,19 @@ class TotalConflictError(ValueError):
     Thesis: not available (total conflict is not discussed); our choice (docs/design.md §4.9): a
     typed error, because the peer libraries fail silently there (empty result, NaN or
     division by zero; docs/design.md §7.1).
+    """
+
+
+class CombinationSizeError(ValueError):
+    """A rule that enumerates every product of focal sets would exceed
+    :data:`MAX_TERMS_PER_ROW` products per mass function.
+
+    Dubois–Prade and PCR6 are not associative, so :func:`combine` forms all ``∏ F_i``
+    products of the sources' focal-set counts at once (PCR6 keeps ``1 + s`` arrays of them):
+    the count grows exponentially with the number of sources (3¹⁶ ≈ 4·10⁷ for 16 discounted
+    colour masses). Our choice (docs/design.md §4.23): estimate the count first and refuse,
+    naming what to do — fewer sources, ``simplify()`` to drop padded focal slots, or an
+    associative rule, which folds the sources one by one.
     """
 
 
@@ -148,14 +172,35 @@ def _scalar_or_array(a: np.ndarray) -> Any:
     return a[()] if a.ndim == 0 else a
 
 
+_BLOCK_BYTES = 64 << 20  # chunk results are merged into blocks of about this size
+
+
 def _pad_concat(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate row chunks of (focal, mass) with different widths, padding with 0."""
+    """Concatenate row chunks of (focal, mass) with different widths, padding with 0.
+
+    Consumes ``parts``: each chunk is dropped from the list once copied into the (lazily
+    zeroed) result, so the peak memory is about one copy of the result, not three
+    (padded copies, then their concatenation). :func:`combine` first merges its small chunk
+    results into blocks of :data:`_BLOCK_BYTES` (allocated with ``mmap`` by the C library,
+    so memory freed is given back), so that 10⁶ pairs of 9 focal sets stay under 1.5 GB
+    (``benchmarks/bench_memory.py``).
+    """
     if len(parts) == 1:
-        return parts[0]
+        return parts.pop()
     width = max(f.shape[1] for f, _ in parts)
-    focal = [np.pad(f, ((0, 0), (0, width - f.shape[1]))) for f, _ in parts]
-    mass = [np.pad(m, ((0, 0), (0, width - m.shape[1]))) for _, m in parts]
-    return np.concatenate(focal), np.concatenate(mass)
+    rows = sum(f.shape[0] for f, _ in parts)
+    focal = np.zeros((rows, width), dtype=np.uint32)
+    mass = np.zeros((rows, width))
+    parts.reverse()  # pop() from the end takes the chunks in order
+    start = 0
+    while parts:
+        f, m = parts.pop()
+        stop = start + f.shape[0]
+        focal[start:stop, : f.shape[1]] = f
+        mass[start:stop, : m.shape[1]] = m
+        start = stop
+        del f, m
+    return focal, mass
 
 
 def _aggregate(focal: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -1293,7 +1338,13 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
     rows = math.prod(shape)
     focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
     mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
-    parts = []
+    parts, pending = [], []  # blocks of merged chunk results; chunk results not merged yet
+
+    def collect(focal: np.ndarray, mass: np.ndarray) -> None:
+        pending.append((focal, mass))
+        if sum(f.nbytes + m.nbytes for f, m in pending) >= _BLOCK_BYTES:
+            parts.append(_pad_concat(pending))  # empties pending
+
     bad_rows = []
     if opts["method"] == "dense":
         if rule not in _DENSE_RULES:
@@ -1310,11 +1361,22 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
             d, bad = _combine_dense(rule, dense, frame.omega, opts)
             d = np.where(np.abs(d) <= 1e-13, 0.0, d)
             out = _from_dense_masses(frame, d, validate=False)
-            parts.append((out.focal, out.mass))
+            collect(out.focal, out.mass)
             if bad is not None:
                 bad_rows.append(bad)
     else:
-        terms = _terms_per_row(rule, [s.n_focal for s in sources], frame.n)
+        widths = [s.n_focal for s in sources]
+        terms = _terms_per_row(rule, widths, frame.n)
+        if rule in _ENUMERATING_RULES and terms > MAX_TERMS_PER_ROW:
+            count = f"{terms:,}" if terms < 10**12 else f"about 10^{len(str(terms)) - 1}"
+            raise CombinationSizeError(
+                f"{rule}: {len(sources)} sources with {widths} focal slots would enumerate "
+                f"{count} products of focal sets per mass function, above the limit of "
+                f"{MAX_TERMS_PER_ROW} (the count multiplies with every source). Combine fewer "
+                "sources at once, call .simplify() on the sources to drop padded slots, or use "
+                "an associative rule (dempster, conjunctive, disjunctive, yager, florea), "
+                "which folds the sources one by one."
+            )
         step = _rows_per_chunk(terms)
         for a in range(0, rows, step):
             f, m, bad = _combine_chunk(
@@ -1324,9 +1386,11 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
                 frame.omega,
                 opts,
             )
-            parts.append((f, m))
+            collect(f, m)
             if bad is not None:
                 bad_rows.append(bad)
+    if pending:
+        parts.append(_pad_concat(pending))
     if rows == 0:
         parts = [(np.zeros((0, 1), np.uint32), np.zeros((0, 1)))]
     if bad_rows and opts["on_total_conflict"] == "raise":
@@ -1366,11 +1430,15 @@ def conflict(masses: Sequence[MassFunction]) -> Any:
     rows = math.prod(shape)
     focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
     mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
-    step = _rows_per_chunk(math.prod(s.n_focal for s in sources))
+    # folded like the conjunctive rule (associative), so that many sources stay bounded
+    widths = [s.n_focal for s in sources]
+    step = _rows_per_chunk(_terms_per_row("conjunctive", widths, sources[0].frame.n))
     out = np.empty(rows)
     for a in range(0, rows, step):
-        inter, _, prod, _, _ = _outer(
-            [x[a : a + step] for x in focals], [x[a : a + step] for x in mass_arrays], False, False
+        inter, prod = _fold_terms(
+            [x[a : a + step] for x in focals],
+            [x[a : a + step] for x in mass_arrays],
+            np.bitwise_and,
         )
         out[a : a + step] = _row_sum(np.where(inter == 0, prod, 0.0))
     return _scalar_or_array(out.reshape(shape))
@@ -1382,12 +1450,18 @@ def conflict(masses: Sequence[MassFunction]) -> Any:
 
 
 def _check_reliability(reliability: Any, what: str = "reliability") -> np.ndarray:
+    expected = f"{what}: expected a number or an array of numbers in [0, 1], got {reliability!r}"
+    if isinstance(reliability, str | bytes):  # "0.5" is not a reliability
+        raise TypeError(expected)
     try:
-        r = np.asarray(reliability, dtype=np.float64)
+        r = np.asarray(reliability)
     except (TypeError, ValueError):
-        raise TypeError(
-            f"{what}: expected a number or an array of numbers in [0, 1], got {reliability!r}"
-        ) from None
+        raise TypeError(expected) from None
+    if r.dtype == bool or not (
+        np.issubdtype(r.dtype, np.floating) or np.issubdtype(r.dtype, np.integer)
+    ):
+        raise TypeError(expected)
+    r = r.astype(np.float64)
     if not np.all(np.isfinite(r)) or (r < 0).any() or (r > 1).any():
         bad = r[~(np.isfinite(r) & (r >= 0) & (r <= 1))]
         raise ValueError(f"{what}: expected values in [0, 1], got {float(bad.ravel()[0])!r}")
