@@ -33,7 +33,8 @@ def bunny_cloud(n_points: int, n_keypoints: int, seed: int = 0):
     pcd = mesh.sample_points_poisson_disk(n_points)
     # float32-representable, so that PCL (float) and numpy (float64) see the same numbers
     pts = np.asarray(pcd.points).astype(np.float32).astype(np.float64)
-    nrm = np.asarray(pcd.normals).astype(np.float32).astype(np.float64)
+    nrm = np.asarray(pcd.normals)  # interpolated vertex normals: not unit (≥ 0.45), so
+    nrm = (nrm / np.linalg.norm(nrm, axis=1, keepdims=True)).astype(np.float32).astype(np.float64)
     keypoints = np.random.default_rng(seed).choice(len(pts), n_keypoints, replace=False)
     radius = float(np.float32(10 * math.sqrt(mesh.get_surface_area() / n_points)))
     return pts, nrm, keypoints, radius

@@ -80,7 +80,7 @@ def test_eps_zero_gives_pairs_off_the_constants():
 
 @pytest.mark.parametrize(
     ("y", "eps", "message"),
-    [(4.0, 0.6, r"eps: expected a threshold in \[0, 0.5\]"), (np.inf, 0.2, "infinite")],
+    [(4.0, 0.6, r"eps: expected a number in \[0, 0.5\]"), (np.inf, 0.2, "infinite")],
 )
 def test_fuzzy_bad_input(y, eps, message):
     with pytest.raises(ValueError, match=message):

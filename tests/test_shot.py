@@ -363,6 +363,7 @@ def bunny_with_clutter(n: int = 2500):
     o3d.utility.random.seed(0)
     pcd = mesh.sample_points_poisson_disk(n)
     pts, nrm = np.asarray(pcd.points), np.asarray(pcd.normals)
+    nrm = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)  # interpolated: not unit (≥ 0.46)
     rng = np.random.default_rng(1)
     lo, hi = pts.min(0), pts.max(0)
     outliers = rng.uniform(lo - 0.5, hi + 0.5, size=(50, 3))
@@ -404,11 +405,11 @@ def test_pcl_reference_lookup(monkeypatch, tmp_path):
     assert find_pcl_reference() == fake
     pts = np.random.default_rng(0).random((10, 3))
     with pytest.raises(RuntimeError, match=r"failed \(3\)"):
-        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5)
+        pcl_shot352(pts, np.tile([0.0, 0.0, 1.0], (10, 1)), [0], 0.5)
     with pytest.raises(FileNotFoundError, match=r"PCL shot_reference binary not found"):
-        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, binary=tmp_path / "missing")
+        pcl_shot352(pts, np.tile([0.0, 0.0, 1.0], (10, 1)), [0], 0.5, binary=tmp_path / "missing")
     with pytest.raises(ValueError, match=r"threads must be an integer >= 0, got -1"):
-        pcl_shot352(pts, np.ones((10, 3)), [0], 0.5, threads=-1)
+        pcl_shot352(pts, np.tile([0.0, 0.0, 1.0], (10, 1)), [0], 0.5, threads=-1)
 
 
 def test_matches_pcl_on_a_depth_image(pcl_binary):

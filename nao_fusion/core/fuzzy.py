@@ -352,6 +352,13 @@ class SugenoSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"variables: duplicate names in {names}")
         self.scale = {str(k).lower(): float(v) for k, v in dict(self.scale).items()}
+        if isinstance(self.period, bool) or not (
+            isinstance(self.period, int | float | np.number)
+            and math.isfinite(self.period)
+            and self.period > 0
+        ):
+            raise ValueError(f"period: expected a finite number > 0, got {self.period!r}")
+        self.period = float(self.period)
         lines = list(self.line_of_rule) + [None] * (len(self.rules) - len(self.line_of_rule))
         self.line_of_rule = tuple(lines[: len(self.rules)])
         parsed = []

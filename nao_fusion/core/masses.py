@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nao_fusion.core import colours
+from nao_fusion.core import colours, threshold
 from nao_fusion.core.belief import Frame, MassFunction
 
 __all__ = ["colour_frame", "from_fuzzy_output", "from_votes", "output_memberships"]
@@ -46,13 +46,19 @@ def output_memberships(y) -> np.ndarray:
     Parameters
     ----------
     y : array_like, shape (...)
-        Sugeno outputs; NaN allowed (every membership is then 0).
+        Sugeno outputs in [0.5, 9.5]; NaN allowed (every membership is then 0).
 
     Returns
     -------
     ndarray, shape (..., 9)
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`nao_fusion.core.threshold.check_outputs` (non-numeric y, infinite or out of
+        the scale's range).
     """
-    y = np.asarray(y, dtype=float)
+    y = threshold.check_outputs(y)
     constants = np.arange(1, colours.SCALE_PERIOD + 1, dtype=float)
     d = colours.circular_scale_distance(y[..., None], constants)
     return np.where(np.isnan(d), 0.0, np.maximum(0.0, 1.0 - d))
@@ -78,9 +84,11 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
     Parameters
     ----------
     y : array_like, shape (...)
-        Sugeno outputs on the colour scale (Blue 1 … Cyan 9, circular); NaN = no colour.
+        Sugeno outputs on the colour scale (Blue 1 … Cyan 9, circular), in [0.5, 9.5];
+        NaN = no colour.
     eps : float
-        Threshold ε in [0, 0.5].
+        Threshold ε in [0, 0.5], a number (not a bool), as
+        :func:`~nao_fusion.core.threshold.check_eps` checks it.
     frame : Frame, optional
         A frame whose labels are the nine colours (any order); default :func:`colour_frame`.
 
@@ -89,16 +97,10 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
     MassFunction
         Batch shape ``y.shape``, two focal slots per mass function.
     """
-    from nao_fusion.core import threshold
-
     frame = colour_frame() if frame is None else frame
     bits = _colour_bits(frame)
-    y = np.asarray(y, dtype=float)
-    if not np.all(np.isfinite(y) | np.isnan(y)):
-        raise ValueError("y: contains infinite values (NaN is allowed and means 'no colour')")
-    eps = float(eps)
-    if not 0.0 <= eps <= 0.5:
-        raise ValueError(f"eps: expected a threshold in [0, 0.5], got {eps}")
+    y = threshold.check_outputs(y)
+    eps = threshold.check_eps(eps)
 
     missing = np.isnan(y)
     y_safe = np.where(missing, 1.0, y)

@@ -26,6 +26,7 @@ from nao_fusion.core import colours
 __all__ = [
     "METRICS",
     "NO_COLOUR",
+    "Y_RANGE",
     "check_eps",
     "check_outputs",
     "check_truth",
@@ -64,14 +65,43 @@ def check_eps(eps) -> float:
     return eps
 
 
+#: Range of a Sugeno output on the colour scale: the constants 1…9 ± 0.5 (the output is
+#: wrapped into [0.5, 9.5), docs/design.md §4.2; 9.5 is the same point as 0.5).
+Y_RANGE: tuple[float, float] = (0.5, 9.5)
+
+
 def check_outputs(y) -> np.ndarray:
-    """Sugeno outputs y as float64 (NaN = no colour); infinite values are a ``ValueError``."""
-    arr = np.asarray(y)
-    if not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+    """Sugeno outputs y as float64 (NaN = no colour).
+
+    Raises
+    ------
+    TypeError
+        Not a numeric array (strings, booleans, objects).
+    ValueError
+        An infinite value, or a value outside :data:`Y_RANGE` ([0.5, 9.5]): y = 42 is not a
+        colour-scale output, and wrapping it round the circle would turn it silently into a
+        certain colour.
+    """
+    if isinstance(y, str | bytes):
+        raise TypeError(f"y: expected numbers on the colour scale, got the string {y!r}")
+    try:
+        arr = np.asarray(y)
+    except (TypeError, ValueError):
+        raise TypeError(f"y: expected a numeric array, got {type(y).__name__}") from None
+    if arr.dtype == bool or not (
+        np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
+    ):
         raise TypeError(f"y: expected a numeric array, got dtype {arr.dtype}")
     arr = arr.astype(np.float64, copy=False)
     if np.any(np.isinf(arr)):
         raise ValueError("y: contains infinite values (NaN is allowed and means no colour)")
+    lo, hi = Y_RANGE
+    outside = ~np.isnan(arr) & ((arr < lo) | (arr > hi))
+    if outside.any():
+        raise ValueError(
+            f"y: expected Sugeno outputs in [{lo}, {hi}] (NaN = no colour), got "
+            f"{float(arr[outside].ravel()[0])!r}"
+        )
     return arr
 
 

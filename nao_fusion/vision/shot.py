@@ -73,6 +73,25 @@ MIN_NEIGHBOURS = 5  # PCL: fewer than 5 neighbours -> invalid frame / NaN descri
 _PAIR_CHUNK = 50_000
 
 
+#: How far from 1 the length of a normal may be (float32 normals are within ~1e-7).
+NORMAL_TOLERANCE = 1e-3
+
+
+def _check_unit(normals: np.ndarray) -> None:
+    """Refuse normals that are not unit vectors: cos θ = n · z would be silently scaled
+    (× 1000 normals fill the last cosine bin, zero normals the middle one)."""
+    finite = np.isfinite(normals).all(axis=1)
+    with np.errstate(over="ignore"):  # a length of 1e308 overflows to inf: refused below
+        length = np.linalg.norm(normals[finite], axis=1)
+    bad = np.abs(length - 1.0) > NORMAL_TOLERANCE
+    if bad.any():
+        row = int(np.flatnonzero(finite)[np.argmax(bad)])
+        raise ValueError(
+            f"normals must be unit vectors (a row of NaN means no normal); row {row} has "
+            f"length {float(length[np.argmax(bad)]):g}"
+        )
+
+
 def _keypoint_coords(points: np.ndarray, keypoints) -> np.ndarray:
     kp = np.asarray(keypoints)
     if kp.dtype == bool:
@@ -275,7 +294,8 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     points : array_like, shape (N, 3)
         The search surface, finite coordinates (metres, or any unit shared with ``radius``).
     normals : array_like, shape (N, 3)
-        Unit normals of ``points``; a row of NaN means "no normal" (PCL skips such neighbours).
+        Unit normals of ``points`` (length within 1e-3 of 1, else ``ValueError``); a row of
+        NaN means "no normal" (PCL skips such neighbours).
         The descriptor uses them as given (their orientation matters: it flips cos θ).
     keypoints : array_like
         Either integer indices into ``points``, shape (K,), or coordinates, shape (K, 3). The two
@@ -312,6 +332,7 @@ def shot352(points, normals, keypoints, radius, lrf_radius=None):
     """
     pts = _points("points", points, allow_empty=False)
     nrm = _points("normals", normals, n=len(pts), allow_nan=True)
+    _check_unit(nrm)
     r = _positive("radius", radius)
     r_lrf = r if lrf_radius is None else _positive("lrf_radius", lrf_radius)
     centres = _keypoint_coords(pts, keypoints)
@@ -422,6 +443,7 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
 
     pts = _points("points", points, allow_empty=False)
     nrm = _points("normals", normals, n=len(pts), allow_nan=True)
+    _check_unit(nrm)
     r = _positive("radius", radius)
     centres = _keypoint_coords(pts, keypoints)
     if not isinstance(threads, numbers.Integral) or threads < 0:

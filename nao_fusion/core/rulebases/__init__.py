@@ -80,6 +80,9 @@ def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
     system = doc.get("system", {})
     if not isinstance(system, dict):
         raise ValueError(f"{source}: [system] must be a table")
+    for key in ("name", "space", "description"):
+        if key in system and not isinstance(system[key], str):
+            raise ValueError(f"{source}: [system] {key}: expected a string, got {system[key]!r}")
     raw_vars = doc.get("variables")
     if not isinstance(raw_vars, list) or not raw_vars:
         raise ValueError(f"{source}: needs at least one [[variables]] table")
@@ -90,14 +93,14 @@ def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
     lines = rules_table["lines"]
     scale = doc.get("scale")
     kwargs = {}
+    if "period" in system:
+        kwargs["period"] = _positive(system["period"], f"{source}: [system] period")
     if scale is not None:
         if not isinstance(scale, dict) or not all(
-            isinstance(v, int | float) and math.isfinite(v) for v in scale.values()
+            _is_number(v) and math.isfinite(v) for v in scale.values()
         ):
             raise ValueError(f"{source}: [scale] must map colour names to numbers")
         kwargs["scale"] = scale
-        if "period" in system:
-            kwargs["period"] = float(system["period"])
     return SugenoSystem(
         variables,
         lines,
@@ -109,33 +112,72 @@ def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
     )
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _positive(value, where: str) -> float:
+    """A finite number > 0 (a TOML period), else ``ValueError`` naming ``where``."""
+    if not _is_number(value) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{where}: expected a finite number > 0, got {value!r}")
+    return float(value)
+
+
+_VARIABLE_KEYS = ("name", "unit", "range", "circular", "period", "terms")
+
+
 def _variable(raw: dict, k: int, source: str) -> LinguisticVariable:
     where = f"{source}: [[variables]] #{k + 1}"
     if not isinstance(raw, dict) or "name" not in raw:
         raise ValueError(f"{where}: needs a 'name'")
     name = raw["name"]
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}: name: expected a non-empty string, got {name!r}")
     where = f"{source}: variable {name!r}"
+    unknown = sorted(set(raw) - set(_VARIABLE_KEYS))
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {unknown} (known: {list(_VARIABLE_KEYS)})")
     terms_raw = raw.get("terms")
     if not isinstance(terms_raw, dict) or not terms_raw:
         raise ValueError(f"{where}: needs 'terms.<label> = [kind, breakpoints...]' entries")
-    period = float(raw.get("period", 360.0))
+    period = _positive(raw.get("period", 360.0), f"{where}: period")
+    circular = raw.get("circular", False)
+    if not isinstance(circular, bool):
+        raise ValueError(f"{where}: circular: expected true or false, got {circular!r}")
+    rng = raw.get("range", [0.0, 1.0])
+    if (
+        not isinstance(rng, list)
+        or len(rng) != 2
+        or not all(_is_number(v) and math.isfinite(v) for v in rng)
+        or not rng[0] < rng[1]
+    ):
+        raise ValueError(
+            f"{where}: range: expected [low, high], two finite numbers with low < high, got {rng!r}"
+        )
+    unit = raw.get("unit", "")
+    if not isinstance(unit, str):
+        raise ValueError(f"{where}: unit: expected a string, got {unit!r}")
     terms = {}
     for label, spec in terms_raw.items():
-        if not isinstance(spec, list) or len(spec) < 2 or not isinstance(spec[0], str):
+        if (
+            not isinstance(spec, list)
+            or len(spec) < 2
+            or not isinstance(spec[0], str)
+            or not all(_is_number(v) for v in spec[1:])
+        ):
             raise ValueError(
-                f"{where}: label {label!r}: expected [kind, breakpoints...], got {spec!r}"
+                f"{where}: label {label!r}: expected [kind, breakpoints (numbers)...], got {spec!r}"
             )
         try:
             terms[label] = MembershipFunction(spec[0], tuple(spec[1:]), period)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{where}: label {label!r}: {exc}") from None
-    rng = raw.get("range", [0.0, 1.0])
     return LinguisticVariable(
-        name=str(name),
+        name=name,
         terms=terms,
-        unit=str(raw.get("unit", "")),
+        unit=unit,
         range=(float(rng[0]), float(rng[1])),
-        circular=bool(raw.get("circular", False)),
+        circular=circular,
     )
 
 
