@@ -81,16 +81,27 @@ def select_notebooks(only: Sequence[str] | None) -> list[Path]:
     Raises
     ------
     ReproduceError
-        If ``only`` is given and matches no notebook (a typo must not pass for a run).
+        If ``only`` is given and is empty, holds an empty or non-string key, or a key that
+        matches no notebook — a typo must not pass for a run, not even beside a key that
+        does match (``--only 01 0x`` would otherwise run 01 and exit 0).
     """
     paths = notebook_paths()
     if only is None:
         return paths
-    chosen = [p for p in paths if any(key in p.name for key in only)]
-    if not chosen:
-        names = ", ".join(p.name for p in paths)
-        raise ReproduceError(f"--only: {list(only)} matches no notebook (notebooks: {names})")
-    return chosen
+    if isinstance(only, str):
+        only = [only]
+    only = list(only)
+    names = ", ".join(p.name for p in paths)
+    bad = [key for key in only if not isinstance(key, str) or not key.strip()]
+    if not only or bad:
+        raise ReproduceError(
+            f"--only: expected one or more non-empty parts of notebook names, got {only} "
+            f"(notebooks: {names})"
+        )
+    unmatched = [key for key in only if not any(key in p.name for p in paths)]
+    if unmatched:
+        raise ReproduceError(f"--only: {unmatched} matches no notebook (notebooks: {names})")
+    return [p for p in paths if any(key in p.name for key in only)]
 
 
 def _code_cells(path: Path) -> Iterator[str]:

@@ -129,6 +129,19 @@ def test_only_matching_no_notebook_is_an_error(capsys):
     err = capsys.readouterr().err
     assert "matches no notebook" in err and "04_belief_functions_primer.ipynb" in err
     assert "Traceback" not in err
+    # a key that matches nothing beside one that does is a typo too, and so is an empty key
+    for only in (["04", "no_such_notebook"], [""], []):
+        assert cli.main(["reproduce", "--quick", "--only", *only]) == 1
+        err = capsys.readouterr().err
+        assert "--only:" in err and "Traceback" not in err
+    assert "['no_such_notebook'] matches no notebook" in _only_error(["04", "no_such_notebook"])
+    assert [p.name[:2] for p in reproduce.select_notebooks(["04", "07"])] == ["04", "07"]
+
+
+def _only_error(only) -> str:
+    with pytest.raises(reproduce.ReproduceError) as err:
+        reproduce.select_notebooks(only)
+    return str(err.value)
 
 
 def test_notebooks_in_order():
