@@ -567,7 +567,7 @@ def run_jobs(
         bar = tqdm(total=len(items), desc=desc, unit=unit)
     results = []
     try:
-        if jobs == 1 or len(items) <= 1:
+        if jobs == 1 or not items:
             for item in items:
                 results.append(func(item))
                 if bar:
