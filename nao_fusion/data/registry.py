@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import hashlib
 import importlib
 import math
@@ -475,9 +476,10 @@ def check_jobs(jobs) -> int:
     return int(jobs)
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+#: Worker initializer: Ctrl-C is the parent's to handle (it stops the workers). A partial of
+#: ``signal.signal`` rather than a function of this module, so that a worker does not import
+#: the registry (numpy, pandas) unless the work needs it.
+_IGNORE_SIGINT = functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN)
 
 
 @contextlib.contextmanager
@@ -487,7 +489,7 @@ def _sigint_ignored_while_spawning() -> Iterator[None]:
     Python keeps an ignored SIGINT across ``exec`` (it installs its KeyboardInterrupt
     handler only when SIGINT has the default disposition), so a spawned worker can never
     die of a Ctrl-C meant for the parent, not even while it imports. Only the main thread
-    may change handlers; elsewhere the workers rely on :func:`_ignore_sigint`.
+    may change handlers; elsewhere the workers rely on their initializer, :data:`_IGNORE_SIGINT`.
     """
     import threading
 
@@ -576,7 +578,7 @@ def run_jobs(
         pool = ProcessPoolExecutor(
             max_workers=min(jobs, len(items)),
             mp_context=get_context("spawn"),
-            initializer=_ignore_sigint,
+            initializer=_IGNORE_SIGINT,
         )
         try:
             with _sigint_ignored_while_spawning():
