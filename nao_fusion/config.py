@@ -8,7 +8,7 @@ line all see the same rules:
 ``NAO_FUSION_SIM_CACHE``
     directory of the simulator's generated meshes and textures (default: the per-user cache
     directory, ``~/.cache/nao-fusion/sim`` on Linux; read by
-    :func:`nao_fusion.sim.scenes.cache_dir`, docs/design.md §4.22).
+    :func:`nao_fusion.sim.scenes.cache_dir`, docs/design.md §4.24).
 ``NAO_FUSION_FIGURES``
     directory where :func:`nao_fusion.plotting.style.save_figure` and ``save_table`` write; unset
     means "do not write" (tests and quick runs must never overwrite the committed figures).

@@ -1,4 +1,4 @@
-"""Size guards of the rules that enumerate every product (docs/design.md §4.23).
+"""Size guards of the rules that enumerate every product (docs/design.md §4.25).
 
 Dubois–Prade and PCR6 with many sources used to exhaust memory or hang; they now estimate
 the products first and refuse with CombinationSizeError, and combinations within the guard

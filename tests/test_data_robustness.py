@@ -1,4 +1,4 @@
-"""The data registry under concurrency, interruption and bad manifests (docs/design.md §4.20–4.22).
+"""The data registry under concurrency, interruption and bad manifests (docs/design.md §4.22–4.22).
 
 Two builds of a new manifest at once end with one complete, verified set or a clear refusal;
 Ctrl-C stops the workers and installs nothing; a build that does not reproduce its checksums

@@ -110,7 +110,7 @@ MAX_TERMS_PER_ROW = 1 << 22
 
 4 194 304 terms: a few hundred MB of temporaries and about a second per mass function.
 Beyond, :func:`combine` raises :class:`CombinationSizeError` before allocating anything
-(docs/design.md §4.23)."""
+(docs/design.md §4.25)."""
 _KINDS = ("mass", "belief", "plausibility", "commonality", "implicability")
 
 
@@ -132,7 +132,7 @@ class CombinationSizeError(ValueError):
     Dubois–Prade and PCR6 are not associative, so :func:`combine` forms all ``∏ F_i``
     products of the sources' focal-set counts at once (PCR6 keeps ``1 + s`` arrays of them):
     the count grows exponentially with the number of sources (3¹⁶ ≈ 4·10⁷ for 16 discounted
-    colour masses). Our choice (docs/design.md §4.23): estimate the count first and refuse,
+    colour masses). Our choice (docs/design.md §4.25): estimate the count first and refuse,
     naming what to do — fewer sources, ``simplify()`` to drop padded focal slots, or an
     associative rule, which folds the sources one by one.
     """

@@ -29,10 +29,10 @@ Rules
   compression level and tables as CSV with a fixed float format (:data:`FLOAT_FORMAT`).
 * **Validated first**: :func:`read_manifest` checks every key of a manifest (types, ranges,
   non-empty grids, seed) before anything is created; each problem is one
-  :class:`ManifestError` naming the file and the key (docs/design.md §4.21).
+  :class:`ManifestError` naming the file and the key (docs/design.md §4.23).
 * **Parallel**: :func:`run_jobs` renders with a pool of ``jobs`` spawned processes (default:
   all cores), with a tqdm progress bar; Ctrl-C (or any error) stops the workers at once.
-* **Transactional** (docs/design.md §4.20): one build at a time per dataset — a second build
+* **Transactional** (docs/design.md §4.22): one build at a time per dataset — a second build
   waits for the first one's lock (or refuses after ``wait`` seconds) and then finds the
   dataset built. A build writes into ``<name>.partial/``, checks that every file the
   generator reports is there and nothing else, and only then records checksums (for a new
@@ -552,7 +552,7 @@ def run_jobs(
     ------
     Whatever ``func`` raised first (in item order), or ``KeyboardInterrupt``. In both cases
     the items not yet started are cancelled and the workers terminated before the exception
-    leaves, so no worker goes on writing (docs/design.md §4.20).
+    leaves, so no worker goes on writing (docs/design.md §4.22).
 
     Notes
     -----
@@ -655,7 +655,7 @@ def _check_wait(wait) -> float | None:
 def _build_lock(root: Path, name: str, wait: float | None) -> Iterator[None]:
     """Hold the dataset's lock ``.<name>.lock`` beside it for the duration of the block.
 
-    ``fcntl.flock`` on a file that stays in place (docs/design.md §4.20): the kernel releases
+    ``fcntl.flock`` on a file that stays in place (docs/design.md §4.22): the kernel releases
     it when the holder exits, however it exits, so there is never a stale lock to clean up.
     A second build waits (with one message) up to ``wait`` seconds — None: as long as it
     takes — then raises :class:`DatasetBusyError`.
@@ -944,7 +944,7 @@ def build(
 
     Notes
     -----
-    Transactional (docs/design.md §4.20): under the dataset's lock, the generator writes
+    Transactional (docs/design.md §4.22): under the dataset's lock, the generator writes
     into ``<name>.partial/``; the files it reports are checked to be exactly those present;
     the checksums are recorded (new manifest or ``record=True``) and the directory installed
     by a rename. A failure or an interruption removes ``.partial`` and leaves any installed

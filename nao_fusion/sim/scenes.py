@@ -320,7 +320,7 @@ def cache_dir() -> Path:
 
     Every file in it is a deterministic function of its name, so it can be deleted at any
     time; :func:`cached_file` checks each one against its checksum before use. Our choice
-    (docs/design.md §4.22): a folder of the user's own, never a predictable name in the
+    (docs/design.md §4.24): a folder of the user's own, never a predictable name in the
     shared ``/tmp``, where another local user could create it first and plant files.
 
     Raises
