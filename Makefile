@@ -9,9 +9,15 @@ STAMP := $(VENV)/.installed-from-lock
 UV := $(PYTHON) -m uv
 PYTEST_WORKERS ?= 2
 
-.PHONY: venv quick-data test unit notebooks lint format reproduce bench lock clean-venv system-deps
+KERNEL_NAME := nao-fusion
+KERNEL_DISPLAY := Python 3 (nao-fusion)
+KERNEL := $(VENV)/share/jupyter/kernels/$(KERNEL_NAME)/kernel.json
+LAB_CONFIG := $(VENV)/etc/jupyter/labconfig/page_config.json
+LAB_PORT ?= 8888
 
-venv: $(STAMP)
+.PHONY: venv quick-data test unit notebooks lint format reproduce bench lock clean-venv system-deps lab
+
+venv: $(STAMP) $(KERNEL) $(LAB_CONFIG)
 
 # open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0).
 system-deps:
@@ -31,6 +37,24 @@ $(STAMP): environment.lock pyproject.toml | system-deps
 	$(UV) pip sync -q --require-hashes --python $(PY) environment.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
 	@touch $(STAMP)
+
+# The kernel every notebook declares (metadata.kernelspec): this venv's Python, registered inside
+# the venv (--sys-prefix), so that JupyterLab, papermill and nbmake started from .venv find it.
+$(KERNEL): $(STAMP)
+	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL_NAME) --display-name "$(KERNEL_DISPLAY)" >/dev/null
+	@touch $@
+
+# JupyterLab's "Build Recommended" dialog comes from an old extension that open3d's dash installs;
+# nothing here needs a lab build, so the venv's lab config turns the check off.
+$(LAB_CONFIG): $(STAMP)
+	@mkdir -p $(dir $@)
+	@printf '{\n  "buildAvailable": false,\n  "buildCheck": false\n}\n' > $@
+
+# JupyterLab from .venv on the notebooks; --allow-root only when run as root.
+lab: venv
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks --port=$(LAB_PORT) --no-browser \
+	  --MappingKernelManager.default_kernel_name=$(KERNEL_NAME) \
+	  $$(if [ "$$(id -u)" = 0 ]; then echo --allow-root; fi)
 
 lint: venv
 	$(VENV)/bin/ruff check .

@@ -41,7 +41,10 @@ from nao_fusion import config
 log = logging.getLogger(__name__)
 
 __all__ = [
+    "KERNELSPEC",
+    "KERNEL_NAME",
     "ReproduceError",
+    "check_kernel",
     "datasets_needed",
     "execute_notebook",
     "notebook_paths",
@@ -68,6 +71,32 @@ RUN_METADATA_CELL = ("start_time", "end_time", "duration")
 
 class ReproduceError(RuntimeError):
     """The reproduction cannot run as asked (the message says why)."""
+
+
+#: The Jupyter kernel every notebook declares and runs on: the project's ``.venv`` Python,
+#: registered inside the venv by ``make venv`` (``ipykernel install --sys-prefix``).
+KERNEL_NAME = "nao-fusion"
+
+#: ``metadata.kernelspec`` of every notebook, committed and executed alike, so that opening a
+#: notebook in JupyterLab and saving it unchanged leaves it byte-identical.
+KERNELSPEC = {"display_name": "Python 3 (nao-fusion)", "language": "python", "name": KERNEL_NAME}
+
+
+def check_kernel(name: str = KERNEL_NAME) -> None:
+    """Raise :class:`ReproduceError` unless the Jupyter kernel ``name`` is registered.
+
+    Papermill would otherwise fail on the first notebook with a bare ``NoSuchKernel``.
+    """
+    from jupyter_client.kernelspec import KernelSpecManager, NoSuchKernel
+
+    try:
+        KernelSpecManager().get_kernel_spec(name)
+    except NoSuchKernel:
+        raise ReproduceError(
+            f"the Jupyter kernel {name!r} the notebooks declare is not registered; "
+            "`make venv` registers it in .venv (python -m ipykernel install --sys-prefix "
+            f'--name {name} --display-name "{KERNELSPEC["display_name"]}")'
+        ) from None
 
 
 def notebook_paths() -> list[Path]:
@@ -296,7 +325,7 @@ def execute_notebook(path: Path, output: Path) -> None:
             str(output),
             cwd=str(Path(path).parent),
             progress_bar=False,
-            kernel_name="python3",
+            kernel_name=KERNEL_NAME,
             config=kernel_config,
             execution_timeout=CELL_TIMEOUT_S,
         )
@@ -304,6 +333,7 @@ def execute_notebook(path: Path, output: Path) -> None:
         papermill_log.removeFilter(no_dash)
         if output.exists():
             nb = strip_run_metadata(nbformat.read(output, as_version=4))
+            nb.metadata["kernelspec"] = dict(KERNELSPEC)  # as committed, whatever the kernel said
             # no parameter is injected (quick mode comes through the environment); papermill
             # would otherwise keep whatever an earlier, parameterised run recorded
             nb.metadata.setdefault("papermill", {})["parameters"] = {}
@@ -447,7 +477,8 @@ def reproduce(
     Raises
     ------
     ReproduceError
-        ``only`` matches no notebook, or ``out`` is not a directory.
+        ``only`` matches no notebook, ``out`` is not a directory, or the notebooks' kernel
+        (:data:`KERNEL_NAME`) is not registered.
     nao_fusion.data.registry.DatasetError
         A dataset cannot be built or does not verify.
     papermill.PapermillExecutionError
@@ -456,6 +487,7 @@ def reproduce(
     from nao_fusion.data import registry
 
     paths = select_notebooks(only)
+    check_kernel()
     outputs = _outputs(out, quick)
     start = time.perf_counter()
     for name in datasets_needed(paths, quick):

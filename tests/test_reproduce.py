@@ -176,6 +176,7 @@ def test_quick_reproduce_is_byte_identical_and_leaves_committed_files_alone(
     text = executed.read_text(encoding="utf-8")
     assert not TIMESTAMP.search(text) and str(tmp_path) not in text
     assert nbformat.reads(text, as_version=4).metadata.papermill.parameters == {}
+    assert nbformat.reads(text, as_version=4).metadata.kernelspec == reproduce.KERNELSPEC
 
 
 def _run(code: str) -> subprocess.CompletedProcess:
@@ -221,6 +222,26 @@ def test_only_the_dash_comm_warning_is_filtered():
     assert not no_dash.filter(record("No handler found for comm target 'dash'"))
     assert no_dash.filter(record("No handler found for comm target 'other'"))
     assert no_dash.filter(record("Kernel died"))
+
+
+@pytest.mark.parametrize("path", reproduce.notebook_paths(), ids=lambda p: p.name)
+def test_notebook_declares_the_project_kernel_and_saves_byte_identical(path):
+    """JupyterLab writes a notebook through nbformat: unchanged, it must stay byte-identical."""
+    raw = path.read_text(encoding="utf-8")
+    nb = nbformat.reads(raw, as_version=nbformat.NO_CONVERT)
+    assert nb.metadata.kernelspec == reproduce.KERNELSPEC
+    assert nbformat.writes(nb) + "\n" == raw
+
+
+def test_the_project_kernel_is_registered_with_the_declared_display_name():
+    from jupyter_client.kernelspec import KernelSpecManager
+
+    reproduce.check_kernel()  # make venv registers it
+    spec = KernelSpecManager().get_kernel_spec(reproduce.KERNEL_NAME)
+    assert spec.display_name == reproduce.KERNELSPEC["display_name"]
+    assert Path(spec.argv[0]).parent == Path(sys.executable).parent  # this venv's Python
+    with pytest.raises(reproduce.ReproduceError, match="not registered"):
+        reproduce.check_kernel("no-such-kernel-here")
 
 
 def test_batch_runs_draw_widgets_statically(monkeypatch):
