@@ -25,7 +25,12 @@ from nao_fusion.studies.colour_observations import (
     discount_reliability,
 )
 
-__all__ = ["calibrate_rule_base", "calibration_held_out", "cross_fitted_discount_reliability"]
+__all__ = [
+    "calibrate_rule_base",
+    "calibration_held_out",
+    "cross_fitted_discount_reliability",
+    "cross_fitted_outputs",
+]
 
 
 def calibrate_rule_base(
@@ -81,32 +86,26 @@ def calibrate_rule_base(
     return system
 
 
-def cross_fitted_discount_reliability(
+def cross_fitted_outputs(
     obs: pd.DataFrame,
     space: str,
-    eps: float,
     *,
     folds: int = 2,
     seed: int = 0,
     min_support: float = 1.0,
-) -> pd.Series:
-    """Camera reliabilities of the calibrated rule base, from balls its fit never saw.
+) -> pd.DataFrame:
+    """The calibration observations, each scored by a rule base fitted on the other folds.
 
-    :func:`calibrate_rule_base` is fitted on the calibration split; the discount
-    reliabilities measured on that same split would be optimistic (the rule base was chosen
-    to name those very balls). Cross-fitting: the calibration trials are dealt into
-    ``folds`` groups (a seeded permutation of the trial ids); each group is scored by a rule
-    base fitted on the other groups only, and each camera's reliability is its reliable
-    detection rate over all calibration trials so scored. The test split is never used.
-    Thesis: not available (§3.3.1 gives no values); our choice (docs/design.md §4.14).
+    The calibration trials are dealt into ``folds`` groups (a seeded permutation of the trial
+    ids); each group gets the output ``y_<space>`` of a rule base fitted
+    (:func:`calibrate_rule_base`) on the other groups only. The test split is never used.
+    The input of :func:`cross_fitted_discount_reliability`, at any ε.
 
     Parameters
     ----------
     obs : DataFrame
         Observations table with ``split`` and the colour columns.
     space : {"hsv", "lab"}
-    eps : float
-        Threshold ε of the reliable detection rate.
     folds : int
         Number of groups, ≥ 2.
     seed : int
@@ -116,8 +115,8 @@ def cross_fitted_discount_reliability(
 
     Returns
     -------
-    Series
-        Camera → discount reliability r in [0, 1], named ``"r"``.
+    DataFrame
+        The calibration rows of ``obs``, fold by fold, with ``y_<space>`` cross-fitted.
     """
     check_observations(obs)
     check_space(space)
@@ -134,7 +133,45 @@ def cross_fitted_discount_reliability(
         held = calib["trial"].map(group).to_numpy() == g
         system = calibrate_rule_base(calib[~held], space, min_support=min_support)
         scored_parts.append(add_fuzzy_outputs(calib[held], [space], systems={space: system}))
-    return discount_reliability(pd.concat(scored_parts), space, eps)
+    return pd.concat(scored_parts)
+
+
+def cross_fitted_discount_reliability(
+    obs: pd.DataFrame,
+    space: str,
+    eps: float,
+    *,
+    folds: int = 2,
+    seed: int = 0,
+    min_support: float = 1.0,
+) -> pd.Series:
+    """Camera reliabilities of the calibrated rule base, from balls its fit never saw.
+
+    :func:`calibrate_rule_base` is fitted on the calibration split; the discount
+    reliabilities measured on that same split would be optimistic (the rule base was chosen
+    to name those very balls). Cross-fitting (:func:`cross_fitted_outputs`): each group of
+    calibration trials is scored by a rule base fitted on the other groups only, and each
+    camera's reliability is its reliable detection rate over all calibration trials so
+    scored. The test split is never used. Thesis: not available (§3.3.1 gives no values); our
+    choice (docs/design.md §4.14).
+
+    Parameters
+    ----------
+    obs : DataFrame
+        Observations table with ``split`` and the colour columns.
+    space : {"hsv", "lab"}
+    eps : float
+        Threshold ε of the reliable detection rate.
+    folds, seed, min_support
+        As in :func:`cross_fitted_outputs`.
+
+    Returns
+    -------
+    Series
+        Camera → discount reliability r in [0, 1], named ``"r"``.
+    """
+    scored = cross_fitted_outputs(obs, space, folds=folds, seed=seed, min_support=min_support)
+    return discount_reliability(scored, space, eps)
 
 
 def calibration_held_out(
