@@ -163,3 +163,16 @@ def test_unprepared_choices_are_named(obs):
         fusion_settings.fused_decision(data, Setting(SETS[0], "lab"))
     with pytest.raises(ValueError, match="not in the data"):
         fusion_settings.fused_decision(data, Setting(("nao", "xtion")))
+
+
+def test_explore_bundles_every_view_of_one_setting(data):
+    setting = Setting(("nao", "web"), "hsv", "florea", (0.2, 0.3), tau=0.5, rule_base="balls")
+    view = fusion_settings.explore(data, setting, n_boot=100)
+    r = fusion_settings.fused_decision(data, setting)
+    pd.testing.assert_frame_equal(view.rates, fusion_settings.setting_rates(r, n_boot=100))
+    pd.testing.assert_frame_equal(view.confusion, fusion_settings.setting_confusion(r))
+    assert view.point == fusion_settings.risk_coverage_point(r)[1]
+    assert view.n == len(r.truth) and view.reliability == r.reliability
+    assert len(view.examples) == 3 * len(fusion_settings.default_examples(data))
+    again = fusion_settings.explore(data, setting, n_boot=100)
+    pd.testing.assert_frame_equal(view.colours, again.colours)  # seeded intervals

@@ -18,7 +18,9 @@ explorer is a function of its result:
 * :func:`colour_rates` — the same per true colour;
 * :func:`setting_confusion` — the confusion matrix of the decision;
 * :func:`risk_coverage_point` — the risk–coverage curve over τ and where the setting sits on it;
-* :func:`example_masses` — a few balls with each camera's mass, the fused mass and the decision.
+* :func:`example_masses` — a few balls with each camera's mass, the fused mass and the decision;
+* :func:`explore` — all of them at once (:class:`ExplorerView`), what the explorer widget
+  (:mod:`nao_fusion.plotting.explorer`) draws after every change.
 
 The protocol is the chapter-3 one (:mod:`nao_fusion.studies.colour_fusion`): the masses of
 docs/design.md §4.6, each camera discounted by its reliable detection rate on the
@@ -52,12 +54,14 @@ __all__ = [
     "METRICS",
     "RULES",
     "RULE_BASES",
+    "ExplorerView",
     "FusedDecision",
     "Setting",
     "SettingData",
     "colour_rates",
     "default_examples",
     "example_masses",
+    "explore",
     "fused_decision",
     "prepare",
     "risk_coverage_point",
@@ -578,3 +582,81 @@ def example_masses(result: FusedDecision, trials: Sequence, digits: int = 2) -> 
                 }
             )
     return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True)
+class ExplorerView:
+    """Every view of the explorer for one setting (:func:`explore`).
+
+    Attributes
+    ----------
+    setting : Setting
+    rates : DataFrame
+        :func:`setting_rates`.
+    colours : DataFrame
+        :func:`colour_rates`.
+    confusion : DataFrame
+        :func:`setting_confusion`.
+    curve : DataFrame
+        The risk–coverage curve of :func:`risk_coverage_point`.
+    point : dict
+        Where the setting sits on it.
+    examples : DataFrame
+        :func:`example_masses`.
+    reliability : dict
+        Camera → the discount reliability r used.
+    n : int
+        Trials of the split.
+    """
+
+    setting: Setting
+    rates: pd.DataFrame
+    colours: pd.DataFrame
+    confusion: pd.DataFrame
+    curve: pd.DataFrame
+    point: dict
+    examples: pd.DataFrame
+    reliability: dict[str, float]
+    n: int
+
+
+def explore(
+    data: SettingData,
+    setting: Setting,
+    *,
+    examples: Sequence | None = None,
+    split: str = "test",
+    n_boot: int = 500,
+    seed: int = 0,
+) -> ExplorerView:
+    """Every view of one setting: the single function the explorer widget calls per change.
+
+    Parameters
+    ----------
+    data : SettingData
+    setting : Setting
+    examples : sequence, optional
+        Trial ids of the example balls (default :func:`default_examples`).
+    split : {"test", "calibration"}
+    n_boot, seed
+        Bootstrap resamples of every interval and their seed (the same setting always gets
+        the same intervals).
+
+    Returns
+    -------
+    ExplorerView
+    """
+    result = fused_decision(data, setting, split=split)
+    curve, point = risk_coverage_point(result)
+    chosen = default_examples(data, split=split) if examples is None else list(examples)
+    return ExplorerView(
+        setting=setting,
+        rates=setting_rates(result, n_boot=n_boot, seed=seed),
+        colours=colour_rates(result, n_boot=n_boot, seed=seed),
+        confusion=setting_confusion(result),
+        curve=curve,
+        point=point,
+        examples=example_masses(result, chosen),
+        reliability=result.reliability,
+        n=len(result.truth),
+    )

@@ -1,0 +1,440 @@
+"""The explorers: widgets that wire controls to the package's computations, and their drawings.
+
+* :class:`Explorer` (notebook 10) — every choice of a chapter-3 fusion setting
+  (:class:`nao_fusion.studies.fusion_settings.Setting`): camera set, colour space, rule,
+  decision (maximum BetP or rejection τ), ε for all cameras or per camera, discounting, rule
+  base. Each change calls :func:`nao_fusion.studies.fusion_settings.explore` (the computation,
+  tested there) and redraws :func:`plot_explorer` and the example masses
+  (:func:`examples_table`).
+* :func:`threshold_explorer` (notebook 03) — one camera's ε decision on example balls
+  (thesis Fig. 2.16), with the rates of the whole split
+  (:mod:`nao_fusion.studies.threshold_view`).
+
+Both draw their view once, statically, when no one is at a front end
+(:func:`nao_fusion.config.batch_run`), so that an executed notebook keeps a rendering a reader
+without a kernel can see.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from itertools import combinations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from nao_fusion import config
+from nao_fusion.core import colours
+from nao_fusion.plotting.fusion import plot_eps_decisions
+from nao_fusion.plotting.recognition import plot_confusion
+from nao_fusion.studies import fusion_settings, threshold_view
+from nao_fusion.studies.colour_fusion import set_label
+from nao_fusion.studies.fusion_settings import ExplorerView, Setting, SettingData
+
+__all__ = [
+    "CAMERA_NAMES",
+    "SPACE_NAMES",
+    "Explorer",
+    "camera_sets",
+    "examples_table",
+    "explorer",
+    "plot_explorer",
+    "plot_threshold_view",
+    "show_view",
+    "threshold_explorer",
+]
+
+#: How the views name the cameras and the colour spaces.
+CAMERA_NAMES: dict[str, str] = {"nao": "NAO", "ip": "IP camera", "webcam": "web camera"}
+SPACE_NAMES: dict[str, str] = {"hsv": "HSV", "lab": "Lab"}
+
+_METRIC_NAMES = {
+    "recognition": "recognition (decision = truth)",
+    "coverage": "coverage (a colour decided)",
+    "error": "error (decided, wrong)",
+    "selective_risk": "selective risk (wrong | decided)",
+    "no_decision": "no decision",
+}
+
+
+def camera_sets(cameras: Sequence[str]) -> list[tuple[str, ...]]:
+    """Every camera set of ``cameras``: the fused sets (two cameras, then three …), then each
+    camera alone."""
+    cams = list(cameras)
+    sets = [s for k in range(2, len(cams) + 1) for s in combinations(cams, k)]
+    return [*sets, *((c,) for c in cams)]
+
+
+def _error_bars(table: pd.DataFrame) -> np.ndarray:
+    return np.vstack(
+        [
+            np.maximum(table["value"] - table["ci_low"], 0),
+            np.maximum(table["ci_high"] - table["value"], 0),
+        ]
+    )
+
+
+def plot_explorer(view: ExplorerView) -> plt.Figure:
+    """The explorer's four panels for one setting.
+
+    Rates with their bootstrap intervals; recognition rate per true colour (bars in the
+    colour, the coverage as a black tick); the confusion matrix (rows normalised); the
+    risk–coverage curve of the maximum-BetP decision over τ with the setting's own point.
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.6), gridspec_kw={"width_ratios": [1, 1.1]})
+    ax_rates, ax_colour, ax_curve, ax_confusion = axes.ravel()
+    rates = view.rates.set_index("metric").loc[list(fusion_settings.METRICS)].reset_index()
+    ypos = np.arange(len(rates))[::-1]
+    ax_rates.barh(ypos, rates["value"], xerr=_error_bars(rates), color="0.55", capsize=3)
+    for y, v in zip(ypos, rates["value"], strict=True):
+        ax_rates.text(min(v, 1) + 0.02, y + 0.22, f"{v:.2f}", fontsize=8)
+    ax_rates.set_yticks(ypos, [_METRIC_NAMES[m] for m in rates["metric"]], fontsize=8)
+    ax_rates.set_xlim(0, 1.12)
+    ax_rates.set_xlabel(f"rate over the {view.n} test balls (95 % bootstrap interval)")
+    ax_rates.set_title("rates", fontsize=10)
+
+    per = view.colours[view.colours["colour"] != "all"]
+    rec = per[per["metric"] == "recognition"].set_index("colour")
+    cov = per[per["metric"] == "coverage"].set_index("colour")["value"]
+    names = [c for c in colours.COLOURS if c in rec.index]
+    x = np.arange(len(names))
+    ax_colour.bar(
+        x,
+        rec.loc[names, "value"],
+        yerr=_error_bars(rec.loc[names]),
+        color=[colours.DISPLAY_RGB[c] for c in names],
+        edgecolor="0.2",
+        capsize=3,
+    )
+    ax_colour.scatter(
+        x,
+        cov.loc[names],
+        marker="D",
+        s=28,
+        color="white",
+        edgecolors="k",
+        zorder=3,
+        label="coverage",
+    )
+    ax_colour.set_xticks(x, names, rotation=30, fontsize=8)
+    ax_colour.set_ylim(0, 1.05)
+    ax_colour.set_ylabel("recognition rate")
+    ax_colour.legend(loc="lower left", fontsize=7)
+    ax_colour.set_title("per true colour", fontsize=10)
+
+    curve = view.curve.dropna(subset=["risk"])
+    ax_curve.plot(curve["coverage"], curve["risk"], "-", color="0.4", lw=1.2)
+    ax_curve.scatter(curve["coverage"], curve["risk"], s=8, color="0.4")
+    point = view.point
+    ax_curve.scatter(
+        [point["coverage"]],
+        [point["risk"]],
+        s=120,
+        marker="*",
+        color="crimson",
+        zorder=4,
+        label=f"this setting (τ = {point['tau']:g})",
+    )
+    ax_curve.set_xlim(0, 1.02)
+    ax_curve.set_ylim(0, max(0.05, float(np.nanmax(curve["risk"])) * 1.15) if len(curve) else 1)
+    ax_curve.set_xlabel("coverage (share decided)")
+    ax_curve.set_ylabel("selective risk (wrong | decided)")
+    ax_curve.legend(loc="upper left", fontsize=7)
+    ax_curve.set_title("risk–coverage: reject where the decided BetP < τ", fontsize=10)
+
+    im = plot_confusion(
+        ax_confusion, view.confusion, title="confusion (counts; shade: row share)", colorbar=False
+    )
+    bar = fig.colorbar(im, ax=ax_confusion, fraction=0.046, pad=0.04)
+    bar.set_label("share of the true colour's balls", fontsize=7)
+    bar.ax.tick_params(labelsize=7)
+    ax_confusion.set_xlabel("decided colour (none = no decision)", fontsize=8)
+    ax_confusion.set_ylabel("true colour", fontsize=8)
+
+    r = ", ".join(f"{c} {v:.2f}" for c, v in view.reliability.items())
+    fig.suptitle(f"{view.setting.label()}\ndiscount reliability r: {r}", fontsize=10)
+    # fixed margins: tight_layout would cost a fifth of the update time
+    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.09, top=0.88, wspace=0.3, hspace=0.42)
+    return fig
+
+
+def examples_table(view: ExplorerView) -> pd.DataFrame:
+    """The example balls of a view as a display table: one row per (ball, source)."""
+    t = view.examples
+    ball = [f"{trial} ({truth})" for trial, truth in zip(t["trial"], t["truth"], strict=True)]
+    out = pd.DataFrame(
+        {
+            "ball (true colour)": ball,
+            "source": t["source"],
+            "y": t["y"].round(2),
+            "r": t["r"].round(2),
+            "masses": t["masses"],
+            "decision": t["decision"],
+            "BetP": t["betp"].round(2),
+        }
+    )
+    return out.set_index(["ball (true colour)", "source"])
+
+
+def show_view(view: ExplorerView) -> None:
+    """Display a view in a notebook: the figure, then the example balls."""
+    from IPython.display import display
+
+    fig = plot_explorer(view)
+    display(fig)
+    plt.close(fig)
+    display(examples_table(view))
+
+
+class Explorer:
+    """The live explorer of chapter-3 fusion settings (ipywidgets).
+
+    Parameters
+    ----------
+    data : SettingData
+        :func:`nao_fusion.studies.fusion_settings.prepare` of the observations.
+    setting : Setting, optional
+        The initial choices (default :class:`Setting`'s).
+    examples : sequence, optional
+        Trial ids of the example balls (default
+        :func:`~nao_fusion.studies.fusion_settings.default_examples`).
+    n_boot : int
+        Bootstrap resamples of every interval.
+    """
+
+    def __init__(
+        self,
+        data: SettingData,
+        setting: Setting | None = None,
+        *,
+        examples: Sequence | None = None,
+        n_boot: int = 500,
+    ):
+        import ipywidgets as w
+
+        if not isinstance(data, SettingData):
+            raise TypeError(f"data: expected a SettingData, got {type(data).__name__}")
+        self.data = data
+        self.examples = (
+            fusion_settings.default_examples(data) if examples is None else list(examples)
+        )
+        self.n_boot = n_boot
+        s = setting or Setting()
+        sets = camera_sets(data.cameras)
+        if s.cameras not in sets:
+            sets.append(s.cameras)
+        eps = s.camera_eps()
+        style = {"description_width": "110px"}
+        self.cameras = w.Dropdown(
+            options=[(set_label(c).replace("+", " + "), c) for c in sets],
+            value=s.cameras,
+            description="cameras",
+            style=style,
+        )
+        self.space = w.ToggleButtons(
+            options=[(SPACE_NAMES[p], p) for p in data.spaces],
+            value=s.space,
+            description="colour space",
+            style=style,
+        )
+        self.rule = w.Dropdown(
+            options=list(fusion_settings.RULES), value=s.rule, description="rule", style=style
+        )
+        self.rule_base = w.ToggleButtons(
+            options=list(data.rule_bases),
+            value=s.rule_base,
+            description="rule base",
+            style=style,
+        )
+        self.discount = w.Checkbox(value=s.discount, description="discount by r")
+        self.per_camera = w.ToggleButtons(
+            options=[("one ε", False), ("ε per camera", True)],
+            value=isinstance(s.eps, tuple),
+            description="ε",
+            style=style,
+        )
+        first = next(iter(eps.values()))
+        slider = {"min": 0.0, "max": 0.5, "step": 0.01, "continuous_update": False}
+        self.eps = w.FloatSlider(value=first, description="ε (all)", style=style, **slider)
+        self.camera_eps = {
+            c: w.FloatSlider(value=eps.get(c, first), description=f"ε {c}", style=style, **slider)
+            for c in data.cameras
+        }
+        self.decision = w.ToggleButtons(
+            options=[("max BetP", False), ("reject below τ", True)],
+            value=s.tau is not None,
+            description="decision",
+            style=style,
+        )
+        self.tau = w.FloatSlider(
+            value=0.5 if s.tau is None else s.tau,
+            min=0.0,
+            max=1.0,
+            step=0.05,
+            description="τ",
+            continuous_update=False,
+            style=style,
+        )
+        self.status = w.HTML()
+        self.output = w.Output()
+        controls = [
+            self.cameras,
+            self.space,
+            self.rule,
+            self.rule_base,
+            self.discount,
+            self.per_camera,
+            self.eps,
+            *self.camera_eps.values(),
+            self.decision,
+            self.tau,
+        ]
+        for c in controls:
+            c.observe(self._update, names="value")
+        self.widget = w.VBox(
+            [
+                w.HBox([w.VBox(controls[:6]), w.VBox(controls[6:])]),
+                self.status,
+                self.output,
+            ]
+        )
+        self._sync()
+
+    def setting(self) -> Setting:
+        """The :class:`Setting` the controls show."""
+        cams = self.cameras.value
+        eps = (
+            tuple(self.camera_eps[c].value for c in cams)
+            if self.per_camera.value
+            else self.eps.value
+        )
+        return Setting(
+            cameras=cams,
+            space=self.space.value,
+            rule=self.rule.value,
+            eps=eps,
+            discount=bool(self.discount.value),
+            rule_base=self.rule_base.value,
+            tau=self.tau.value if self.decision.value else None,
+        )
+
+    def view(self) -> ExplorerView:
+        """:func:`~nao_fusion.studies.fusion_settings.explore` of the current setting."""
+        return fusion_settings.explore(
+            self.data, self.setting(), examples=self.examples, n_boot=self.n_boot
+        )
+
+    def _sync(self) -> None:
+        """Show only the controls the current choices use."""
+        per = self.per_camera.value
+        self.eps.layout.display = "none" if per else None
+        for c, slider in self.camera_eps.items():
+            slider.layout.display = None if per and c in self.cameras.value else "none"
+        self.tau.disabled = not self.decision.value
+        self.rule.disabled = len(self.cameras.value) < 2
+
+    def _update(self, _change=None) -> None:
+        from IPython.display import clear_output
+
+        self._sync()
+        began = time.perf_counter()
+        with self.output:
+            clear_output(wait=True)
+            try:
+                show_view(self.view())
+            except (ValueError, TypeError) as error:
+                print(f"error: {error}")
+        self.status.value = f"<small>updated in {time.perf_counter() - began:.2f} s</small>"
+
+    def show(self) -> None:
+        """Display the widget and draw the current setting."""
+        from IPython.display import display
+
+        display(self.widget)
+        self._update()
+
+
+def explorer(
+    data: SettingData,
+    setting: Setting | None = None,
+    *,
+    examples: Sequence | None = None,
+    n_boot: int = 500,
+) -> Explorer | None:
+    """The explorer in a notebook: live with a front end, drawn statically in a batch run.
+
+    In a batch run (:func:`nao_fusion.config.batch_run`) the view of ``setting`` is drawn once
+    (:func:`show_view`) and None is returned; otherwise the :class:`Explorer` is displayed and
+    returned.
+    """
+    if config.batch_run():
+        chosen = setting or Setting()
+        show_view(fusion_settings.explore(data, chosen, examples=examples, n_boot=n_boot))
+        return None
+    live = Explorer(data, setting, examples=examples, n_boot=n_boot)
+    live.show()
+    return live
+
+
+def plot_threshold_view(
+    obs: pd.DataFrame,
+    camera: str,
+    space: str,
+    eps: float,
+    *,
+    examples: pd.DataFrame | None = None,
+    split_name: str = "test",
+):
+    """One camera's ε decision on its example balls (thesis Fig. 2.16), titled with the rates
+    of every ball of ``obs`` (:func:`nao_fusion.studies.threshold_view.threshold_rates`).
+
+    Parameters
+    ----------
+    obs : DataFrame
+        Observations of one split with ``y_<space>``.
+    camera, space : str
+    eps : float
+    examples : DataFrame, optional
+        Default :func:`nao_fusion.studies.threshold_view.hardest_examples`.
+    split_name : str
+        How the title names the split.
+    """
+    if examples is None:
+        examples = threshold_view.hardest_examples(obs, camera, space)
+    r = threshold_view.threshold_rates(obs, camera, space, eps)
+    ax = plot_eps_decisions(examples[f"y_{space}"], examples["truth"], eps, labels=examples["row"])
+    ax.set_title(
+        f"ε = {eps:.2f} — {CAMERA_NAMES.get(camera, camera)}, {SPACE_NAMES[space]}, whole "
+        f"{split_name} split: gross {r['gross']:.2f}, reliable {r['reliable']:.2f}, coverage "
+        f"{r['coverage']:.2f}, error {r['error']:.2f}"
+    )
+    return ax
+
+
+def threshold_explorer(
+    obs: pd.DataFrame, *, eps: float, camera: str = "nao", space: str = "hsv"
+) -> None:
+    """The ε slider of notebook 03, with the camera and the colour space to choose.
+
+    In a batch run the view of ``camera``, ``space`` and ``eps`` is drawn once; otherwise
+    ``ipywidgets.interact`` redraws :func:`plot_threshold_view` on every change.
+    """
+
+    def show(camera=camera, space=space, eps=eps):
+        plot_threshold_view(obs, camera, space, eps)
+        plt.show()
+
+    if config.batch_run():  # no one to move a slider: draw the view once
+        show(camera, space, eps)
+        return
+    import ipywidgets as w
+
+    cameras = sorted(obs["camera"].unique(), key=lambda c: (c != "nao", c))
+    w.interact(
+        show,
+        camera=w.Dropdown(options=[(CAMERA_NAMES.get(c, c), c) for c in cameras], value=camera),
+        space=w.ToggleButtons(options=[(v, k) for k, v in SPACE_NAMES.items()], value=space),
+        eps=w.FloatSlider(value=eps, min=0.0, max=0.5, step=0.01),
+    )

@@ -1,0 +1,103 @@
+"""The explorers (nao_fusion.plotting.explorer) wire controls to tested computations
+(nao_fusion.studies.fusion_settings, nao_fusion.studies.threshold_view); here: the wiring, the
+static rendering of batch runs, and the threshold view's rates against the Table 2.4 analogue."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+from nao_fusion.core import colours
+from nao_fusion.evaluation.rates import risk_coverage
+from nao_fusion.plotting import explorer
+from nao_fusion.studies import fusion_settings, threshold_view
+from nao_fusion.studies.fusion_settings import Setting
+
+
+@pytest.fixture(scope="module")
+def data(obs):
+    return fusion_settings.prepare(obs)
+
+
+def test_camera_sets_fused_first_then_alone():
+    assert explorer.camera_sets(["nao", "ip", "web"]) == [
+        ("nao", "ip"),
+        ("nao", "web"),
+        ("ip", "web"),
+        ("nao", "ip", "web"),
+        ("nao",),
+        ("ip",),
+        ("web",),
+    ]
+
+
+def test_plot_explorer_draws_every_panel(data):
+    setting = Setting(("nao", "ip", "web"), "lab", "florea", (0.1, 0.2, 0.3), tau=0.5)
+    view = fusion_settings.explore(data, setting, n_boot=50)
+    fig = explorer.plot_explorer(view)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert {"rates", "per true colour"} <= set(titles)
+    assert setting.label() in fig._suptitle.get_text()
+    table = explorer.examples_table(view)
+    assert table.index.names == ["ball (true colour)", "source"]
+    assert len(table) == len(view.examples)
+    plt.close(fig)
+
+
+def test_the_widget_builds_the_setting_its_controls_show(data):
+    pytest.importorskip("ipywidgets")
+    live = explorer.Explorer(data, Setting(("nao", "ip")), n_boot=20)
+    assert live.setting() == Setting(("nao", "ip"))
+    live.cameras.value = ("nao", "ip", "web")
+    live.per_camera.value = True
+    live.camera_eps["web"].value = 0.4
+    live.decision.value = True
+    live.tau.value = 0.7
+    live.rule_base.value = "balls"
+    live.discount.value = False
+    expected = Setting(("nao", "ip", "web"), eps=(0.25, 0.25, 0.4), tau=0.7)
+    expected = Setting(**{**expected.__dict__, "rule_base": "balls", "discount": False})
+    assert live.setting() == expected
+    assert live.eps.layout.display == "none" and live.camera_eps["web"].layout.display is None
+    view = live.view()
+    pd.testing.assert_frame_equal(
+        view.rates, fusion_settings.explore(data, expected, n_boot=20).rates
+    )
+    live.cameras.value = ("ip",)
+    assert live.rule.disabled and live.camera_eps["web"].layout.display == "none"
+    assert "updated in" in live.status.value
+    with pytest.raises(TypeError, match="SettingData"):
+        explorer.Explorer(object())
+
+
+def test_batch_runs_draw_the_explorer_statically(data, monkeypatch, capsys):
+    monkeypatch.setenv("NAO_FUSION_BATCH", "1")
+    assert explorer.explorer(data, Setting(("nao", "web")), n_boot=20) is None
+    assert "Figure" in capsys.readouterr().out  # displayed once, no widget
+
+
+def test_threshold_view_examples_and_rates(obs, monkeypatch, capsys):
+    test = obs[obs["split"] == "test"]
+    ex = threshold_view.hardest_examples(test, "ip", "lab")
+    assert list(ex["truth"]) == [c for c in colours.COLOURS if c in set(ex["truth"])]
+    rows = test[test["camera"] == "ip"].dropna(subset=["y_lab"])
+    dist = colours.circular_scale_distance(
+        rows["y_lab"].to_numpy(), rows["truth"].map(colours.SCALE).to_numpy()
+    )
+    worst = rows.assign(d=dist).groupby("truth")["d"].max()
+    got = colours.circular_scale_distance(
+        ex["y_lab"].to_numpy(), ex["truth"].map(colours.SCALE).to_numpy()
+    )
+    np.testing.assert_allclose(got, worst.loc[ex["truth"]].to_numpy(), atol=1e-9)
+    # the rates count every ball, the ones without a colour too, as the Table 2.4 analogue
+    cam = test[test["camera"] == "ip"]
+    table = risk_coverage(cam["y_lab"], cam["truth"], [0.3]).iloc[0]
+    rates = threshold_view.threshold_rates(test, "ip", "lab", 0.3)
+    for metric in ("gross", "reliable", "coverage", "error"):
+        assert rates[metric] == pytest.approx(table[metric])
+    ax = explorer.plot_threshold_view(test, "ip", "lab", 0.3)
+    assert f"reliable {table['reliable']:.2f}" in ax.get_title()
+    with pytest.raises(ValueError, match="camera"):
+        threshold_view.hardest_examples(test, "xtion", "hsv")
+    monkeypatch.setenv("NAO_FUSION_BATCH", "1")
+    explorer.threshold_explorer(test, eps=0.2, camera="web", space="hsv")
