@@ -23,8 +23,9 @@ Rules
   derived from the manifest seed, so the result does not depend on the number of worker
   processes or on their scheduling; PNGs are written by ``cv2.imencode`` at a fixed
   compression level and tables as CSV with a fixed float format (:data:`FLOAT_FORMAT`).
-* **Parallel**: :func:`run_jobs` renders with a pool of ``jobs`` spawned processes (default:
-  all cores), with a tqdm progress bar.
+* **Parallel**: :func:`run_jobs` renders on Dask (:mod:`nao_fusion.data.engine`): a local
+  cluster of ``jobs`` processes (default: all cores), or an existing cluster when
+  :func:`build` is given a ``scheduler`` address; with a tqdm progress bar.
 * **Never silently rebuilt over**: :func:`verify` names each missing, corrupted or unexpected
   file; :func:`build` of a dataset whose files do not match refuses unless ``force=True``.
   A build whose fresh files differ from the recorded checksums raises, leaving the fresh
@@ -40,9 +41,6 @@ import os
 import shutil
 import tomllib
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
-from contextlib import ExitStack
-from multiprocessing import get_context
 from pathlib import Path
 from types import ModuleType
 
@@ -50,6 +48,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion import config
+from nao_fusion.data import engine
 
 __all__ = [
     "FLOAT_FORMAT",
@@ -243,7 +242,7 @@ def run_jobs(
     desc: str,
     unit: str,
 ) -> list:
-    """``[func(item) for item in items]``, in order, by ``jobs`` spawned worker processes.
+    """``[func(item) for item in items]``, in order, on the Dask engine.
 
     Parameters
     ----------
@@ -252,38 +251,21 @@ def run_jobs(
     items : iterable
         Picklable items.
     jobs : int or None
-        Worker processes; None: all cores; 1: in this process.
+        Worker processes of the local cluster; None: all cores; 1: in this process. Ignored
+        inside :func:`nao_fusion.data.engine.using_scheduler` (:func:`build` with a
+        ``scheduler``), where the tasks run on that cluster.
     progress : bool
         Show a tqdm bar labelled ``desc``, counting ``unit``.
 
     Notes
     -----
-    Workers are spawned, not forked (each opens its own pybullet client), and every item
-    carries its own seeds, so the results do not depend on ``jobs``.
+    Workers are separate processes (each opens its own pybullet client), and every item
+    carries its own seeds, so the results do not depend on ``jobs`` or on the cluster
+    (:func:`nao_fusion.data.engine.map_tasks`).
     """
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if not isinstance(jobs, int) or jobs < 1:
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise ValueError(f"jobs: expected a positive number of processes or None, got {jobs!r}")
-    items = list(items)
-    bar = None
-    if progress and config.progress_enabled():
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(items), desc=desc, unit=unit)
-    results = []
-    with ExitStack() as stack:
-        if bar:
-            stack.callback(bar.close)
-        mapper = map
-        if jobs > 1:
-            pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
-            mapper = stack.enter_context(pool).map
-        for out in mapper(func, items):
-            results.append(out)
-            if bar:
-                bar.update()
-    return results
+    return engine.map_tasks(func, items, workers=jobs, progress=progress, desc=desc, unit=unit)
 
 
 # --------------------------------------------------------------------------------------------
@@ -364,6 +346,7 @@ def build(
     record: bool | None = None,
     manifest_dir: Path | None = None,
     data_root: Path | None = None,
+    scheduler: str | None = None,
 ) -> Path:
     """Build dataset ``name`` from its manifest into ``config.data_dir() / name``.
 
@@ -383,6 +366,9 @@ def build(
         must reproduce them exactly.
     manifest_dir, data_root : Path, optional
         Other locations of the manifest and of the dataset (see :func:`manifest_path`).
+    scheduler : str, optional
+        Render on the existing Dask cluster at this address (``tcp://HOST:PORT``) instead of
+        a local one (``jobs`` is then ignored); its workers must see the same data directory.
 
     Returns
     -------
@@ -427,7 +413,8 @@ def build(
     if partial.exists():
         shutil.rmtree(partial)
     partial.mkdir(parents=True)
-    _kind(manifest).generate(manifest, partial, jobs, progress)
+    with engine.using_scheduler(scheduler):
+        _kind(manifest).generate(manifest, partial, jobs, progress)
     fresh = {rel: _sha256(partial / rel) for rel in _files(partial)}
     if outputs and not record:
         diff = sorted(k for k in set(fresh) | set(outputs) if fresh.get(k) != outputs.get(k))
