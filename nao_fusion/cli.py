@@ -1,7 +1,8 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]``
+``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]`` ·
+``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] --out DIR``
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ from nao_fusion import config
 
 
 def _data(args: argparse.Namespace) -> int:
+    from nao_fusion.data import engine
     from nao_fusion.data import registry as datasets
 
     try:
         return _data_command(args, datasets)
-    except (datasets.DatasetError, ValueError) as error:
+    except (datasets.DatasetError, engine.EngineError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
 
@@ -28,8 +30,15 @@ def _data_command(args: argparse.Namespace, datasets) -> int:
         print(datasets.list_datasets().to_string(index=False))
         return 0
     if args.data_command == "build":
+        if args.jobs is not None and args.scheduler is not None:
+            raise ValueError("--jobs, --scheduler: give one or the other")
         datasets.build(
-            args.name, progress=True, jobs=args.jobs, force=args.force, record=args.record
+            args.name,
+            progress=True,
+            jobs=args.jobs,
+            force=args.force,
+            record=args.record,
+            scheduler=args.scheduler,
         )
         return 0
     problems = datasets.verify(args.name)
@@ -63,6 +72,36 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from nao_fusion import sweep
+    from nao_fusion.data import engine, registry
+
+    try:
+        done = sweep.run_sweep(
+            args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler
+        )
+    except (sweep.SweepError, engine.EngineError, registry.DatasetError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    where = config.display_path(done.parquet.parent)
+    print(
+        f"sweep: {done.n_configurations} configurations ({done.n_tasks} tasks) in "
+        f"{done.seconds:.1f} s; wrote {where}/: {done.parquet.name}, {done.summary.name}, "
+        + ", ".join(p.name for p in done.figures)
+    )
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
 def _bench(args: argparse.Namespace) -> int:
     import importlib.util
 
@@ -82,7 +121,16 @@ def build_parser() -> argparse.ArgumentParser:
     build = data_sub.add_parser("build", help="build a dataset from its manifest")
     build.add_argument("name", help="manifest name, e.g. balls or balls_quick")
     build.add_argument(
-        "--jobs", type=int, default=None, help="worker processes (default: all cores)"
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        help="worker processes of the local Dask cluster (default: all cores; 1: in this process)",
+    )
+    build.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="render on an existing Dask cluster (tcp://HOST:PORT) instead of a local one",
     )
     build.add_argument(
         "--force",
@@ -121,6 +169,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="run only notebooks whose name contains one of these",
     )
     rep.set_defaults(func=_reproduce)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="fused rates over ε × space × rule × camera set × rule base × condition, on Dask",
+    )
+    sw.add_argument("--quick", action="store_true", help="the quick grid on balls_quick")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="processes of the local Dask cluster (default: one per core; 1: in this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing Dask cluster at this address (tcp://HOST:PORT)",
+    )
+    sw.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="directory for sweep.parquet, sweep_summary.csv and sweep_heatmap.png/.svg",
+    )
+    sw.set_defaults(func=_sweep)
 
     bench = sub.add_parser("bench", help="run benchmarks/ and print ratios against peers")
     bench.add_argument("--quick", action="store_true")

@@ -1,0 +1,144 @@
+"""The Dask engine (nao_fusion.data.engine), the sweep (nao-fusion sweep) and dataset builds on
+a real scheduler and real worker processes on 127.0.0.1: results in item order, identical with
+one worker, two workers and an external cluster, and clear errors."""
+
+import hashlib
+import sys
+import tomllib
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from nao_fusion import cli, sweep
+from nao_fusion.data import engine, registry
+from nao_fusion.studies import sweep as sweep_study
+
+sys.path.insert(0, str(Path(__file__).parent))
+import _engine_tasks as tasks
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """An external Dask cluster: a scheduler and two worker processes on 127.0.0.1."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=":0"
+    ) as c:
+        c.get_client().run(sys.path.insert, 0, str(Path(__file__).parent))
+        yield c
+
+
+def test_map_in_order_in_process_and_on_a_cluster(cluster):
+    items = list(range(12))
+    here = engine.map_tasks(tasks.square, items, workers=1)
+    assert here == [x * x for x in items]
+    assert engine.map_tasks(tasks.square, items, scheduler=cluster.scheduler_address) == here
+    with engine.using_scheduler(cluster.scheduler_address):
+        assert engine.current_scheduler() == cluster.scheduler_address
+        shared = engine.map_tasks(tasks.add_shared, items, shared={"k": 100})
+    assert shared == [100 + x for x in items] and engine.current_scheduler() is None
+
+
+def test_a_failed_task_is_named(cluster):
+    with pytest.raises(engine.EngineError, match=r"task 3 \(3\) failed: ValueError: three"):
+        engine.map_tasks(tasks.fail_on_three, range(6), scheduler=cluster.scheduler_address)
+    with pytest.raises(ValueError, match="three"):  # in this process: the task's own error
+        engine.map_tasks(tasks.fail_on_three, range(6), workers=1)
+
+
+def test_bad_arguments_and_an_unreachable_scheduler_are_named():
+    with pytest.raises(ValueError, match="workers"):
+        engine.map_tasks(tasks.square, [1], workers=0)
+    with pytest.raises(ValueError, match="scheduler: expected a Dask scheduler address"):
+        engine.map_tasks(tasks.square, [1], scheduler="localhost")
+    with pytest.raises(engine.EngineError, match="cannot reach the Dask scheduler"):
+        with engine.cluster_client(scheduler="tcp://127.0.0.1:9", timeout=1):
+            pass
+
+
+#: A small grid: 2 ε × 2 spaces × 2 rules × 1 set × 2 rule bases × (all + lightings).
+GRID = sweep_study.SweepGrid(
+    eps=(0.1, 0.3),
+    rules=("dempster", "florea"),
+    camera_sets=(("nao", "ip", "webcam"),),
+    conditions=("all", "lighting"),
+    n_boot=50,
+)
+
+
+def _digests(out: Path) -> dict[str, str]:
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(out.iterdir())}
+
+
+def test_sweep_is_byte_identical_on_one_worker_two_workers_and_a_cluster(cluster, tmp_path):
+    """On balls_quick (``make unit`` builds it first)."""
+    runs = {}
+    for name, kw in {
+        "one": {"workers": 1},
+        "two": {"workers": 2},
+        "cluster": {"scheduler": cluster.scheduler_address},
+    }.items():
+        done = sweep.run_sweep(
+            tmp_path / name, grid=GRID, dataset="balls_quick", progress=False, **kw
+        )
+        runs[name] = _digests(tmp_path / name)
+    assert runs["one"] == runs["two"] == runs["cluster"]
+    assert set(runs["one"]) == {
+        "sweep.parquet",
+        "sweep_summary.csv",
+        "sweep_heatmap.png",
+        "sweep_heatmap.svg",
+    }
+    table = pd.read_parquet(done.parquet)
+    assert list(table.columns) == list(sweep_study.COLUMNS)
+    lightings = table.loc[table["condition"] == "lighting", "condition_value"].nunique()
+    assert done.n_configurations == 2 * 2 * 2 * 1 * 2 * (1 + lightings)
+    assert len(table) == done.n_configurations * 2 * 5  # two splits, five metrics
+    summary = pd.read_csv(done.summary)
+    assert len(summary) == 2 * 2 * 2 and set(summary["eps"]) <= {0.1, 0.3}
+
+
+def test_sweep_command_line_errors(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    assert cli.main(["sweep", "--quick", "--out", str(tmp_path / "file")]) == 1
+    assert "is not a directory" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["sweep", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1", "--out", "x"])
+    with pytest.raises(SystemExit):
+        cli.main(["sweep", "--workers", "0", "--out", "x"])
+    with pytest.raises(sweep.SweepError, match="one or the other"):
+        sweep.run_sweep(tmp_path, workers=2, scheduler="tcp://127.0.0.1:1")
+
+
+TINY = """name = "tiny"
+description = "test"
+generator = "objects"
+generator_version = 3
+seed = 4
+
+[parameters]
+n_learn_yaws = 1
+n_test_per_object = 1
+objects = ["duck_stars"]
+
+[split]
+method = "learn / test"
+"""
+
+
+def test_data_build_on_a_scheduler_gives_the_in_process_bytes(cluster, tmp_path):
+    outputs = {}
+    for name, kw in {
+        "here": {"jobs": 1},
+        "cluster": {"scheduler": cluster.scheduler_address},
+    }.items():
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "tiny.toml").write_text(TINY)
+        registry.build("tiny", manifest_dir=folder, data_root=folder, **kw)
+        outputs[name] = tomllib.loads((folder / "tiny.toml").read_text())["outputs"]
+    assert outputs["here"] == outputs["cluster"] and len(outputs["here"]) == 2 * 7 + 2
