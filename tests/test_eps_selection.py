@@ -83,3 +83,62 @@ def test_claims_at_selected_eps_name_the_chosen_eps(obs):
     eps_two = chosen.set_index("method").loc["nao+ip/dempster", "eps"]
     assert f"eps {eps_two:g}" in rows[0]["measured"] and f"{eps_two:g}" in rows[0]["condition"]
     assert {r["kind"] for r in rows} == {"thesis", "question"}
+
+
+# --- every rule and one ε per camera (studies.fusion_settings underneath) ------------------
+
+
+@pytest.fixture(scope="module")
+def data(obs):
+    from nao_fusion.studies import fusion_settings
+
+    return fusion_settings.prepare(obs)
+
+
+def test_fused_rates_against_eps_are_rates_against_eps(obs, data):
+    rules = ("dempster", "florea")
+    fast = eps_selection.fused_rates_against_eps(
+        data, SETS, spaces=["lab"], rules=rules, grid=GRID, splits=["calibration"], n_boot=50
+    )
+    slow = eps_selection.rates_against_eps(obs, "lab", SETS, grid=GRID, rules=rules)
+    slow = slow[slow["method"].str.contains("/")]
+    merged = fast.assign(method=fast["cameras"] + "/" + fast["rule"]).merge(
+        slow, on=["method", "eps"], suffixes=("", "_slow")
+    )
+    assert len(merged) == len(slow) == len(fast)
+    np.testing.assert_allclose(merged["rate"], merged["rate_slow"], atol=1e-12)
+    assert (merged["ci_low"] <= merged["rate"] + 1e-12).all()
+    assert (merged["rate"] <= merged["ci_high"] + 1e-12).all()
+
+
+def test_per_camera_eps_grid_selection_and_test(data):
+    grid = (0.0, 0.2, 0.4)
+    curves = eps_selection.rates_against_camera_eps(
+        data, ("nao", "web"), rules=("dempster",), grid=grid
+    )
+    assert len(curves) == 9 and curves["common"].sum() == 3
+    common = eps_selection.fused_rates_against_eps(
+        data,
+        [("nao", "web")],
+        spaces=["hsv"],
+        rules=["dempster"],
+        grid=grid,
+        splits=["calibration"],
+        n_boot=0,
+    )
+    on_diagonal = curves[curves["common"]].sort_values("eps_nao")["rate"].to_numpy()
+    np.testing.assert_allclose(on_diagonal, common.sort_values("eps")["rate"], atol=1e-12)
+    chosen = eps_selection.select_camera_eps(curves).set_index("choice")
+    best = curves["rate"].max()
+    assert chosen.loc["per camera", "rate"] == pytest.approx(best)
+    assert chosen.loc["common", "rate"] <= chosen.loc["per camera", "rate"]
+    # ties: the smallest total ε among the best
+    ties = curves[np.isclose(curves["rate"], best)]
+    total = chosen.loc["per camera", ["eps_nao", "eps_web"]].sum()
+    assert total == pytest.approx((ties["eps_nao"] + ties["eps_web"]).min())
+    scored = eps_selection.camera_eps_on_test(data, chosen.reset_index(), n_boot=100)
+    row = scored.iloc[0]
+    assert row["gain"] == pytest.approx(row["rate_per_camera"] - row["rate_common"])
+    assert row["gain_ci_low"] <= row["gain"] <= row["gain_ci_high"]
+    with pytest.raises(ValueError, match="calibration split only"):
+        eps_selection.select_camera_eps(curves.assign(split="test"))

@@ -17,20 +17,45 @@ compared on the test split, each at its chosen ε.
 * :func:`trials_at_selected_eps` — one test-split trials table in which every method's
   decision column was computed at that method's ε, so that
   :func:`~nao_fusion.studies.colour_fusion.paired_difference` compares them ball by ball.
+
+Every rule and one ε per camera, on the precomputed outputs of
+:mod:`nao_fusion.studies.fusion_settings` (the same rates, faster):
+
+* :func:`fused_rates_against_eps` — every camera set and rule against a common ε, both
+  splits, with bootstrap intervals;
+* :func:`rates_against_camera_eps` — one camera set with its own ε per camera, over the
+  product of the grid (a 2-D grid for two cameras);
+* :func:`select_camera_eps` — on the calibration split, the best common ε and the best
+  per-camera ε, by the same criterion;
+* :func:`camera_eps_on_test` — both, and the fixed ε = 0.25, scored on the test split, with
+  the paired gain of per-camera ε over a common one.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from nao_fusion.core import threshold
+from nao_fusion.evaluation import statistics
 from nao_fusion.studies.colour_fusion import compare_camera_sets, correct_table, set_label
 from nao_fusion.studies.colour_observations import check_space, check_split
+from nao_fusion.studies.fusion_settings import Setting, SettingData, fused_decision
+from nao_fusion.studies.sweep import configuration_seed
 
-__all__ = ["DEFAULT_GRID", "rates_against_eps", "select_eps", "trials_at_selected_eps"]
+__all__ = [
+    "DEFAULT_GRID",
+    "camera_eps_on_test",
+    "fused_rates_against_eps",
+    "rates_against_camera_eps",
+    "rates_against_eps",
+    "select_camera_eps",
+    "select_eps",
+    "trials_at_selected_eps",
+]
 
 #: ε values searched by default: 0 to 0.5 in steps of 0.05 (the whole range of the rule).
 DEFAULT_GRID: tuple[float, ...] = tuple(np.round(np.linspace(0.0, 0.5, 11), 3))
@@ -182,3 +207,228 @@ def trials_at_selected_eps(
     for m in methods:
         out[f"eps_{m}"] = float(chosen[m])
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# Every rule, and one ε per camera (on the precomputed outputs of studies.fusion_settings)
+# --------------------------------------------------------------------------------------------
+
+
+def fused_rates_against_eps(
+    data: SettingData,
+    camera_sets: Sequence[Sequence[str]],
+    *,
+    spaces: Sequence[str] = ("hsv", "lab"),
+    rules: Sequence[str] = ("dempster", "yager", "florea"),
+    grid: Sequence[float] = DEFAULT_GRID,
+    rule_base: str = "shipped",
+    splits: Sequence[str] = ("calibration", "test"),
+    n_boot: int = 1000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Recognition rate of every camera set and rule against one ε common to the cameras.
+
+    :func:`nao_fusion.studies.fusion_settings.fused_decision` (discounted, maximum BetP) at
+    each ε of ``grid``, the discount reliabilities re-estimated on the calibration split at
+    that ε (as :func:`rates_against_eps`, which gives the same rates).
+
+    Returns
+    -------
+    DataFrame (tidy)
+        ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps``, ``rate``,
+        ``ci_low``, ``ci_high`` (percentile bootstrap, seeded per row), ``n``.
+    """
+    rows = []
+    for space in spaces:
+        for cams in camera_sets:
+            for rule in rules:
+                for split in splits:
+                    for eps in _check_grid(grid):
+                        setting = Setting(tuple(cams), space, rule, eps, rule_base=rule_base)
+                        r = fused_decision(data, setting, split=split)
+                        ok = (r.decision == r.truth).astype(float)[:, None]
+                        low, high = statistics.bootstrap_interval(
+                            ok, n_boot=n_boot, seed=configuration_seed(seed, setting, split)
+                        )
+                        rows.append(
+                            {
+                                "space": space,
+                                "rule_base": rule_base,
+                                "cameras": set_label(cams),
+                                "rule": rule,
+                                "split": split,
+                                "eps": eps,
+                                "rate": float(ok.mean()),
+                                "ci_low": float(low[0]),
+                                "ci_high": float(high[0]),
+                                "n": len(ok),
+                            }
+                        )
+    return pd.DataFrame(rows)
+
+
+def rates_against_camera_eps(
+    data: SettingData,
+    cameras: Sequence[str],
+    *,
+    space: str = "hsv",
+    rules: Sequence[str] = ("dempster", "yager", "florea"),
+    grid: Sequence[float] = DEFAULT_GRID,
+    rule_base: str = "shipped",
+    split: str = "calibration",
+) -> pd.DataFrame:
+    """Recognition rate of one camera set with **one ε per camera**, over the grid's product.
+
+    Each camera's mass is built at its own ε and discounted by its reliability at that ε
+    (:class:`nao_fusion.studies.fusion_settings.Setting` with a tuple ``eps``). For two
+    cameras an 11 × 11 grid is cheap; for three, pass a coarser grid (e.g. steps of 0.1).
+
+    Returns
+    -------
+    DataFrame
+        ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps_<camera>`` for each
+        camera, ``common`` (every ε equal), ``rate``, ``n_correct``, ``n``.
+    """
+    cams = tuple(cameras)
+    values = _check_grid(grid)
+    rows = []
+    for rule in rules:
+        for combo in itertools.product(values, repeat=len(cams)):
+            r = fused_decision(
+                data, Setting(cams, space, rule, combo, rule_base=rule_base), split=split
+            )
+            ok = r.decision == r.truth
+            rows.append(
+                {
+                    "space": space,
+                    "rule_base": rule_base,
+                    "cameras": set_label(cams),
+                    "rule": rule,
+                    "split": split,
+                    **{f"eps_{c}": e for c, e in zip(cams, combo, strict=True)},
+                    "common": len(set(combo)) == 1,
+                    "rate": float(ok.mean()),
+                    "n_correct": int(ok.sum()),
+                    "n": len(ok),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def select_camera_eps(curves: pd.DataFrame) -> pd.DataFrame:
+    """Per (space, rule base, camera set, rule): the best common ε and the best per-camera ε.
+
+    Criterion (docs/design.md §4.21): the largest **calibration** rate; ties go to the
+    smaller total ε, then to the smaller ε of the first camera, and so on (the masses that
+    commit least to single colours).
+
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`rates_against_camera_eps` on the calibration split.
+
+    Returns
+    -------
+    DataFrame
+        ``space``, ``rule_base``, ``cameras``, ``rule``, ``choice`` (``"common"`` or
+        ``"per camera"``), the ``eps_<camera>`` columns, ``rate`` (calibration), ``n``.
+    """
+    need = {"space", "rule_base", "cameras", "rule", "split", "common", "rate", "n"}
+    if not isinstance(curves, pd.DataFrame) or need - set(curves.columns):
+        raise ValueError(
+            f"curves: expected a rates_against_camera_eps table (columns {sorted(need)})"
+        )
+    if set(curves["split"]) != {"calibration"}:
+        raise ValueError(
+            f"curves: expected the calibration split only, got {sorted(set(curves['split']))}"
+        )
+    keys = ["space", "rule_base", "cameras", "rule"]
+    parts = []
+    for _, group in curves.groupby(keys, sort=False):
+        eps_cols = [c for c in group.columns if c.startswith("eps_") and group[c].notna().all()]
+        for choice, rows in (("common", group[group["common"]]), ("per camera", group)):
+            ranked = rows.assign(_r=-rows["rate"].round(12), _total=rows[eps_cols].sum(axis=1))
+            best = ranked.sort_values(["_r", "_total", *eps_cols], kind="stable").head(1)
+            parts.append(best.assign(choice=choice)[[*keys, "choice", *eps_cols, "rate", "n"]])
+    return pd.concat(parts, ignore_index=True)
+
+
+def camera_eps_on_test(
+    data: SettingData,
+    chosen: pd.DataFrame,
+    *,
+    fixed: float = 0.25,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """The test-split rate of each camera set and rule at a fixed ε, the common ε chosen on
+    calibration and the per-camera ε chosen on calibration; per-camera minus common, paired.
+
+    Parameters
+    ----------
+    data : SettingData
+    chosen : DataFrame
+        :func:`select_camera_eps`.
+    fixed : float
+        The chapter-3 ε (docs/design.md §4.4).
+    n_boot, seed
+        Paired bootstrap of every interval (one seed per camera set and rule).
+
+    Returns
+    -------
+    DataFrame
+        One row per (space, rule base, camera set, rule): ``eps_fixed``, ``eps_common``,
+        ``eps_per_camera`` (e.g. ``"nao 0.1 / ip 0.3"``), ``rate_fixed``, ``rate_common``,
+        ``rate_per_camera`` with ``*_ci_low`` / ``*_ci_high``, ``gain`` (per camera − common)
+        with ``gain_ci_low`` / ``gain_ci_high``, ``n``.
+    """
+    keys = ["space", "rule_base", "cameras", "rule"]
+    rows = []
+    for key, group in chosen.groupby(keys, sort=False):
+        space, rule_base, label, rule = key
+        cams = tuple(label.split("+"))
+        picks = {row["choice"]: row for _, row in group.iterrows()}
+        settings = {
+            "fixed": Setting(cams, space, rule, fixed, rule_base=rule_base),
+            "common": Setting(
+                cams, space, rule, float(picks["common"][f"eps_{cams[0]}"]), rule_base=rule_base
+            ),
+            "per_camera": Setting(
+                cams,
+                space,
+                rule,
+                tuple(float(picks["per camera"][f"eps_{c}"]) for c in cams),
+                rule_base=rule_base,
+            ),
+        }
+        ok = {}
+        for name, setting in settings.items():
+            r = fused_decision(data, setting, split="test")
+            ok[name] = (r.decision == r.truth).astype(float)
+        matrix = np.column_stack([ok["fixed"], ok["common"], ok["per_camera"]])
+        row_seed = configuration_seed(seed, *key)
+        low, high = statistics.bootstrap_interval(matrix, n_boot=n_boot, seed=row_seed)
+        gain = statistics.paired_difference(
+            ok["per_camera"], ok["common"], n_boot=n_boot, seed=row_seed
+        )
+        per = settings["per_camera"].camera_eps()
+        row = dict(zip(keys, key, strict=True))
+        row |= {
+            "eps_fixed": fixed,
+            "eps_common": settings["common"].eps,
+            "eps_per_camera": " / ".join(f"{c} {e:g}" for c, e in per.items()),
+        }
+        for j, name in enumerate(("fixed", "common", "per_camera")):
+            row |= {
+                f"rate_{name}": float(matrix[:, j].mean()),
+                f"rate_{name}_ci_low": float(low[j]),
+                f"rate_{name}_ci_high": float(high[j]),
+            }
+        row |= {
+            "gain": gain.value,
+            "gain_ci_low": gain.ci_low,
+            "gain_ci_high": gain.ci_high,
+            "n": len(matrix),
+        }
+        rows.append(row)
+    return pd.DataFrame(rows)
