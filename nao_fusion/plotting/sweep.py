@@ -48,8 +48,9 @@ def plot_sweep_heatmap(
     fig, axes = plt.subplots(
         nrow,
         ncol,
-        figsize=(6.2 * ncol, 0.32 * rows_per_panel * nrow + 1.6 * nrow),
+        figsize=(7.4 * ncol, 0.3 * rows_per_panel * nrow + 1.4 * nrow + 0.6),
         squeeze=False,
+        layout="constrained",
     )
     image = None
     for ax, (rule_base, space) in zip(axes.ravel(), panels, strict=False):
@@ -82,7 +83,7 @@ def plot_sweep_heatmap(
         ax.grid(False)
     for ax in axes.ravel()[len(panels) :]:
         ax.set_visible(False)
-    bar = fig.colorbar(image, ax=axes.ravel().tolist(), fraction=0.03, pad=0.02)
+    bar = fig.colorbar(image, ax=axes.ravel().tolist(), fraction=0.03, pad=0.01)
     bar.set_label(f"{metric} rate, {split} split (all trials)")
     if chosen is not None:
         fig.suptitle("red outline: the ε chosen on the calibration split", fontsize=9)
