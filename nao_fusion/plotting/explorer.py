@@ -10,7 +10,10 @@
   (thesis Fig. 2.16), with the rates of the whole split
   (:mod:`nao_fusion.studies.threshold_view`).
 
-Both draw their view once, statically, when no one is at a front end
+and the figures of fusion against ε (:func:`plot_fused_rates_vs_eps`,
+:func:`plot_camera_eps_surface`, from :mod:`nao_fusion.studies.eps_selection`).
+
+Both explorers draw their view once, statically, when no one is at a front end
 (:func:`nao_fusion.config.batch_run`), so that an executed notebook keeps a rendering a reader
 without a kernel can see.
 """
@@ -40,7 +43,9 @@ __all__ = [
     "camera_sets",
     "examples_table",
     "explorer",
+    "plot_camera_eps_surface",
     "plot_explorer",
+    "plot_fused_rates_vs_eps",
     "plot_threshold_view",
     "show_view",
     "threshold_explorer",
@@ -438,3 +443,136 @@ def threshold_explorer(
         space=w.ToggleButtons(options=[(v, k) for k, v in SPACE_NAMES.items()], value=space),
         eps=w.FloatSlider(value=eps, min=0.0, max=0.5, step=0.01),
     )
+
+
+def plot_fused_rates_vs_eps(
+    curves: pd.DataFrame, chosen: pd.DataFrame | None = None, *, split: str = "test"
+) -> plt.Figure:
+    """Recognition rate against a common ε: one panel per (space, camera set), a line per rule.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`nao_fusion.studies.eps_selection.fused_rates_against_eps` (bands: its intervals).
+    chosen : DataFrame, optional
+        :func:`nao_fusion.studies.eps_selection.select_eps` of the calibration rows (``method``
+        ``"<set>/<rule>"``): a marker where each rule's chosen ε lands on the ``split`` curve.
+    split : str
+        The split drawn.
+    """
+    sub = curves[curves["split"] == split]
+    if sub.empty:
+        raise ValueError(f"curves: no rows of the {split!r} split")
+    spaces = list(dict.fromkeys(sub["space"]))
+    sets = list(dict.fromkeys(sub["cameras"]))
+    rules = list(dict.fromkeys(sub["rule"]))
+    palette = plt.get_cmap("tab10")
+    colour_of = {rule: palette(k) for k, rule in enumerate(rules)}
+    # rules that decide alike draw the same line: thinner lines on top keep each visible
+    width_of = {rule: 3.2 - 2.4 * k / max(len(rules) - 1, 1) for k, rule in enumerate(rules)}
+    fig, axes = plt.subplots(
+        len(spaces),
+        len(sets),
+        figsize=(3.6 * len(sets), 3.1 * len(spaces)),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
+        layout="constrained",
+    )
+    for i, space in enumerate(spaces):
+        for j, cams in enumerate(sets):
+            ax = axes[i, j]
+            part = sub[(sub["space"] == space) & (sub["cameras"] == cams)]
+            for rule, g in part.groupby("rule", sort=False):
+                g = g.sort_values("eps")
+                colour = colour_of[rule]
+                ax.plot(g["eps"], g["rate"], "-", color=colour, lw=width_of[rule], label=rule)
+                if rule == rules[0]:
+                    ax.fill_between(g["eps"], g["ci_low"], g["ci_high"], color=colour, alpha=0.15)
+                if chosen is not None:
+                    hit = chosen[
+                        (chosen["space"] == space) & (chosen["method"] == f"{cams}/{rule}")
+                    ]
+                    if not hit.empty:
+                        e = float(hit["eps"].iloc[0])
+                        y = float(np.interp(e, g["eps"], g["rate"]))
+                        ax.scatter([e], [y], s=40, color=colour, edgecolors="k", zorder=4)
+            ax.set_title(
+                f"{cams.replace('+', ' + ')} · {SPACE_NAMES.get(space, space)}", fontsize=9
+            )
+            if i == len(spaces) - 1:
+                ax.set_xlabel("ε (every camera)")
+            if j == 0:
+                ax.set_ylabel(f"recognition rate ({split})")
+    axes[0, -1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"fused recognition rate against ε (band: 95 % bootstrap interval of {rules[0]}; dots: "
+        "the ε chosen on the calibration split; rules that decide alike overlap)",
+        fontsize=10,
+    )
+    return fig
+
+
+def plot_camera_eps_surface(curves: pd.DataFrame, chosen: pd.DataFrame | None = None) -> plt.Figure:
+    """Calibration rate of a two-camera set over (ε of one camera, ε of the other), per rule.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`nao_fusion.studies.eps_selection.rates_against_camera_eps` of one two-camera
+        set (any spaces and rules: one panel per (space, rule)).
+    chosen : DataFrame, optional
+        :func:`nao_fusion.studies.eps_selection.select_camera_eps`: the per-camera choice
+        (star) and the common one (circle).
+    """
+    cams = list(dict.fromkeys(curves["cameras"]))
+    if len(cams) != 1 or len(cams[0].split("+")) != 2:
+        raise ValueError(f"curves: expected one two-camera set, got {cams}")
+    a, b = cams[0].split("+")
+    panels = list(dict.fromkeys(zip(curves["space"], curves["rule"], strict=True)))
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels) + 0.8, 3.4), squeeze=False)
+    image = None
+    for ax, (space, rule) in zip(axes[0], panels, strict=True):
+        part = curves[(curves["space"] == space) & (curves["rule"] == rule)]
+        grid = part.pivot_table(index=f"eps_{b}", columns=f"eps_{a}", values="rate")
+        xs, ys = grid.columns.to_numpy(), grid.index.to_numpy()
+        image = ax.imshow(
+            grid.to_numpy(),
+            origin="lower",
+            cmap="viridis",
+            aspect="auto",
+            extent=(xs[0] - 0.025, xs[-1] + 0.025, ys[0] - 0.025, ys[-1] + 0.025),
+            vmin=float(curves["rate"].min()),
+            vmax=float(curves["rate"].max()),
+        )
+        if chosen is not None:
+            pick = chosen[
+                (chosen["space"] == space)
+                & (chosen["rule"] == rule)
+                & (chosen["cameras"] == cams[0])
+                & (chosen["rule_base"].isin(set(part["rule_base"])))
+            ]
+            for choice, marker in (("per camera", "*"), ("common", "o")):
+                row = pick[pick["choice"] == choice]
+                if not row.empty:
+                    ax.scatter(
+                        row[f"eps_{a}"],
+                        row[f"eps_{b}"],
+                        marker=marker,
+                        s=110 if marker == "*" else 50,
+                        facecolors="white" if marker == "*" else "none",
+                        edgecolors="red",
+                        zorder=4,
+                        label=f"chosen: {choice}",
+                    )
+        ax.plot([0, 0.5], [0, 0.5], ":", color="white", lw=0.8)
+        ax.set_xlabel(f"ε of {CAMERA_NAMES.get(a, a)}")
+        if ax is axes[0, 0]:
+            ax.set_ylabel(f"ε of {CAMERA_NAMES.get(b, b)}")
+        ax.set_title(f"{SPACE_NAMES.get(space, space)} · {rule}", fontsize=9)
+        ax.grid(False)
+    axes[0, 0].legend(fontsize=6, loc="upper left")
+    bar = fig.colorbar(image, ax=axes.ravel().tolist(), fraction=0.03, pad=0.01)
+    bar.set_label("recognition rate, calibration split")
+    fig.suptitle(f"{a} + {b}: one ε per camera (dotted: the same ε for both)", fontsize=10)
+    return fig
