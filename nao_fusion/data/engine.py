@@ -16,7 +16,7 @@ sweep configuration's bootstrap seed), so the results do not depend on where the
 task that raises stops the map with :class:`EngineError` naming the item. Progress is a tqdm
 bar over finished tasks (:func:`nao_fusion.config.progress_enabled`).
 
-Why Dask (docs/design.md §4.22): a process pool cannot grow past one machine; a Dask
+Why Dask (docs/design.md §4.26): a process pool cannot grow past one machine; a Dask
 scheduler runs the same tasks on one machine or on many, with the same interface.
 """
 
