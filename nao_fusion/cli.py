@@ -1,7 +1,8 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]``
+``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]`` ·
+``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] --out DIR``
 """
 
 from __future__ import annotations
@@ -14,13 +15,14 @@ from nao_fusion import config
 
 
 def _data(args: argparse.Namespace) -> int:
+    from nao_fusion.data import engine
     from nao_fusion.data import registry as datasets
 
     try:
         return _data_command(args, datasets)
-    except (datasets.DatasetError, ValueError, TypeError, OSError) as error:
-        # a bad manifest, a refused build, a busy lock, an unreadable file: a message,
-        # never a traceback
+    except (datasets.DatasetError, engine.EngineError, ValueError, TypeError, OSError) as error:
+        # a bad manifest, a refused build, a busy lock, an unreadable file, a cluster that
+        # cannot be reached: a message, never a traceback
         print(f"error: {error}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
@@ -41,6 +43,8 @@ def _data_command(args: argparse.Namespace, datasets) -> int:
             print(f"error: {problem}", file=sys.stderr)
         return 1 if len(broken) else 0
     if args.data_command == "build":
+        if args.jobs is not None and args.scheduler is not None:
+            raise ValueError("--jobs, --scheduler: give one or the other")
         datasets.build(
             args.name,
             progress=True,
@@ -48,6 +52,7 @@ def _data_command(args: argparse.Namespace, datasets) -> int:
             force=args.force,
             record=args.record,
             wait=args.wait,
+            scheduler=args.scheduler,
         )
         return 0
     problems = datasets.verify(args.name)
@@ -79,6 +84,36 @@ def _reproduce(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from nao_fusion import sweep
+    from nao_fusion.data import engine, registry
+
+    try:
+        done = sweep.run_sweep(
+            args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler
+        )
+    except (sweep.SweepError, engine.EngineError, registry.DatasetError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    where = config.display_path(done.parquet.parent)
+    print(
+        f"sweep: {done.n_configurations} configurations ({done.n_tasks} tasks) in "
+        f"{done.seconds:.1f} s; wrote {where}/: {done.parquet.name}, {done.summary.name}, "
+        + ", ".join(p.name for p in done.figures)
+    )
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -125,7 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs",
         type=_positive_int,
         default=None,
-        help="worker processes, at least 1 (default: all cores)",
+        help="worker processes of the local Dask cluster (default: all cores; 1: in this process)",
+    )
+    build.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="render on an existing Dask cluster (tcp://HOST:PORT) instead of a local one",
     )
     build.add_argument(
         "--wait",
@@ -172,6 +213,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="run only notebooks whose name contains one of these",
     )
     rep.set_defaults(func=_reproduce)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="fused rates over ε × space × rule × camera set × rule base × condition, on Dask",
+    )
+    sw.add_argument("--quick", action="store_true", help="the quick grid on balls_quick")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="processes of the local Dask cluster (default: one per core; 1: in this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing Dask cluster at this address (tcp://HOST:PORT)",
+    )
+    sw.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="directory for sweep.parquet, sweep_summary.csv and sweep_heatmap.png/.svg",
+    )
+    sw.set_defaults(func=_sweep)
 
     bench = sub.add_parser("bench", help="run benchmarks/ and print ratios against peers")
     bench.add_argument("--quick", action="store_true")

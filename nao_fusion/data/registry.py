@@ -30,8 +30,10 @@ Rules
 * **Validated first**: :func:`read_manifest` checks every key of a manifest (types, ranges,
   non-empty grids, seed) before anything is created; each problem is one
   :class:`ManifestError` naming the file and the key (docs/design.md §4.23).
-* **Parallel**: :func:`run_jobs` renders with a pool of ``jobs`` spawned processes (default:
-  all cores), with a tqdm progress bar; Ctrl-C (or any error) stops the workers at once.
+* **Parallel**: :func:`run_jobs` renders on Dask (:mod:`nao_fusion.data.engine`): a local
+  cluster of ``jobs`` processes (default: all cores), or an existing cluster when
+  :func:`build` is given a ``scheduler`` address; with a tqdm progress bar; Ctrl-C (or any
+  error) cancels the tasks and closes the local cluster, so no worker goes on writing.
 * **Transactional** (docs/design.md §4.22): one build at a time per dataset — a second build
   waits for the first one's lock (or refuses after ``wait`` seconds) and then finds the
   dataset built. A build writes into ``<name>.partial/``, checks that every file the
@@ -50,20 +52,16 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import functools
 import hashlib
 import importlib
 import math
 import os
 import re
 import shutil
-import signal
 import sys
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 from types import ModuleType
 
@@ -71,6 +69,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion import config
+from nao_fusion.data import engine
 
 __all__ = [
     "FLOAT_FORMAT",
@@ -476,55 +475,6 @@ def check_jobs(jobs) -> int:
     return int(jobs)
 
 
-#: Worker initializer: Ctrl-C is the parent's to handle (it stops the workers). A partial of
-#: ``signal.signal`` rather than a function of this module, so that a worker does not import
-#: the registry (numpy, pandas) unless the work needs it.
-_IGNORE_SIGINT = functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN)
-
-
-@contextlib.contextmanager
-def _sigint_ignored_while_spawning() -> Iterator[None]:
-    """Ignore SIGINT while worker processes start, so that they inherit "ignored".
-
-    Python keeps an ignored SIGINT across ``exec`` (it installs its KeyboardInterrupt
-    handler only when SIGINT has the default disposition), so a spawned worker can never
-    die of a Ctrl-C meant for the parent, not even while it imports. Only the main thread
-    may change handlers; elsewhere the workers rely on their initializer, :data:`_IGNORE_SIGINT`.
-    """
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and terminate the workers now (within about a second).
-
-    ``ProcessPoolExecutor.shutdown`` alone waits for running items and, without
-    ``cancel_futures``, for every queued one: a Ctrl-C would leave the workers writing for
-    as long as the queue lasts. Python 3.11 has no public way to reach the workers
-    (``terminate_workers`` comes in 3.14), hence ``_processes``.
-    """
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in processes:
-        with contextlib.suppress(Exception):
-            proc.terminate()
-    deadline = time.monotonic() + 1.0
-    for proc in processes:
-        proc.join(max(0.0, deadline - time.monotonic()))
-    for proc in processes:
-        if proc.is_alive():
-            proc.kill()
-            proc.join()
-
-
 def run_jobs(
     func: Callable,
     items: Iterable,
@@ -534,7 +484,7 @@ def run_jobs(
     desc: str,
     unit: str,
 ) -> list:
-    """``[func(item) for item in items]``, in order, by ``jobs`` spawned worker processes.
+    """``[func(item) for item in items]``, in order, on the Dask engine.
 
     Parameters
     ----------
@@ -543,58 +493,35 @@ def run_jobs(
     items : iterable
         Picklable items.
     jobs : int or None
-        Worker processes; None: all cores; 1: in this process (0 is refused, see
-        :func:`check_jobs`).
+        Worker processes of the local cluster; None: all cores; 1: in this process (0 is
+        refused, see :func:`check_jobs`). Ignored inside
+        :func:`nao_fusion.data.engine.using_scheduler` (:func:`build` with a ``scheduler``),
+        where the tasks run on that cluster.
     progress : bool
         Show a tqdm bar labelled ``desc``, counting ``unit``.
 
     Raises
     ------
-    Whatever ``func`` raised first (in item order), or ``KeyboardInterrupt``. In both cases
+    Whatever ``func`` raised first (a note names the item), or ``KeyboardInterrupt``. In both cases
     the items not yet started are cancelled and the workers terminated before the exception
     leaves, so no worker goes on writing (docs/design.md §4.22).
 
     Notes
     -----
-    Workers are spawned, not forked (each opens its own pybullet client), and every item
-    carries its own seeds, so the results do not depend on ``jobs``. They ignore SIGINT: a
-    Ctrl-C in a terminal reaches the whole process group, and only this process acts on it.
+    Workers are separate processes (each opens its own pybullet client), and every item
+    carries its own seeds, so the results do not depend on ``jobs`` or on the cluster
+    (:func:`nao_fusion.data.engine.map_tasks`).
     """
     jobs = check_jobs(jobs)
-    items = list(items)
-    bar = None
-    if progress and config.progress_enabled():
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(items), desc=desc, unit=unit)
-    results = []
     try:
-        if jobs == 1 or not items:
-            for item in items:
-                results.append(func(item))
-                if bar:
-                    bar.update()
-            return results
-        pool = ProcessPoolExecutor(
-            max_workers=min(jobs, len(items)),
-            mp_context=get_context("spawn"),
-            initializer=_IGNORE_SIGINT,
-        )
-        try:
-            with _sigint_ignored_while_spawning():
-                futures = [pool.submit(func, item) for item in items]
-            for future in futures:
-                results.append(future.result())
-                if bar:
-                    bar.update()
-        except BaseException:
-            _stop_workers(pool)
-            raise
-        pool.shutdown(wait=True)
-        return results
-    finally:
-        if bar:
-            bar.close()
+        return engine.map_tasks(func, items, workers=jobs, progress=progress, desc=desc, unit=unit)
+    except engine.EngineError as error:
+        task_error = error.__cause__
+        if not isinstance(task_error, Exception):
+            raise  # the engine itself failed (e.g. an unreachable scheduler)
+        # the task's own exception, as in one process, with the item that raised it
+        task_error.add_note(str(error))
+        raise task_error from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -899,6 +826,7 @@ def build(
     wait: float | None = None,
     manifest_dir: Path | None = None,
     data_root: Path | None = None,
+    scheduler: str | None = None,
 ) -> Path:
     """Build dataset ``name`` from its manifest into ``config.data_dir() / name``.
 
@@ -923,6 +851,9 @@ def build(
         build returns it.
     manifest_dir, data_root : Path, optional
         Other locations of the manifest and of the dataset (see :func:`manifest_path`).
+    scheduler : str, optional
+        Render on the existing Dask cluster at this address (``tcp://HOST:PORT``) instead of
+        a local one (``jobs`` is then ignored); its workers must see the same data directory.
 
     Returns
     -------
@@ -998,7 +929,8 @@ def build(
         _remove(partial)  # an unfinished build's: we hold the lock, so no build writes it
         partial.mkdir(parents=True)
         try:
-            written = _kind(manifest).generate(manifest, partial, jobs, progress)
+            with engine.using_scheduler(scheduler):
+                written = _kind(manifest).generate(manifest, partial, jobs, progress)
             fresh = _complete_set(name, partial, written)
         except BaseException:
             _remove(partial)
