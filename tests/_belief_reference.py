@@ -187,6 +187,49 @@ def discount(m: Mass, r: float, frame: tuple[str, ...]) -> Mass:
     return _clean(out)
 
 
+def conjunctive_weights(m: Mass, frame: tuple[str, ...]) -> dict[frozenset, float]:
+    """Denœux's canonical weights by the definition, one explicit sum per subset A ⊊ Ω:
+    ln w(A) = −Σ_{B ⊇ A} (−1)^{|B|−|A|} ln q(B), with q(B) = Σ_{C ⊇ B} m(C)."""
+    everything = list(subsets(frame))
+    log_q = {b: math.log(commonality(m, b)) for b in everything}
+    omega = frozenset(frame)
+    return {
+        a: math.exp(-sum((-1) ** (len(b) - len(a)) * log_q[b] for b in everything if b >= a))
+        for a in everything
+        if a != omega
+    }
+
+
+def simple(a: frozenset, w: float, frame: tuple[str, ...]) -> Mass:
+    """The (generalised) simple mass A^w: m(A) = 1 − w, m(Ω) = w (w > 1 allowed)."""
+    omega = frozenset(frame)
+    return _clean({a: 1.0 - w, omega: w}) if a != omega else {omega: 1.0}
+
+
+def cautious(masses: list[Mass], frame: tuple[str, ...], normalized: bool = False) -> Mass:
+    """The cautious rule by the definition: the minimum of the sources' weights, then the
+    conjunctive combination (enumerated) of the simple masses A^{w(A)} whose weight is not 1."""
+    weights = [conjunctive_weights(m, frame) for m in masses]
+    simples = [
+        simple(a, w, frame)
+        for a in weights[0]
+        if abs((w := min(ws[a] for ws in weights)) - 1.0) > 1e-15
+    ]
+    omega = frozenset(frame)
+    out = conjunctive(simples) if simples else {omega: 1.0}
+    out = {k: v for k, v in out.items() if abs(v) > 1e-13}
+    return dempster([out]) if normalized else out
+
+
+def contextual_discount(m: Mass, beta: list[float], frame: tuple[str, ...]) -> Mass:
+    """Mercier et al.'s contextual discounting by the definition: m ∪ m_1 ∪ … ∪ m_n with
+    m_k(∅) = β_k and m_k({ω_k}) = 1 − β_k (enumerated disjunctive rule)."""
+    parts = [
+        _clean({frozenset(): b, frozenset({x}): 1.0 - b}) for x, b in zip(frame, beta, strict=True)
+    ]
+    return disjunctive([m, *parts])
+
+
 def close(a: Mass, b: Mass, atol: float = 1e-9) -> bool:
     keys = set(a) | set(b)
     return all(abs(a.get(k, 0.0) - b.get(k, 0.0)) <= atol for k in keys)

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from nao_fusion.core.belief import (
     RULES,
+    DogmaticMassError,
     Frame,
     MassFunction,
     combine,
@@ -46,7 +47,10 @@ def sources(draw, min_sources=1, max_sources=3, empty=False):
 
 
 def _opts(rule):
-    return {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
+    if rule == "dempster":
+        return {"on_total_conflict": "vacuous"}
+    # the cautious rules need m(Ω) > 0: random inputs use the opt-in discount
+    return {"on_dogmatic": "discount"} if rule in ("cautious", "normalized_cautious") else {}
 
 
 @SETTINGS
@@ -198,7 +202,12 @@ def test_conflict_matches_conjunctive_empty_mass(src):
 
 @pytest.mark.parametrize("rule", RULES)
 def test_idempotent_categorical_inputs(rule):
-    # a categorical mass combined with itself stays itself for every rule
+    # a categorical mass combined with itself stays itself for every rule (the cautious rules
+    # refuse it: a categorical mass other than Ω is dogmatic)
     f = Frame(["a", "b", "c"])
     c = f.categorical(("a", "b"))
+    if rule in ("cautious", "normalized_cautious"):
+        with pytest.raises(DogmaticMassError):
+            combine([c, c, c], rule=rule)
+        return
     assert combine([c, c, c], rule=rule).allclose(c)

@@ -23,6 +23,17 @@ COLOURS = ("blue", "purple", "pink", "red", "brown", "orange", "yellow", "green"
 F9 = Frame(COLOURS)
 ZADEH = Frame(["meningitis", "concussion", "tumour"])
 
+#: The cautious rules need nondogmatic masses; on these tests' random (often dogmatic) inputs
+#: they run with the opt-in discount. tests/test_belief_cautious.py checks them against the
+#: brute force on nondogmatic masses.
+CAUTIOUS = ("cautious", "normalized_cautious")
+
+
+def _opts(rule: str) -> dict:
+    if rule == "dempster":
+        return {"on_total_conflict": "vacuous"}
+    return {"on_dogmatic": "discount"} if rule in CAUTIOUS else {}
+
 
 def _d(**kw) -> dict:
     return {frozenset(k.split("_")): v for k, v in kw.items()}
@@ -275,16 +286,10 @@ def test_chunked_batches_agree(monkeypatch):
     f = Frame(frame)
     a = f.stack([ref.random_mass(rng, frame, 3) for _ in range(50)])
     b = f.stack([ref.random_mass(rng, frame, 3) for _ in range(50)])
-    whole = {
-        r: combine([a, b], rule=r, on_total_conflict="vacuous")
-        if r == "dempster"
-        else combine([a, b], rule=r)
-        for r in RULES
-    }
+    whole = {r: combine([a, b], rule=r, **_opts(r)) for r in RULES}
     monkeypatch.setattr(belief, "_CHUNK_TERMS", 16)  # 1–2 rows per chunk
     for r in RULES:
-        opts = {"on_total_conflict": "vacuous"} if r == "dempster" else {}
-        assert combine([a, b], rule=r, **opts).allclose(whole[r])
+        assert combine([a, b], rule=r, **_opts(r)).allclose(whole[r])
 
 
 # -- decisions ----------------------------------------------------------------------------------
@@ -342,7 +347,7 @@ def _random_sources(seed, n_sources, n_labels, n_focal, batch=3, allow_empty=Fal
     return ref.random_sources(seed, n_sources, n_labels, n_focal, batch, allow_empty)
 
 
-@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("rule", [r for r in RULES if r not in CAUTIOUS])
 @pytest.mark.parametrize("n_sources", [1, 2, 3, 4])
 def test_rules_match_brute_force(rule, n_sources):
     frame, dicts, masses = _random_sources(100 * n_sources + len(rule), n_sources, 4, 4)
@@ -388,8 +393,7 @@ def test_unnormalised_inputs_keep_sums():
     # inputs with m(∅) > 0 (open world): every rule still returns masses summing to 1
     _, _dicts, masses = _random_sources(41, 2, 4, 4, allow_empty=True)
     for rule in RULES:
-        opts = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
-        out = combine(masses, rule=rule, **opts)
+        out = combine(masses, rule=rule, **_opts(rule))
         np.testing.assert_allclose(out.mass.sum(axis=-1), 1.0, atol=1e-12)
 
 
@@ -422,16 +426,10 @@ def test_fold_threshold_does_not_change_results(monkeypatch):
     import nao_fusion.core.belief as belief
 
     _, _, masses = _random_sources(93, 3, 4, 3, batch=6)
-    before = {
-        r: combine(masses, rule=r, on_total_conflict="vacuous")
-        if r == "dempster"
-        else combine(masses, rule=r)
-        for r in RULES
-    }
+    before = {r: combine(masses, rule=r, **_opts(r)) for r in RULES}
     monkeypatch.setattr(belief, "_FOLD_ABOVE", 1)
     for r in RULES:
-        opts = {"on_total_conflict": "vacuous"} if r == "dempster" else {}
-        assert combine(masses, rule=r, **opts).allclose(before[r], atol=1e-12)
+        assert combine(masses, rule=r, **_opts(r)).allclose(before[r], atol=1e-12)
 
 
 def test_decide_ties():

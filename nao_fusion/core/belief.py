@@ -12,7 +12,9 @@ tables are not available to us). This module holds that algebra:
   A row may list the same focal set twice; every function treats the masses as summed.
 * :func:`combine` — conjunctive, Dempster, disjunctive, Yager, Dubois–Prade, Florea, PCR6
   and mean, each on any number of sources; non-associative rules combine all sources at
-  once. :func:`conflict`, :func:`discount`, :func:`decide`, :func:`normalize`,
+  once; Denœux's cautious rule and its normalised form for sources that are not distinct
+  (:func:`conjunctive_weights`, :func:`from_conjunctive_weights`), and
+  :func:`contextual_discount` (one reliability per label) — the block at the end. :func:`conflict`, :func:`discount`, :func:`decide`, :func:`normalize`,
   :func:`florea_weights`.
 * Dense conversion (``to_dense`` / ``from_dense``, length ``2**n`` in binary order: index
   = bitmask) with the exact fast Möbius / zeta transforms (:func:`subset_sum`,
@@ -47,6 +49,12 @@ References
    rules for evidence theory", Information Fusion 10(2), 183–197, 2009.
 .. [Kennes1992] R. Kennes, "Computational aspects of the Möbius transformation of graphs",
    IEEE TSMC 22(2), 201–223, 1992.
+.. [Denoeux2008] T. Denœux, "Conjunctive and disjunctive combination of belief functions
+   induced by nondistinct bodies of evidence", Artificial Intelligence 172(2–3), 234–264,
+   2008.
+.. [Mercier2008] D. Mercier, B. Quost, T. Denœux, "Refined modeling of sensor reliability
+   in the belief function framework using contextual discounting", Information Fusion 9(2),
+   246–258, 2008.
 """
 
 from __future__ import annotations
@@ -61,15 +69,19 @@ __all__ = [
     "MAX_LABELS",
     "RULES",
     "SUM_TOLERANCE",
+    "DogmaticMassError",
     "Frame",
     "MassFunction",
     "TotalConflictError",
     "combine",
     "conflict",
+    "conjunctive_weights",
+    "contextual_discount",
     "decide",
     "decide_set",
     "discount",
     "florea_weights",
+    "from_conjunctive_weights",
     "normalize",
     "subset_mobius",
     "subset_sum",
@@ -92,6 +104,8 @@ RULES = (
     "florea",
     "pcr6",
     "mean",
+    "cautious",
+    "normalized_cautious",
 )
 """Combination rules understood by :func:`combine`."""
 
@@ -101,6 +115,17 @@ _FOLD_ABOVE = 64  # associative rules fold source by source above this many term
 _DENSE_LIMIT = 1 << 27  # largest number of dense entries to_dense() will allocate
 _DENSE_RULES = ("conjunctive", "dempster", "disjunctive", "yager", "florea", "mean")
 _KINDS = ("mass", "belief", "plausibility", "commonality", "implicability")
+
+
+class DogmaticMassError(ValueError):
+    """The cautious rule met a dogmatic mass (m(Ω) = 0): its commonalities have a zero.
+
+    The canonical conjunctive weights need ln q(A) for every A, defined only when
+    m(Ω) > 0 [Denoeux2008]_. Pass ``on_dogmatic="discount"`` to :func:`combine` to
+    Shafer-discount each dogmatic mass by the reliability ``1 − dogmatic_discount`` first,
+    or discount the sources yourself. Our choice (docs/design.md §4.20): a typed error by
+    default, because a silent ε-discount changes the input.
+    """
 
 
 class TotalConflictError(ValueError):
@@ -993,6 +1018,8 @@ _OPTIONS = {
     "florea": {"method", "florea_weights", "florea_x"},
     "pcr6": {"method"},
     "mean": {"method", "weights"},
+    "cautious": {"on_dogmatic", "dogmatic_discount"},
+    "normalized_cautious": {"on_dogmatic", "dogmatic_discount"},
 }
 
 
@@ -1259,6 +1286,19 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         to its focal sets, X_i receiving p·a_i / Σ_j a_j [MartinOsswald2006]_.
     ``mean``
         Σ_i w_i m_i with ``weights`` (default equal; normalised to sum 1).
+    ``cautious``
+        Denœux's cautious rule for sources that need not be distinct [Denoeux2008]_: each
+        source's canonical conjunctive weights (:func:`conjunctive_weights`), their minimum
+        for every A ⊊ Ω, recombined conjunctively (unnormalised: m(∅) may be > 0, like
+        ``conjunctive``). Commutative, associative and idempotent (m ⊘ m = m). Defined for
+        nondogmatic masses (m(Ω) > 0) only: a dogmatic source raises
+        :class:`DogmaticMassError` unless ``on_dogmatic="discount"``, which Shafer-discounts
+        each dogmatic mass by the reliability ``1 − dogmatic_discount`` (default 1e-6)
+        first (docs/design.md §4.20).
+    ``normalized_cautious``
+        ``cautious``, then Dempster's normalisation — Denœux's normalised cautious rule
+        ⊘* (the same max-BetP decisions as ``cautious``; never total conflict, since the
+        result keeps m(Ω) > 0).
 
     Parameters
     ----------
@@ -1270,7 +1310,9 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         ``method`` ("sparse" (default) or "dense": commonality/implicability products and
         Möbius inverses, for conjunctive, dempster, disjunctive, yager, florea, mean);
         ``on_total_conflict`` (dempster); ``florea_weights``, ``florea_x`` (florea);
-        ``weights`` (mean).
+        ``weights`` (mean); ``on_dogmatic`` ("raise" (default) or "discount") and
+        ``dogmatic_discount`` (cautious, normalized_cautious: always computed through the
+        commonalities, on the coarsest frame the sources' focal sets allow).
 
     Returns
     -------
@@ -1282,6 +1324,9 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
     ------
     TotalConflictError
         dempster with k = 1 in some batch element (message names how many and the first).
+    DogmaticMassError
+        cautious, normalized_cautious: a source with m(Ω) = 0 (message names the source,
+        how many batch elements and the first), unless ``on_dogmatic="discount"``.
     ValueError, TypeError
         unknown rule or option, frames differ, batch shapes do not broadcast.
     """
@@ -1289,6 +1334,8 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         raise ValueError(f"rule: expected one of {list(RULES)}, got {rule!r}")
     sources, shape = _sources(masses)
     opts = _parse_options(rule, len(sources), options)
+    if rule in _CAUTIOUS_RULES:  # the rules for non-distinct sources: their own block below
+        return _combine_cautious(rule, sources, shape, options)
     frame = sources[0].frame
     rows = math.prod(shape)
     focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
@@ -1605,3 +1652,366 @@ def decide(
         reject_mask = reject_mask | (best - second <= 1e-12)
     choice = np.where(reject_mask, -1, choice)
     return _scalar_or_array(np.asarray(choice))
+
+
+# --------------------------------------------------------------------------------------
+# non-distinct sources: canonical decomposition, the cautious rule, contextual discounting
+# --------------------------------------------------------------------------------------
+
+_CAUTIOUS_RULES = ("cautious", "normalized_cautious")
+_CAUTIOUS_BUDGET = 1 << 20  # dense entries (rows × 2**atoms × arrays) of one cautious chunk
+_CAUTIOUS_ZERO = 1e-12  # |mass| at or below this after exp and Möbius is rounding: 0
+
+
+def _omega_mass(focal: np.ndarray, mass: np.ndarray, omega: int) -> np.ndarray:
+    """m(Ω) of each row of padded (focal, mass) arrays of shape (R, F)."""
+    return np.sum(np.where(focal == omega, mass, 0.0), axis=-1)
+
+
+def _dogmatic_check(m: MassFunction, what: str) -> None:
+    bad = np.asarray(_omega_mass(m.focal, m.mass, m.frame.omega) <= 0.0)
+    if bad.any():
+        raise DogmaticMassError(
+            f"{what}: m(Ω) = 0 (a dogmatic mass) in {int(bad.sum())} of {bad.size} batch "
+            f"element(s), first at batch index {_first_index(bad)}; the conjunctive weights "
+            "need m(Ω) > 0. Discount the mass first (discount(m, r) with r < 1)"
+        )
+
+
+def _cautious_options(options: dict) -> tuple[str, float]:
+    on = options.get("on_dogmatic", "raise")
+    if on not in ("raise", "discount"):
+        raise ValueError(f"on_dogmatic: expected 'raise' or 'discount', got {on!r}")
+    delta = options.get("dogmatic_discount", 1e-6)
+    if (
+        isinstance(delta, bool)
+        or not isinstance(delta, int | float | np.number)
+        or not 0.0 < float(delta) < 1.0
+    ):
+        raise ValueError(f"dogmatic_discount: expected a number in (0, 1), got {delta!r}")
+    return on, float(delta)
+
+
+def _label_atoms(
+    focals: list[np.ndarray], masses: list[np.ndarray], omega: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """A partition of Ω into atoms, row by row, such that every focal set is a union of atoms.
+
+    Each label that lies in some focal set other than Ω is an atom of its own, numbered in
+    label order; the labels that lie only in Ω, if any, form one last atom.
+
+    Parameters
+    ----------
+    focals, masses : lists of arrays of shape (R, F_i)
+        The sources' rows (entries of mass 0 do not count).
+    omega : int
+        The bitmask of Ω.
+
+    Returns
+    -------
+    atom_masks : ndarray of uint32, shape (R, a_max)
+        The labels of each atom (0 past a row's last atom).
+    n_atoms : ndarray of int64, shape (R,)
+    """
+    used = np.zeros(focals[0].shape[0], dtype=np.uint32)
+    for f, m in zip(focals, masses, strict=True):
+        part = np.where((m != 0) & (f != omega), f, np.uint32(0))
+        used |= np.bitwise_or.reduce(part, axis=1)
+    n_used = _popcount(used)
+    rest = np.uint32(omega) & ~used
+    n_atoms = n_used + (rest != 0)
+    atom_masks = np.zeros((used.size, int(n_atoms.max(initial=1))), dtype=np.uint32)
+    left = used.copy()
+    for p in range(int(n_used.max(initial=0))):  # the used labels one by one, lowest first
+        lowest = left & (np.uint32(0) - left)
+        atom_masks[:, p] = lowest
+        left ^= lowest
+    rows = np.flatnonzero(rest != 0)
+    atom_masks[rows, n_used[rows]] = rest[rows]
+    return atom_masks, n_atoms
+
+
+def _to_atoms(
+    focal: np.ndarray, atom_masks: np.ndarray, n_atoms: np.ndarray, omega: int
+) -> np.ndarray:
+    """Fine bitmasks (R, W) → bitmasks over the atoms of :func:`_label_atoms` (R, W), int64.
+
+    A focal set other than Ω holds used labels only (one atom each); Ω is every atom. An entry
+    of mass 0 may map anywhere (it adds nothing).
+    """
+    coarse = np.zeros(focal.shape, dtype=np.int64)
+    for p in range(atom_masks.shape[1]):  # one pass per atom (≤ n ≤ 20), not per row
+        coarse |= ((focal & atom_masks[:, p, None]) != 0).astype(np.int64) << p
+    full = (np.int64(1) << n_atoms) - 1
+    return np.where(focal == omega, full[:, None], coarse)
+
+
+def _from_atoms(coarse: np.ndarray, atom_masks: np.ndarray) -> np.ndarray:
+    """Bitmasks over the atoms (R, W) → fine bitmasks (R, W); ``atom_masks`` (R, a)."""
+    fine = np.zeros(coarse.shape, dtype=np.uint32)
+    for a in range(atom_masks.shape[1]):
+        fine |= np.where((coarse >> a) & 1 == 1, atom_masks[:, a, None], np.uint32(0))
+    return fine
+
+
+def _fmt_columns(x: np.ndarray, superset: bool, inverse: bool) -> np.ndarray:
+    """The transforms of :func:`superset_sum` and its inverse along axis 0, in place.
+
+    ``x`` has shape (2**a, R): subsets first, the batch innermost, so that each of the ``a``
+    passes adds contiguous blocks (the row-major (R, 2**a) layout of :func:`_fmt` makes the
+    first passes stride over single entries, slow for short vectors).
+    """
+    size, rows = x.shape
+    a = size.bit_length() - 1
+    for i in range(a):
+        v = x.reshape(1 << (a - 1 - i), 2, (1 << i) * rows)
+        lo, hi = v[:, 0], v[:, 1]
+        if superset:
+            if inverse:
+                lo -= hi
+            else:
+                lo += hi
+        elif inverse:
+            hi -= lo
+        else:
+            hi += lo
+    return x
+
+
+def _cautious_dense(dense: list[np.ndarray], normalized: bool) -> np.ndarray:
+    """The cautious rule on dense masses (2**a, R) of nondogmatic sources → dense (2**a, R).
+
+    x = superset-Möbius(ln q) is −ln w on every A ⊊ Ω [Denoeux2008]_ (its entry at Ω is
+    ln m(Ω) = Σ ln w). The rule keeps min w, i.e. max x, sets x(Ω) = −Σ_{A⊊Ω} x(A) (so that
+    q(∅) = 1) and goes back: q = exp(superset-sum(x)), m = superset-Möbius(q).
+    """
+    x12 = None
+    for d in dense:
+        x = _fmt_columns(np.log(_fmt_columns(d, True, False)), True, True)
+        x12 = x if x12 is None else np.maximum(x12, x, out=x12)
+    x12[-1] = 0.0
+    x12[-1] = -x12.sum(axis=0)
+    m12 = _fmt_columns(np.exp(_fmt_columns(x12, True, False)), True, True)
+    if normalized:  # Dempster's normalisation; m12(Ω) > 0, so never total conflict
+        m12[0] = 0.0
+        m12 /= m12.sum(axis=0)
+    m12[np.abs(m12) <= _CAUTIOUS_ZERO] = 0.0
+    return m12
+
+
+def _combine_cautious(
+    rule: str, sources: list[MassFunction], shape: tuple[int, ...], options: dict
+) -> MassFunction:
+    """:func:`combine` for ``cautious`` and ``normalized_cautious``.
+
+    Exact and batched: per row, the labels that lie only in Ω are merged into one atom
+    (:func:`_label_atoms`), the rule runs on dense vectors of ``2**a`` entries with ``a`` the
+    row's number of atoms — rows with the same ``a`` together, subsets-major
+    (:func:`_fmt_columns`) — and the result is mapped back to the labels. This is exact:
+    the conjunctive weights of a mass are ≠ 1 only on intersections of its focal sets (the
+    Möbius inverse of a function of the closure c(B) = ∩{F ⊇ B} vanishes off the closed
+    sets), which are unions of atoms, and the minimum of the weights and their conjunctive
+    recombination stay there. Two thesis cameras need a ≤ 5 instead of 9 labels, three
+    a ≤ 7.
+    """
+    on, delta = _cautious_options(options)
+    frame = sources[0].frame
+    omega = frame.omega
+    rows = math.prod(shape)
+    focals, masses = [], []
+    for i, s in enumerate(sources):
+        f = np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, s.n_focal)
+        m = np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, s.n_focal)
+        dogmatic = _omega_mass(f, m, omega) <= 0.0
+        if dogmatic.any():
+            if on == "raise":
+                raise DogmaticMassError(
+                    f"{rule}: source {i} is dogmatic (m(Ω) = 0) in {int(dogmatic.sum())} of "
+                    f"{rows} batch element(s), first at batch index "
+                    f"{_first_index(dogmatic.reshape(shape))}; the cautious rule needs "
+                    "m(Ω) > 0. Discount the sources first (discount(m, r) with r < 1), or pass "
+                    "on_dogmatic='discount' to discount the dogmatic ones by dogmatic_discount"
+                )
+            fixed = discount(
+                MassFunction(frame, f, m, validate=False), np.where(dogmatic, 1.0 - delta, 1.0)
+            )
+            f, m = fixed.focal, fixed.mass
+        focals.append(np.ascontiguousarray(f))
+        masses.append(np.ascontiguousarray(m))
+    if rows == 0:
+        empty = np.zeros((*shape, 1))
+        return MassFunction(frame, empty.astype(np.uint32), empty, validate=False)
+    atom_masks, n_atoms = _label_atoms(focals, masses, omega)
+    coarse = [_to_atoms(f, atom_masks, n_atoms, omega) for f in focals]
+    width = 1
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for a in np.unique(n_atoms).tolist():
+        group = np.flatnonzero(n_atoms == a)
+        size = 1 << a
+        step = max(1, _CAUTIOUS_BUDGET // (size * (len(sources) + 3)))
+        for start in range(0, group.size, step):
+            idx = group[start : start + step]
+            r = idx.size
+            column = np.arange(r, dtype=np.int64)[:, None]
+            dense = [
+                np.bincount(
+                    (c[idx] * r + column).ravel(), weights=m[idx].ravel(), minlength=size * r
+                ).reshape(size, r)
+                for c, m in zip(coarse, masses, strict=True)
+            ]
+            m12 = _cautious_dense(dense, rule == "normalized_cautious")
+            # sparse rows straight from the (2**a, r) layout, focal sets in increasing order
+            nonzero = m12 != 0.0
+            position = np.cumsum(nonzero, axis=0) - 1
+            subset, row = np.nonzero(nonzero)
+            w = max(int(nonzero.sum(axis=0).max(initial=0)), 1)
+            f = np.zeros((r, w), dtype=np.int64)
+            m = np.zeros((r, w))
+            f[row, position[subset, row]] = subset
+            m[row, position[subset, row]] = m12[subset, row]
+            parts.append((idx, _from_atoms(f, atom_masks[idx, :a]), m))
+            width = max(width, w)
+    # The atoms keep the labels' order and the labels outside them lie in Ω alone, so the
+    # rows are already in increasing bitmask order (canonical), without duplicates.
+    focal = np.zeros((rows, width), dtype=np.uint32)
+    mass = np.zeros((rows, width))
+    for idx, f, m in parts:
+        focal[idx, : f.shape[1]] = f
+        mass[idx, : m.shape[1]] = m
+    return MassFunction(
+        frame, focal.reshape((*shape, width)), mass.reshape((*shape, width)), validate=False
+    )
+
+
+def conjunctive_weights(m: MassFunction) -> np.ndarray:
+    """Canonical conjunctive weights w(A), A ⊊ Ω, of nondogmatic masses [Denoeux2008]_.
+
+    m = ∩_{A ⊊ Ω} A^{w(A)}, where A^w is the (generalised) simple mass m(A) = 1 − w,
+    m(Ω) = w, and ln w(A) = −Σ_{B ⊇ A} (−1)^{|B|−|A|} ln q(B). A separable mass has every
+    w ≤ 1; a weight above 1 marks a mass that is not separable. w(A) = 1 wherever A is not
+    an intersection of focal sets.
+
+    Parameters
+    ----------
+    m : MassFunction
+        Any batch shape, m(Ω) > 0 everywhere; dense over ``2**n`` subsets.
+
+    Returns
+    -------
+    ndarray of float64, shape (..., 2**n − 1)
+        Index = bitmask of A (binary order); Ω, the last bitmask, has no weight.
+
+    Raises
+    ------
+    DogmaticMassError
+        m(Ω) = 0 somewhere.
+
+    Examples
+    --------
+    >>> f = Frame(["a", "b", "c"])
+    >>> w = conjunctive_weights(f.mass({"a": 0.6, f.labels: 0.4}))
+    >>> float(w[f.to_mask("a")]), float(w[f.to_mask(("a", "b"))])
+    (0.4, 1.0)
+    """
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    _dogmatic_check(m, "conjunctive_weights")
+    x = superset_mobius(np.log(m.to_dense("commonality")))
+    return np.exp(-x[..., :-1])
+
+
+def from_conjunctive_weights(frame: Frame, weights: Any) -> MassFunction:
+    """The mass ∩_{A ⊊ Ω} A^{w(A)} of conjunctive weights (inverse of :func:`conjunctive_weights`).
+
+    Parameters
+    ----------
+    frame : Frame
+    weights : array_like, shape (..., 2**n − 1)
+        w(A) > 0 for every A ⊊ Ω in binary order (1 = no evidence on A).
+
+    Returns
+    -------
+    MassFunction
+        Validated: weights that are no mass function's (a negative mass) raise ValueError.
+
+    Examples
+    --------
+    >>> f = Frame(["a", "b"])
+    >>> w = np.ones(3)
+    >>> w[f.to_mask("a")] = 0.4
+    >>> from_conjunctive_weights(f, w)
+    MassFunction({('a',): 0.6, Ω: 0.4})
+    """
+    if not isinstance(frame, Frame):
+        raise TypeError(f"frame: expected a Frame, got {type(frame).__name__}")
+    w = np.asarray(weights, dtype=np.float64)
+    size = (1 << frame.n) - 1
+    if w.ndim == 0 or w.shape[-1] != size:
+        raise ValueError(
+            f"weights: expected shape (..., {size}) for a frame of {frame.n} labels (every "
+            f"A ⊊ Ω), got {w.shape}"
+        )
+    if not np.all(np.isfinite(w)) or (w <= 0).any():
+        raise ValueError("weights: expected finite weights > 0")
+    x = np.concatenate([-np.log(w), np.zeros((*w.shape[:-1], 1))], axis=-1)
+    x[..., -1] = -x.sum(axis=-1)
+    m = superset_mobius(np.exp(superset_sum(x)))
+    return _from_dense_masses(frame, np.where(np.abs(m) <= _CAUTIOUS_ZERO, 0.0, m), True)
+
+
+def contextual_discount(m: MassFunction, reliability: Any) -> MassFunction:
+    """Contextual discounting with one reliability per label [Mercier2008]_.
+
+    The source is reliable with degree β_k when the truth is ω_k: with discount rates
+    α_k = 1 − β_k, m' = m ∪ m_1 ∪ … ∪ m_n (disjunctive rule) where m_k(∅) = β_k and
+    m_k({ω_k}) = α_k. In implicabilities, b'(A) = b(A)·∏_{k ∉ A} β_k, computed densely
+    (``2**n`` entries per mass function); the contour becomes
+    pl'({ω_k}) = 1 − β_k·(1 − pl({ω_k})). Equal β_k = r give the contour of Shafer's discount
+    by r (:func:`discount`) but not its mass (a focal set B grows into B ∪ C, C a random set
+    of the other labels, instead of into Ω). Thesis: not available (the thesis discounts each
+    camera by one number, §3.3.1); an extension (docs/design.md §4.21).
+
+    Parameters
+    ----------
+    m : MassFunction
+        Any batch shape.
+    reliability : array_like in [0, 1], shape (..., n)
+        β_k in frame order; leading dimensions broadcast against the batch shape.
+
+    Returns
+    -------
+    MassFunction
+        The broadcast batch shape.
+
+    Examples
+    --------
+    >>> f = Frame(["a", "b"])
+    >>> contextual_discount(f.mass({"a": 1.0}), [1.0, 0.5])  # half reliable when the truth is b
+    MassFunction({('a',): 0.5, Ω: 0.5})
+    >>> contextual_discount(f.mass({"a": 1.0}), [0.5, 1.0])  # it never excludes a: unchanged
+    MassFunction({('a',): 1})
+    """
+    if not isinstance(m, MassFunction):
+        raise TypeError(f"m: expected a MassFunction, got {type(m).__name__}")
+    n = m.frame.n
+    beta = _check_reliability(reliability)
+    if beta.ndim == 0 or beta.shape[-1] != n:
+        raise ValueError(
+            f"reliability: expected shape (..., {n}), one reliability per label in frame "
+            f"order, got {beta.shape}"
+        )
+    try:
+        shape = np.broadcast_shapes(m.batch_shape, beta.shape[:-1])
+    except ValueError:
+        raise ValueError(
+            f"reliability: leading shape {beta.shape[:-1]} does not broadcast with the batch "
+            f"shape {m.batch_shape}"
+        ) from None
+    beta = np.broadcast_to(beta, (*shape, n))
+    b = m.broadcast_to(shape).to_dense("implicability")
+    factor = np.ones_like(b)
+    for k in range(n):  # one pass per label (n ≤ 20): ∏ β_k over the labels outside A
+        view = factor.reshape((*shape, 1 << (n - 1 - k), 2, 1 << k))
+        view[..., 0, :] *= beta[..., k, None, None]
+    out = subset_mobius(b * factor)
+    return _from_dense_masses(m.frame, np.where(np.abs(out) <= 1e-13, 0.0, out), False)
