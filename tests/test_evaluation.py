@@ -147,3 +147,51 @@ def test_describe_masses_leaves_out_negligible_sets():
     assert tables.describe_masses(col) == "m({red}) = 0.61, m(Ω) = 0.38"
     with pytest.raises(TypeError, match="column"):
         tables.describe_masses([0.5])
+
+
+# -- statistics of the non-distinct study: any statistic of the means or of the trials --------
+
+
+def test_bootstrap_statistic_of_a_mean_is_the_bootstrap_interval():
+    rng = np.random.default_rng(4)
+    x = (rng.random((80, 2)) < [0.7, 0.4]).astype(float)
+    low, high = statistics.bootstrap_interval(x, n_boot=300, seed=9)
+    got = statistics.bootstrap_statistic(x, lambda m: m[:, 0] - m[:, 1], n_boot=300, seed=9)
+    diff = statistics.paired_difference(x[:, 0], x[:, 1], n_boot=300, seed=9)
+    assert got == pytest.approx((diff.ci_low, diff.ci_high))
+    first = statistics.bootstrap_statistic(x, lambda m: m[:, 0], n_boot=300, seed=9)
+    assert first == pytest.approx((low[0], high[0]))
+    with pytest.raises(ValueError, match="one per resample"):
+        statistics.bootstrap_statistic(x, lambda m: m, n_boot=10)
+    with pytest.raises(TypeError, match="callable"):
+        statistics.bootstrap_statistic(x, 3)
+
+
+def test_bootstrap_function_matches_a_brute_force_resample():
+    rng = np.random.default_rng(5)
+    x = rng.random(50)
+    got = statistics.bootstrap_function(
+        lambda idx: float(np.median(x[idx])), 50, n_boot=200, seed=3
+    )
+    draws = np.random.default_rng(3)
+    values = [np.median(x[draws.integers(0, 50, size=50)]) for _ in range(200)]
+    assert got == pytest.approx(tuple(np.quantile(values, [0.025, 0.975])))
+    assert np.isnan(statistics.bootstrap_function(lambda idx: 0.0, 5, n_boot=0)[0])
+    with pytest.raises(ValueError, match="n:"):
+        statistics.bootstrap_function(lambda idx: 0.0, 0)
+
+
+def test_selective_risk_and_brier_score():
+    score = [0.9, 0.8, 0.8, 0.3, -1.0]
+    correct = np.array([True, False, True, True, False])
+    assert calibration.selective_risk(score, correct, 0.4) == pytest.approx(
+        0.5
+    )  # ties: trial order
+    assert calibration.selective_risk(score, correct, 1.0) == pytest.approx(0.4)
+    assert calibration.selective_risk(score, correct, 0.2) == 0.0
+    with pytest.raises(ValueError, match="coverage"):
+        calibration.selective_risk(score, correct, 0.0)
+    p = np.array([[1.0, 0.0], [0.5, 0.5], [0.0, 1.0]])
+    np.testing.assert_allclose(calibration.brier_score(p, [0, 0, 0]), [0.0, 0.5, 2.0])
+    with pytest.raises(ValueError, match="truth"):
+        calibration.brier_score(p, [0, 2, 0])

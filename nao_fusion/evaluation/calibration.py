@@ -28,7 +28,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["auroc", "calibration_table", "expected_calibration_error", "risk_coverage"]
+__all__ = [
+    "auroc",
+    "brier_score",
+    "calibration_table",
+    "expected_calibration_error",
+    "risk_coverage",
+    "selective_risk",
+]
 
 
 def _scores_and_correct(score, correct, what: str = "score") -> tuple[np.ndarray, np.ndarray]:
@@ -82,6 +89,36 @@ def risk_coverage(score, correct, thresholds=None) -> pd.DataFrame:
             "n": s.size,
         }
     )
+
+
+def selective_risk(score, correct, coverage: float) -> float:
+    """Risk of the most confident decisions: the share wrong among the ⌈coverage·n⌉ top scores.
+
+    Compares systems at the **same coverage** exactly (rather than at the same threshold τ,
+    :func:`risk_coverage`). Equal scores are taken in trial order (our choice: deterministic).
+
+    Parameters
+    ----------
+    score : array_like, shape (n,)
+        The decided label's score of each trial (e.g. its fused BetP; −1 for no decision,
+        which ranks last).
+    correct : array_like of bool, shape (n,)
+    coverage : float
+        Share of the trials decided, in (0, 1].
+
+    Examples
+    --------
+    >>> selective_risk([0.9, 0.8, 0.3, 0.2], [True, False, True, False], 0.5)
+    0.5
+    """
+    s, c = _scores_and_correct(score, correct)
+    if isinstance(coverage, bool) or not isinstance(coverage, int | float | np.floating):
+        raise TypeError(f"coverage: expected a number in (0, 1], got {coverage!r}")
+    if not 0.0 < coverage <= 1.0:
+        raise ValueError(f"coverage: expected a number in (0, 1], got {coverage!r}")
+    k = int(np.ceil(coverage * s.size - 1e-9))
+    top = np.argsort(-s, kind="stable")[:k]
+    return float(1.0 - c[top].mean())
 
 
 def _bins(n_bins) -> np.ndarray:
@@ -164,3 +201,39 @@ def auroc(score, positive) -> float:
     ranks = pd.Series(s).rank(method="average").to_numpy()
     u = ranks[p].sum() - n_pos * (n_pos + 1) / 2
     return float(u / (n_pos * n_neg))
+
+
+def brier_score(probability, truth) -> np.ndarray:
+    """Per-trial Brier score Σ_k (p_k − δ_k)² of a probability over the labels [Brier1950]_.
+
+    A proper score of the whole distribution (e.g. a fused BetP), not only of the decided
+    label: it rewards being right *and* being as sure as the frequency of being right.
+
+    Parameters
+    ----------
+    probability : array_like, shape (n, K)
+        One probability vector per trial (rows sum to 1).
+    truth : array_like of int, shape (n,)
+        The true label's index.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        In [0, 2]; 0 for a certain right answer, 2 for a certain wrong one.
+
+    References
+    ----------
+    .. [Brier1950] G. W. Brier, "Verification of forecasts expressed in terms of probability",
+       Monthly Weather Review 78(1), 1–3, 1950.
+    """
+    p = np.asarray(probability, dtype=np.float64)
+    t = np.asarray(truth)
+    if p.ndim != 2 or p.shape[0] == 0 or not np.isfinite(p).all():
+        raise ValueError(f"probability: expected finite rows of shape (n, K), got {p.shape}")
+    if t.shape != (p.shape[0],) or not np.issubdtype(t.dtype, np.integer):
+        raise ValueError(f"truth: expected {p.shape[0]} integer label indices, got {t.shape}")
+    if (t < 0).any() or (t >= p.shape[1]).any():
+        raise ValueError(f"truth: label indices must lie in [0, {p.shape[1] - 1}]")
+    delta = np.zeros_like(p)
+    delta[np.arange(t.size), t] = 1.0
+    return np.sum((p - delta) ** 2, axis=1)

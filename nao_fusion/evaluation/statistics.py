@@ -21,7 +21,9 @@ __all__ = [
     "PRACTICAL_MARGIN",
     "VERDICTS",
     "PairedDifference",
+    "bootstrap_function",
     "bootstrap_interval",
+    "bootstrap_statistic",
     "conditional_difference",
     "minimum_detectable_difference",
     "nanmean_columns",
@@ -139,6 +141,97 @@ def _resampled_means(ind: np.ndarray, n_boot: int, rng: np.random.Generator) -> 
             num[start : start + b, col] = values[rows, col].sum(axis=1)
             den[start : start + b, col] = valid[rows, col].sum(axis=1)
     return np.where(den > 0, num / np.maximum(den, 1), np.nan)
+
+
+def bootstrap_statistic(
+    indicators,
+    statistic,
+    *,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator = 0,
+    level: float = 0.95,
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of a statistic of the column means of ``indicators``.
+
+    The trials (rows) are resampled as in :func:`bootstrap_interval`; ``statistic`` maps the
+    column means of each resample to one number — e.g. Yule's Q from the four cells of a
+    2 × 2 table given as four indicator columns.
+
+    Parameters
+    ----------
+    indicators : array_like, shape (n, M)
+        Per-trial values (NaN = not counted).
+    statistic : callable
+        ``statistic(means)`` with ``means`` of shape (B, M), returning shape (B,); NaN where
+        undefined (those resamples are left out).
+    n_boot, seed, level
+        As in :func:`bootstrap_interval`.
+
+    Returns
+    -------
+    (low, high) : two floats
+        NaN when no resample gives a defined value, or ``n_boot`` is 0.
+    """
+    ind = np.asarray(indicators, dtype=np.float64)
+    if ind.ndim != 2:
+        raise ValueError(f"indicators: expected shape (n, M), got {ind.shape}")
+    if not callable(statistic):
+        raise TypeError(f"statistic: expected a callable, got {type(statistic).__name__}")
+    n_boot = _check_n_boot(n_boot)
+    alpha = 1.0 - _check_level(level)
+    if ind.shape[0] == 0 or n_boot == 0:
+        return float("nan"), float("nan")
+    values = np.asarray(statistic(_resampled_means(ind, n_boot, _generator(seed))), float)
+    if values.shape != (n_boot,):
+        raise ValueError(
+            f"statistic: expected {n_boot} values (one per resample), got {values.shape}"
+        )
+    low, high = _percentiles(values[:, None], alpha)
+    return float(low[0]), float(high[0])
+
+
+def bootstrap_function(
+    statistic,
+    n: int,
+    *,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator = 0,
+    level: float = 0.95,
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of any statistic of the trials, by resampling their indices.
+
+    For statistics that are not functions of column means, such as the selective risk of the
+    most confident half of the decisions, or its difference between two systems scored on the
+    same trials (``statistic`` then computes both on the same resample: the pairing is kept).
+    Each resample draws ``n`` trial indices with replacement, as :func:`bootstrap_interval` does.
+
+    Parameters
+    ----------
+    statistic : callable
+        ``statistic(indices)`` → float, for an int array of ``n`` trial indices; NaN where
+        undefined (left out).
+    n : int
+        Number of trials (> 0).
+    n_boot, seed, level
+        As in :func:`bootstrap_interval`.
+
+    Returns
+    -------
+    (low, high) : two floats
+        NaN when no resample gives a defined value, or ``n_boot`` is 0.
+    """
+    if not callable(statistic):
+        raise TypeError(f"statistic: expected a callable, got {type(statistic).__name__}")
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n: expected a number of trials ≥ 1, got {n!r}")
+    n_boot = _check_n_boot(n_boot)
+    alpha = 1.0 - _check_level(level)
+    if n_boot == 0:
+        return float("nan"), float("nan")
+    rng = _generator(seed)
+    values = np.array([float(statistic(rng.integers(0, n, size=n))) for _ in range(n_boot)])
+    low, high = _percentiles(values[:, None], alpha)
+    return float(low[0]), float(high[0])
 
 
 def _percentiles(means: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:

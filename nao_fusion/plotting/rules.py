@@ -45,6 +45,8 @@ METHOD_STYLE: dict[str, str] = {
     "dubois_prade": "#666666",
     "mean": "#b3b3b3",
     "disjunctive": "#a6a6a6",
+    "cautious": "#595959",
+    "normalized_cautious": "#595959",
 }
 
 #: Marker of each rule (and of the single cameras: squares).
@@ -56,6 +58,8 @@ RULE_MARKER: dict[str, str] = {
     "dubois_prade": "v",
     "mean": "X",
     "disjunctive": "P",
+    "cautious": "*",
+    "normalized_cautious": "*",
 }
 
 #: Line style of each rule.
@@ -67,6 +71,8 @@ RULE_LINESTYLE: dict[str, str] = {
     "dubois_prade": (0, (5, 1, 1, 1, 1, 1)),
     "mean": (0, (1, 2)),
     "disjunctive": (0, (8, 2)),
+    "cautious": (0, (3, 1, 1, 1)),
+    "normalized_cautious": (0, (3, 1, 1, 1)),
 }
 
 #: Bar hatch of each rule.
@@ -78,6 +84,8 @@ RULE_HATCH: dict[str, str] = {
     "dubois_prade": "--",
     "mean": "oo",
     "disjunctive": "++",
+    "cautious": "\\\\",
+    "normalized_cautious": "\\\\",
 }
 
 
