@@ -86,6 +86,7 @@ def main(quick: bool = False) -> pd.DataFrame:
             repeat,
         )
         sample = [[c[i].to_dict() for i in range(n_peer)] for c in sources]
+        _evtools_cautious([s[:2] for s in sample])  # warm-up (imports, first allocations)
         t0 = time.perf_counter()
         theirs = _evtools_cautious(sample)
         t_peer = (time.perf_counter() - t0) / n_peer

@@ -3,7 +3,7 @@
 Every decimal number (``0.97``, ``11.5``) and percentage (``82 %``) in a notebook's markdown
 cells, and in README's results block (between ``<!-- results:begin -->`` and
 ``<!-- results:end -->``), must be a value of the committed tables, at the precision printed:
-a notebook's own ``figures/NN_*.csv`` and ``figures/claims.csv`` (README: every table of
+a notebook's own ``figures/NN_*.csv`` (and the tables of :data:`EXTRA_TABLES`) and ``figures/claims.csv`` (README: every table of
 ``figures/``). The parameters a notebook sets in its ``parameters`` cell count as values too.
 Section, table and figure numbers (§2.5.1, Table 3.11, Fig. 2.13), link targets and inline
 code are not results and are skipped. A failure lists every number that no table holds.
@@ -36,6 +36,7 @@ CHECKED: tuple[str, ...] = (
     "05_two_camera_fusion.ipynb",
     "06_three_camera_fusion.ipynb",
     "07_heterogeneous_object_recognition.ipynb",
+    "09_non_distinct_sources.ipynb",
 )
 
 #: Tables a notebook writes under names without its ``NN_`` prefix (the thesis's table numbers
@@ -46,6 +47,7 @@ EXTRA_TABLES: dict[str, tuple[str, ...]] = {
     "05": ("table_3_1[12]*.csv",),
     "06": ("table_3_1[34]*.csv", "rules_*.csv", "fused_set_rates.csv"),
     "07": ("table_4_*.csv",),
+    "09": ("claims_non_distinct.csv",),
 }
 
 _NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")

@@ -53,3 +53,15 @@ def test_merge_without_claims(tmp_path):
 def test_claim_requires_numbers(bad):
     with pytest.raises(TypeError):
         reporting.claim("c", 3, "question", "t", "s", "m", bad, 0, 0, 1)
+
+
+def test_non_distinct_claims_get_their_own_table():
+    rows = [
+        reporting.claim("ch3_x_hsv", 3, "thesis", "fusion helps", "§1.3", "m", 0.1, 0.05, 0.2, 9),
+        reporting.claim("nd_y_hsv", 3, "question", "cautious helps", "ours", "m", 0.1, 0.0, 0.2, 9),
+        reporting.claim("nd_y_lab", 3, "question", "cautious helps", "ours", "m", 0.2, 0.1, 0.3, 9),
+    ]
+    text = reporting.results_markdown(pd.DataFrame(rows))
+    chapters, beyond = text.split("**Beyond the thesis")
+    assert "fusion helps" in chapters and "cautious helps" not in chapters
+    assert beyond.count("cautious helps") == 1 and "| HSV | Lab |" in beyond

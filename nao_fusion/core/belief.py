@@ -1786,12 +1786,14 @@ def _cautious_dense(dense: list[np.ndarray], normalized: bool) -> np.ndarray:
     q(∅) = 1) and goes back: q = exp(superset-sum(x)), m = superset-Möbius(q).
     """
     x12 = None
-    for d in dense:
-        x = _fmt_columns(np.log(_fmt_columns(d, True, False)), True, True)
+    for d in dense:  # in place: d becomes q, then ln q, then x
+        q = _fmt_columns(d, True, False)
+        x = _fmt_columns(np.log(q, out=q), True, True)
         x12 = x if x12 is None else np.maximum(x12, x, out=x12)
     x12[-1] = 0.0
     x12[-1] = -x12.sum(axis=0)
-    m12 = _fmt_columns(np.exp(_fmt_columns(x12, True, False)), True, True)
+    q12 = _fmt_columns(x12, True, False)
+    m12 = _fmt_columns(np.exp(q12, out=q12), True, True)
     if normalized:  # Dempster's normalisation; m12(Ω) > 0, so never total conflict
         m12[0] = 0.0
         m12 /= m12.sum(axis=0)

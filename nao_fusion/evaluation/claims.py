@@ -1,6 +1,7 @@
 """Reproduction outputs: the claims table and the README results block.
 
-Each chapter notebook writes its own claims file (``claims_ch2_3.csv``, ``claims_ch4.csv``)
+Each chapter notebook writes its own claims file (``claims_ch2_3.csv``, ``claims_ch4.csv``,
+and notebook 09's ``claims_non_distinct.csv``, whose ids start with :data:`NON_DISTINCT`)
 with :func:`claim`; ``nao-fusion reproduce`` then merges them into ``claims.csv``
 (:func:`merge_claims`); the figures gallery is written by :mod:`nao_fusion.reproduce`.
 """
@@ -17,6 +18,7 @@ from nao_fusion.evaluation import statistics
 __all__ = [
     "CLAIM_COLUMNS",
     "KINDS",
+    "NON_DISTINCT",
     "RESULTS_BEGIN",
     "RESULTS_END",
     "claim",
@@ -28,6 +30,10 @@ __all__ = [
 #: Markers of the block of README that :func:`update_results_block` rewrites.
 RESULTS_BEGIN = "<!-- results:begin -->"
 RESULTS_END = "<!-- results:end -->"
+
+#: Prefix of the claim ids of notebook 09 (cameras that are not distinct sources): they get a
+#: table of their own in the results block.
+NON_DISTINCT = "nd_"
 
 #: Kinds of claim: ``thesis`` when docs/thesis.md quotes the section that states it,
 #: ``question`` when it is our question (e.g. three cameras against two).
@@ -201,9 +207,11 @@ def results_markdown(table: pd.DataFrame) -> str:
             "balls_rulebase",
         ): "Chapters 2–3, rule base re-fitted on the balls' calibration split (our extension)",
         (4, ""): "Chapter 4, NAO + IP + Xtion (Dempster, max BetP)",
+        (9, ""): "Beyond the thesis: cameras that are not distinct sources (notebook 09)",
     }
     parts["group"] = [
-        (4 if c == 4 else 2, v) for c, v in zip(parts["chapter"], parts["variant"], strict=True)
+        (9, v) if str(i).startswith(NON_DISTINCT) else (4 if c == 4 else 2, v)
+        for i, c, v in zip(parts["claim_id"], parts["chapter"], parts["variant"], strict=True)
     ]
     for group, title in titles.items():
         sub = parts[parts["group"] == group]
