@@ -58,7 +58,7 @@ RULE_MARKER: dict[str, str] = {
     "dubois_prade": "v",
     "mean": "X",
     "disjunctive": "P",
-    "cautious": "*",
+    "cautious": "h",
     "normalized_cautious": "*",
 }
 
@@ -71,7 +71,7 @@ RULE_LINESTYLE: dict[str, str] = {
     "dubois_prade": (0, (5, 1, 1, 1, 1, 1)),
     "mean": (0, (1, 2)),
     "disjunctive": (0, (8, 2)),
-    "cautious": (0, (3, 1, 1, 1)),
+    "cautious": (0, (3, 2, 1, 2)),
     "normalized_cautious": (0, (3, 1, 1, 1)),
 }
 
@@ -84,7 +84,7 @@ RULE_HATCH: dict[str, str] = {
     "dubois_prade": "--",
     "mean": "oo",
     "disjunctive": "++",
-    "cautious": "\\\\",
+    "cautious": "||",
     "normalized_cautious": "\\\\",
 }
 
