@@ -3,7 +3,7 @@
 The thesis workload of ``bench_belief.py`` (on the 9-colour frame each camera's mass has a
 singleton {k}, an adjacent pair {k, k±1} and Ω, Dirichlet masses — nondogmatic, as the
 cautious rule needs): 2 or 3 cameras combined per trial, a batch of ``n`` trials in one call.
-Our cautious rule (``combine(..., rule="cautious")``, docs/design.md §4.20) is timed against our
+Our cautious rule (``combine(..., rule="cautious")``, docs/design.md §4.28) is timed against our
 own Dempster rule on the **same** batch, interleaved, best of ``repeat`` runs each; the target is
 a throughput ratio cautious / Dempster of at least 1/5. evtools-dst's ``combinations.cautious``
 (pairwise, dense 2**9 vectors, one mass at a time) is timed on a sample of the same masses;

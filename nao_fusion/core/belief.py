@@ -123,7 +123,7 @@ class DogmaticMassError(ValueError):
     The canonical conjunctive weights need ln q(A) for every A, defined only when
     m(Ω) > 0 [Denoeux2008]_. Pass ``on_dogmatic="discount"`` to :func:`combine` to
     Shafer-discount each dogmatic mass by the reliability ``1 − dogmatic_discount`` first,
-    or discount the sources yourself. Our choice (docs/design.md §4.20): a typed error by
+    or discount the sources yourself. Our choice (docs/design.md §4.28): a typed error by
     default, because a silent ε-discount changes the input.
     """
 
@@ -1294,7 +1294,7 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         nondogmatic masses (m(Ω) > 0) only: a dogmatic source raises
         :class:`DogmaticMassError` unless ``on_dogmatic="discount"``, which Shafer-discounts
         each dogmatic mass by the reliability ``1 − dogmatic_discount`` (default 1e-6)
-        first (docs/design.md §4.20).
+        first (docs/design.md §4.28).
     ``normalized_cautious``
         ``cautious``, then Dempster's normalisation — Denœux's normalised cautious rule
         ⊘* (the same max-BetP decisions as ``cautious``; never total conflict, since the
@@ -1971,7 +1971,7 @@ def contextual_discount(m: MassFunction, reliability: Any) -> MassFunction:
     pl'({ω_k}) = 1 − β_k·(1 − pl({ω_k})). Equal β_k = r give the contour of Shafer's discount
     by r (:func:`discount`) but not its mass (a focal set B grows into B ∪ C, C a random set
     of the other labels, instead of into Ω). Thesis: not available (the thesis discounts each
-    camera by one number, §3.3.1); an extension (docs/design.md §4.21).
+    camera by one number, §3.3.1); an extension (docs/design.md §4.29).
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ quadratic: each β_k has the closed-form least-squares minimiser
 constraint, since each one-dimensional quadratic is convex (:func:`fit_contextual_discount`).
 The plain (Shafer) discount has the same contour with one β for every label
 (:func:`fit_discount`). Thesis: not available (the thesis discounts each camera by one number
-whose value and origin are not given, §3.3.1); our extension (docs/design.md §4.21).
+whose value and origin are not given, §3.3.1); our extension (docs/design.md §4.29).
 
 Everything here works on contours (arrays), not on mass functions: :func:`contour` reads the
 contour of a :class:`~nao_fusion.core.belief.MassFunction`, and

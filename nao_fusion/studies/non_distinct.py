@@ -7,11 +7,11 @@ it. This module, the algorithms of notebook 09, measures and answers it:
 
 * :func:`distinctness` — how dependent are two cameras' errors, per colour and per lighting:
   Yule's Q of their right/wrong table, the fraction of shared wrong decisions, both-wrong
-  beside what independence would give (docs/design.md §4.22);
+  beside what independence would give (docs/design.md §4.30);
 * :func:`learn_discounts` — each camera's discount learned on the **calibration** split by
   the plausibility-contour loss of Mercier, Quost & Denœux (2008): one reliability per colour
   (contextual discounting) and one number (plain discounting), beside the reliable-rate
-  reliability of docs/design.md §4.7 (§4.21);
+  reliability of docs/design.md §4.7 (§4.29);
 * :func:`fuse_discounted` — discount → combine (Dempster, the normalised cautious rule of
   Denœux 2008, Yager, Florea) for every trial of a split, in the
   :class:`~nao_fusion.studies.colour_fusion.FusedTrials` form that
@@ -25,7 +25,7 @@ it. This module, the algorithms of notebook 09, measures and answers it:
 * :func:`claims` — the notebook's questions as rows of kind ``question`` of the claims table.
 
 Thesis: not available (no dependence between sources is discussed); everything here is our
-extension (docs/design.md §4.20–4.22).
+extension (docs/design.md §4.28–4.22).
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ COMPARED_RULES: tuple[str, ...] = ("dempster", "normalized_cautious", "yager", "
 
 #: How each camera's mass is discounted before combination: by its reliable detection rate
 #: (docs/design.md §4.7), by the plain r or the per-colour β learned with the contour loss
-#: (§4.21), or not at all.
+#: (§4.29), or not at all.
 DISCOUNTINGS: tuple[str, ...] = ("reliable-rate", "plain", "contextual", "none")
 
 _CAUTIOUS = ("cautious", "normalized_cautious")
@@ -198,7 +198,7 @@ def learn_discounts(
     its calibration balls; the contextual β and the plain r by
     :func:`nao_fusion.core.source_reliability.fit_contextual_discount` and
     :func:`~nao_fusion.core.source_reliability.fit_discount` (closed-form minimisers of the
-    contour loss, docs/design.md §4.21); the reliable-rate r by
+    contour loss, docs/design.md §4.29); the reliable-rate r by
     :func:`~nao_fusion.studies.colour_observations.camera_reliability`.
 
     Parameters
@@ -300,7 +300,7 @@ def _combine(sources: list[belief.MassFunction], rule: str) -> belief.MassFuncti
 
     Dempster's rule on total conflict gives the vacuous mass (no decision, as in
     :func:`nao_fusion.studies.colour_fusion.combine_sources`). The cautious rules take the
-    opt-in discount of dogmatic masses (docs/design.md §4.20): a contextually discounted
+    opt-in discount of dogmatic masses (docs/design.md §4.28): a contextually discounted
     hesitation {k, k'} stays dogmatic when β = 1 for every other colour
     (:func:`dogmatic_counts` says how often). Masses with many focal sets (contextual
     discounting gives up to 2⁹) are combined by the dense transforms.
@@ -781,7 +781,7 @@ def distinctness(
     """How dependent the cameras' errors are: every pair, per colour and per condition.
 
     A camera is right when its own max-BetP decision is the true colour; a no-decision is
-    wrong (docs/design.md §4.22).
+    wrong (docs/design.md §4.30).
 
     Parameters
     ----------
