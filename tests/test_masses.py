@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_fusion.core import colours, masses
-from nao_fusion.core.belief import Frame, combine
+from nao_fusion.core.belief import Frame, combine, discount
 
 FRAME = masses.colour_frame()
 
@@ -118,6 +118,77 @@ def test_votes_batch_and_empty():
     assert m[0].to_dict() == {frozenset({"duck"}): 1.0}
     empty = masses.from_votes(np.zeros((0, 2), dtype=int), OBJECTS)
     assert empty.to_dict() == {frozenset(OBJECTS.labels): 1.0}
+
+
+def test_votes_prior_weight_is_josang_elouedi_evidence_mapping_and_a_discount():
+    # Jøsang & Elouedi (2007): evidence r over N points, prior weight W -> m = r / (W + N),
+    # m(Ω) = W / (W + N); the same as Shafer discounting with reliability N / (N + W)
+    votes = np.array([[0, 0], [0, 1], [1, 0], [2, -1], [1, 1]])
+    for w in (0.5, 2.0, 7.0):
+        d = masses.from_votes(votes, OBJECTS, prior_weight=w).to_dict()
+        total = 5 + w
+        assert d == pytest.approx(
+            {
+                frozenset({"duck"}): 1 / total,
+                frozenset({"duck", "teddy"}): 2 / total,
+                frozenset(OBJECTS.labels): (1 + w) / total,
+                frozenset({"teddy"}): 1 / total,
+            }
+        )
+        plain = masses.from_votes(votes, OBJECTS)
+        ref = discount(plain, 5 / total).to_dict()
+        assert d.keys() == ref.keys()
+        assert [d[k] for k in ref] == pytest.approx(list(ref.values()), abs=1e-15)
+    assert masses.from_votes(votes, OBJECTS, prior_weight=0.0).to_dict() == pytest.approx(
+        masses.from_votes(votes, OBJECTS).to_dict()
+    )
+
+
+def test_few_votes_give_near_ignorance_and_none_the_vacuous_mass():
+    # a textureless object: one feature point is not a certain answer when W > 0
+    one = masses.from_votes(np.array([[2, 2]]), OBJECTS, prior_weight=2)
+    assert one.to_dict() == pytest.approx(
+        {frozenset({"cube"}): 1 / 3, frozenset(OBJECTS.labels): 2 / 3}
+    )
+    assert masses.from_votes(np.array([[2, 2]]), OBJECTS).to_dict() == {frozenset({"cube"}): 1.0}
+    # the uncertainty W / (N + W) falls towards 0 as the points pile up
+    omega = frozenset(OBJECTS.labels)
+    u = [
+        masses.from_votes(np.full((n, 2), 1), OBJECTS, 2.0).to_dict()[omega]
+        for n in (1, 3, 10, 100)
+    ]
+    np.testing.assert_allclose(u, [2 / 3, 2 / 5, 2 / 12, 2 / 102])
+    # no point at all: the vacuous mass for any W, in a batch too, never NaN
+    for w in (0.0, 2.0):
+        empty = masses.from_votes(np.zeros((3, 0, 2), dtype=int), OBJECTS, prior_weight=w)
+        assert empty.batch_shape == (3,)
+        for i in range(3):
+            assert empty[i].to_dict() == {frozenset(OBJECTS.labels): 1.0}
+        betp = empty.pignistic()
+        assert np.isfinite(betp).all()
+        np.testing.assert_allclose(betp, 1 / 3)
+    batch = masses.from_votes(np.array([[[0, 0], [0, 0]], [[2, 2], [-1, -1]]]), OBJECTS, 2.0)
+    assert batch[0].to_dict() == pytest.approx(
+        {frozenset({"duck"}): 0.5, frozenset(OBJECTS.labels): 0.5}
+    )
+    assert batch[1].to_dict() == pytest.approx(
+        {frozenset({"cube"}): 0.25, frozenset(OBJECTS.labels): 0.75}
+    )
+
+
+@pytest.mark.parametrize(
+    ("weight", "error", "message"),
+    [
+        (-1.0, ValueError, "prior_weight: expected a finite number ≥ 0"),
+        (float("nan"), ValueError, "prior_weight: expected a finite number ≥ 0"),
+        (float("inf"), ValueError, "prior_weight: expected a finite number ≥ 0"),
+        ("2", TypeError, "prior_weight: expected a number"),
+        (True, TypeError, "prior_weight: expected a number"),
+    ],
+)
+def test_votes_bad_prior_weight(weight, error, message):
+    with pytest.raises(error, match=message):
+        masses.from_votes(np.array([[0, 0]]), OBJECTS, prior_weight=weight)
 
 
 def test_votes_fuse_with_dempster():

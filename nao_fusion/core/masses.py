@@ -124,7 +124,7 @@ def from_fuzzy_output(y, eps: float, frame: Frame | None = None) -> MassFunction
     return MassFunction(frame, focal, mass, validate=False)
 
 
-def from_votes(best_two_classes, frame: Frame) -> MassFunction:
+def from_votes(best_two_classes, frame: Frame, prior_weight: float = 0.0) -> MassFunction:
     """Mass function of one sensor from the two best matches of each feature point (ch. 4).
 
     Thesis §4.2.3–4.2.4: each feature point votes, from its two best correspondences in the
@@ -134,6 +134,17 @@ def from_votes(best_two_classes, frame: Frame) -> MassFunction:
     vote ``{c1, c2}``; no usable match (``-1`` in either column, e.g. the ratio test failed)
     → vote ``Ω``. A sensor with no feature point gives the vacuous mass (no evidence).
 
+    **Few points** (thesis: not available; our choice, docs/design.md §4.10): with
+    ``prior_weight`` W > 0 the votes are normalised by N + W instead of N and Ω receives the
+    remaining W / (N + W), as if W extra points had voted for Ω. This is the mapping from
+    evidence counts r to a belief function of Jøsang & Elouedi (2007, "Interpreting belief
+    functions as Dirichlet distributions", docs/design.md §9 D11): m = r / (W + N) and
+    m(Ω) = W / (W + N), W = 2 their non-informative prior weight; it equals Shafer
+    discounting of the normalised votes with reliability N / (N + W). A hundred points (a
+    printed object) lose 2 % of their mass to Ω, three points (a textureless one) 40 %, and
+    N → 0 tends continuously to the vacuous mass. W = 0 is our reading of the thesis's
+    plain normalisation, under which a single point is a certain answer.
+
     Parameters
     ----------
     best_two_classes : array_like of int, shape (..., N, 2)
@@ -142,6 +153,8 @@ def from_votes(best_two_classes, frame: Frame) -> MassFunction:
         (e.g. several test views at once, all with the same ``N``).
     frame : Frame
         The object classes.
+    prior_weight : float ≥ 0
+        W, the number of pseudo-votes for Ω (0: the votes normalised by N alone).
 
     Returns
     -------
@@ -150,6 +163,10 @@ def from_votes(best_two_classes, frame: Frame) -> MassFunction:
     """
     if not isinstance(frame, Frame):
         raise TypeError(f"frame: expected a belief.Frame, got {type(frame).__name__}")
+    if isinstance(prior_weight, bool) or not isinstance(prior_weight, int | float | np.number):
+        raise TypeError(f"prior_weight: expected a number ≥ 0, got {type(prior_weight).__name__}")
+    if not (np.isfinite(prior_weight) and prior_weight >= 0):
+        raise ValueError(f"prior_weight: expected a finite number ≥ 0, got {prior_weight!r}")
     votes = np.asarray(best_two_classes)
     if votes.ndim < 2 or votes.shape[-1] != 2:
         raise ValueError(f"best_two_classes: expected shape (..., N, 2), got shape {votes.shape}")
@@ -171,5 +188,9 @@ def from_votes(best_two_classes, frame: Frame) -> MassFunction:
         np.uint32(1) << safe[..., 1].astype(np.uint32)
     )
     masks = np.where(no_match, np.uint32(frame.omega), masks).astype(np.uint32)
-    weights = np.full(masks.shape, 1.0 / n_points)
+    total = n_points + float(prior_weight)
+    weights = np.full(masks.shape, 1.0 / total)
+    if prior_weight > 0:  # the W pseudo-votes for Ω, one extra focal element
+        masks = np.concatenate([masks, np.full((*batch, 1), frame.omega, np.uint32)], axis=-1)
+        weights = np.concatenate([weights, np.full((*batch, 1), prior_weight / total)], axis=-1)
     return MassFunction(frame, masks, weights, validate=False).simplify()
