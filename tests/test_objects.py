@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from nao_fusion.sim import objects as ob
+from nao_fusion.studies.object_features import RecognitionConfig, features_2d
 
 
 def _view(obj: str, yaw: float = 30.0, seed: int = 5, lighting: str = "daylight") -> ob.ObjectView:
@@ -16,18 +17,29 @@ def _view(obj: str, yaw: float = 30.0, seed: int = 5, lighting: str = "daylight"
 
 @pytest.fixture(scope="module")
 def renders():
-    names = ("cube_letters", "cube_dots", "ball_letters")
+    names = ("cube_letters", "cube_dots", "ball_letters", "cube_plain", "duck_plain")
     return {n: ob.render_view(_view(n)) for n in names}
 
 
-def test_object_set_is_two_shape_by_print_grids():
+def test_object_set_is_two_shape_by_print_grids_and_a_plain_pair():
     tab = ob.object_table()
-    assert len(tab) == 8 and tab.object.is_unique
+    assert len(tab) == 10 and tab.object.is_unique
+    assert tab.object.tolist() == [o.name for o in ob.OBJECTS]
+    assert tab.group.value_counts().to_dict() == {"grid 1": 4, "grid 2": 4, "plain pair": 2}
+    plain = tab[tab.surface == "plain"]
+    assert plain.object.tolist() == ["cube_plain", "duck_plain"] and (plain.print == ob.PLAIN).all()
+    assert (tab[tab.surface == "textured"].print != ob.PLAIN).all()
+    by_name = tab.set_index("object")
     for row in tab.itertuples():
-        partner_shape = tab.set_index("object").loc[row.same_shape]
-        partner_print = tab.set_index("object").loc[row.same_print]
-        assert partner_shape["shape"] == row.shape and partner_shape["print"] != row.print
-        assert partner_print["print"] == row.print and partner_print["shape"] != row.shape
+        same_shape = row.same_shape.split(", ")
+        same_print = row.same_print.split(", ")
+        assert len(same_print) == 1  # one same-print (or same-paint) partner each
+        assert len(same_shape) == (2 if row.shape in ob.PLAIN_PAIR[0] else 1)
+        for partner in same_shape:
+            assert by_name.loc[partner, "shape"] == row.shape
+            assert by_name.loc[partner, "print"] != row.print
+        assert by_name.loc[same_print[0], "print"] == row.print
+        assert by_name.loc[same_print[0], "shape"] != row.shape
 
 
 def test_print_texture_is_deterministic_and_tileable():
@@ -40,6 +52,13 @@ def test_print_texture_is_deterministic_and_tileable():
     assert not np.array_equal(a, ob.print_texture("dots"))
     with pytest.raises(ValueError, match="name: expected one of"):
         ob.print_texture("plaid")
+
+
+def test_plain_paint_is_one_colour():
+    p = ob.print_texture(ob.PLAIN)
+    assert p.shape == (512, 512, 3) and p.dtype == np.uint8
+    assert (p == p[0, 0]).all()  # no motif, no grain
+    assert ob.print_png(ob.PLAIN).exists()
 
 
 @pytest.mark.parametrize("shape", sorted(ob.SHAPES))
@@ -99,9 +118,27 @@ def test_same_print_pair_is_confusable_in_2d_not_in_3d(renders):
     assert iou < 0.8
 
 
+def test_plain_pair_gives_2d_nothing_to_match_and_3d_two_shapes(renders):
+    cfg = RecognitionConfig()
+    printed, plain = renders["cube_letters"], renders["cube_plain"]
+    for cam in ("nao", "ip"):
+        n_printed = len(features_2d(printed[cam]["rgb"], printed[cam]["mask"], cfg))
+        n_plain = len(features_2d(plain[cam]["rgb"], plain[cam]["mask"], cfg))
+        assert n_printed > 40 and n_plain <= 10 and n_plain < n_printed / 5, (cam, n_plain)
+    # the same geometry as the printed cube (only the surface differs) ...
+    np.testing.assert_array_equal(printed["xtion"]["mask"], plain["xtion"]["mask"])
+    # ... the same paint as the plain duck: the object's pixels share one colour
+    duck = renders["duck_plain"]
+    med = [np.median(r["nao"]["rgb"][r["nao"]["mask"]], axis=0) for r in (plain, duck)]
+    assert np.abs(med[0] - med[1]).max() < 25
+    # ... and a different shape from it in depth
+    ma, mb = plain["xtion"]["mask"], duck["xtion"]["mask"]
+    assert (ma & mb).sum() / (ma | mb).sum() < 0.8
+
+
 def test_view_plan_turns_test_objects_away_from_learned_yaws():
     plan = ob.view_plan(n_learn_yaws=4, n_test_per_object=5, min_yaw_gap_deg=15, seed=3)
-    assert (plan.split == "learn").sum() == 32 and (plan.split == "test").sum() == 40
+    assert (plan.split == "learn").sum() == 40 and (plan.split == "test").sum() == 50
     test = plan[plan.split == "test"]
     assert (test.yaw_gap_deg >= 15).all()
     assert test.distance_m.between(0.6, 0.85).all()

@@ -13,6 +13,12 @@ weakness. The thesis's objects, their number and the learning views are not avai
   **same-appearance partner** (identical print at the same physical scale on a different
   mesh: 2D features of the print match both, only 3D can tell them apart, Fig. 4.5
   "3D advantage");
+* a **plain pair** — cube and duck painted one uniform matte colour, no print (thesis: not
+  available, the thesis says nothing of textureless objects; our choice, docs/design.md
+  §4.15): the 2D cameras find almost no feature point on them, so only 3D can tell the two
+  apart (the same paint on both) and nothing but the *absence* of a print separates each
+  from its printed same-shape objects — the condition where 2D recognition fails by
+  construction rather than by light or blur;
 * meshes from ``pybullet_data`` (``cube.obj``, ``sphere_smooth.obj``, ``duck.obj``,
   ``jenga/jenga.obj``), re-scaled to object sizes of 13–20 cm, stood on the floor and given
   UV repeats so that a print has the same physical motif size on every shape;
@@ -44,6 +50,8 @@ from nao_fusion.sim import cameras, lighting, scenes
 __all__ = [
     "GRIDS",
     "OBJECTS",
+    "PLAIN",
+    "PLAIN_PAIR",
     "PRINTS",
     "SHAPES",
     "ObjectSpec",
@@ -61,7 +69,7 @@ __all__ = [
 ]
 
 #: Version of the meshes/prints generators; part of every cache file name.
-OBJECTS_VERSION = "3"
+OBJECTS_VERSION = "4"
 
 
 # --------------------------------------------------------------------------------------------
@@ -189,7 +197,13 @@ def object_mesh(shape: str) -> Path:
 # Prints (procedural textures)
 # --------------------------------------------------------------------------------------------
 
-#: The four prints: background sRGB, motif colours (sRGB), motif kind, description.
+#: The print of the textureless objects: one uniform matte paint, no motif.
+PLAIN = "plain"
+
+#: The prints: background sRGB, motif colours (sRGB), motif kind, description. The
+#: ``plain`` paint is a mid-light blue-grey, away from the floor's browns and the walls'
+#: off-white, so that the object's shading (not its silhouette against a look-alike
+#: background) is all a 2D detector can find on it.
 PRINTS: dict[str, dict] = {
     "letters": {
         "background": (0.93, 0.89, 0.78),
@@ -215,6 +229,12 @@ PRINTS: dict[str, dict] = {
         "kind": "digits",
         "description": "digits 0–9 and hash marks in purple, black and red on pale blue",
     },
+    PLAIN: {
+        "background": (0.55, 0.62, 0.70),
+        "colours": (),
+        "kind": "plain",
+        "description": "no print: one uniform matte blue-grey paint (textureless)",
+    },
 }
 
 _PRINT_SEEDS = {"letters": 11, "dots": 12, "stars": 13, "digits": 14}
@@ -236,7 +256,9 @@ def print_texture(name: str, size: int = 512) -> np.ndarray:
     never crosses its cell, so the texture tiles seamlessly. The unit is small on purpose:
     every object with this print shows the same four motifs over and over, whatever its
     shape, so 2D features of the print cannot tell the shapes apart (thesis Fig. 4.5).
-    Drawn in sRGB with anti-aliased OpenCV primitives, then decoded to linear.
+    Drawn in sRGB with anti-aliased OpenCV primitives, on paper with a faint grain, then
+    decoded to linear. The :data:`PLAIN` paint is the background colour alone: no motif and
+    no grain (a matte paint has none), every pixel equal.
 
     Parameters
     ----------
@@ -248,6 +270,10 @@ def print_texture(name: str, size: int = 512) -> np.ndarray:
     if name not in PRINTS:
         raise ValueError(f"name: expected one of {tuple(PRINTS)}, got {name!r}")
     spec = PRINTS[name]
+    if spec["kind"] == "plain":
+        lin = scenes.srgb_to_linear(np.asarray(spec["background"], np.float32))
+        pixel = np.round(np.clip(lin, 0, 1) * 255).astype(np.uint8)
+        return np.broadcast_to(pixel, (size, size, 3)).copy()
     rng = np.random.default_rng(_PRINT_SEEDS[name])
     ss = 2  # supersampling for clean edges
     big = size * ss
@@ -342,13 +368,20 @@ class ObjectSpec:
 #: The two 2 × 2 grids (shapes × prints).
 GRIDS = ((("cube", "ball"), ("letters", "dots")), (("duck", "brick"), ("stars", "digits")))
 
-#: The eight objects, in class order (the frame of discernment of chapter 4).
+#: The plain pair: two shapes, one from each grid, in the :data:`PLAIN` paint. Cube and duck:
+#: the most different meshes of the set (flat faces and straight edges against a free-form
+#: curved body), neither turning into itself under a yaw (a plain ball would look the same
+#: at every yaw) nor as thin as the brick; each has printed same-shape objects in its grid.
+PLAIN_PAIR = (("cube", "duck"), PLAIN)
+
+#: The ten objects, in class order (the frame of discernment of chapter 4): the two grids,
+#: then the plain pair.
 OBJECTS: tuple[ObjectSpec, ...] = tuple(
     ObjectSpec(f"{shape}_{prt}", shape, prt)
     for shapes, prints in GRIDS
     for shape in shapes
     for prt in prints
-)
+) + tuple(ObjectSpec(f"{shape}_{PLAIN_PAIR[1]}", shape, PLAIN_PAIR[1]) for shape in PLAIN_PAIR[0])
 
 
 def _object(name: str) -> ObjectSpec:
@@ -359,8 +392,17 @@ def _object(name: str) -> ObjectSpec:
 
 
 def object_table() -> pd.DataFrame:
-    """One row per object: name, shape, print, descriptions, and its two confusable partners
-    (``same_shape``: only 2D separates them; ``same_print``: only 3D separates them)."""
+    """One row per object of :data:`OBJECTS`, in class order.
+
+    Columns: ``object``, ``shape``, ``print``, ``surface`` (``"plain"`` for the
+    :data:`PLAIN` paint, else ``"textured"``), ``group`` (``"grid 1"``, ``"grid 2"`` or
+    ``"plain pair"``), the two descriptions, and the object's confusable partners, each a
+    ``", "``-joined list of names in class order: ``same_shape`` (the same mesh: only 2D
+    separates them; two names for a cube or a duck, whose plain twin joins the grid's
+    pair) and ``same_print`` (the same print or paint on another mesh: only 3D separates
+    them; one name).
+    """
+    groups = {(s, p): f"grid {g + 1}" for g, (ss, ps) in enumerate(GRIDS) for s in ss for p in ps}
     rows = []
     for obj in OBJECTS:
         same_shape = [o.name for o in OBJECTS if o.shape == obj.shape and o is not obj]
@@ -370,10 +412,12 @@ def object_table() -> pd.DataFrame:
                 "object": obj.name,
                 "shape": obj.shape,
                 "print": obj.print,
+                "surface": "plain" if obj.print == PLAIN else "textured",
+                "group": groups.get((obj.shape, obj.print), "plain pair"),
                 "shape_description": SHAPES[obj.shape].description,
                 "print_description": PRINTS[obj.print]["description"],
-                "same_shape": same_shape[0],
-                "same_print": same_print[0],
+                "same_shape": ", ".join(same_shape),
+                "same_print": ", ".join(same_print),
             }
         )
     return pd.DataFrame(rows)
