@@ -75,12 +75,14 @@ def test_overall_rates_and_confusion():
 
 def test_shape_correct_counts_the_same_mesh():
     tab = objects.object_table().set_index("object")
-    truth = np.array([FRAME.index("cube_letters")] * 4)
+    truth = np.array([FRAME.index("cube_letters")] * 5)
+    same_shape = tab.loc["cube_letters", "same_shape"].split(", ")
+    assert same_shape == ["cube_dots", "cube_plain"]
     decided = np.array(
-        [FRAME.index(o) for o in ("cube_letters", tab.loc["cube_letters", "same_shape"])]
+        [FRAME.index(o) for o in ("cube_letters", *same_shape)]
         + [FRAME.index(tab.loc["cube_letters", "same_print"]), -1]
     )
-    assert rr.shape_correct(decided, truth).tolist() == [True, True, False, False]
+    assert rr.shape_correct(decided, truth).tolist() == [True, True, True, False, False]
     with pytest.raises(ValueError, match="decision, truth: expected equal 1-D"):
         rr.shape_correct(decided, truth[:2])
 
@@ -99,6 +101,21 @@ def test_error_breakdown_rows_sum_to_one():
     np.testing.assert_allclose(out.iloc[:, 2:].sum(axis=1), 1.0)
     nao = out.set_index("combination").loc["nao"]
     assert nao.correct == pytest.approx(3 / 5) and nao["none"] == pytest.approx(1 / 5)
+
+
+def test_error_breakdown_reads_the_plain_pair_by_shape_and_paint():
+    # truth: cube_plain ×4, cube_letters ×1; decided: itself, a printed cube (same mesh), the
+    # plain duck (same paint), a ball (other); the printed cube decided as the plain one
+    idx = FRAME.index
+    truth = np.array([idx("cube_plain")] * 4 + [idx("cube_letters")])
+    dec = [idx(o) for o in ("cube_plain", "cube_dots", "duck_plain", "ball_dots", "cube_plain")]
+    decisions = _decisions({("nao", "none"): dec})
+    out = rr.error_breakdown(decisions, truth).iloc[0]
+    assert (out.correct, out.same_shape, out.same_print, out.other) == (0.2, 0.4, 0.2, 0.2)
+    plain = rr.error_breakdown(decisions, truth, views=np.arange(4)).iloc[0]
+    assert (plain.correct, plain.same_shape, plain.same_print) == (0.25, 0.25, 0.25)
+    with pytest.raises(ValueError, match="views: expected a non-empty 1-D array"):
+        rr.error_breakdown(decisions, truth, views=np.array([9]))
 
 
 def _result(test: pd.DataFrame, decisions: pd.DataFrame, truth) -> rec.RecognitionResult:
@@ -151,6 +168,30 @@ def test_claims_are_paired_differences():
     assert row.condition == "nao+ip+xtion vs nao; synthetic"
     assert ((cl.verdict == "holds") == (cl.ci_low > 0)).all()
     assert set(cl.kind) == {"thesis", "question"}
+
+
+def test_plain_object_claims_use_the_plain_views_only():
+    rng = np.random.default_rng(4)
+    plain = [FRAME.index("cube_plain"), FRAME.index("duck_plain")]
+    truth = np.concatenate([rng.integers(0, 8, 30), rng.choice(plain, 20)])
+    is_plain = np.isin(truth, plain)
+    table = {}
+    for combo in rec.COMBINATIONS:
+        # 2D fails on the plain views only; fusion with 3D does not
+        p = np.where(is_plain & ("xtion" not in combo), 0.1, 0.8)
+        dec = np.where(rng.random(50) < p, truth, (truth + 1) % FRAME.n)
+        table[(combo, "none" if "+" not in combo else "dempster")] = dec
+    cl = rr.claims(_decisions(table), truth, n_boot=300, seed=1).set_index("claim_id")
+    assert len(cl) == 9
+    row = cl.loc["ch4_plain_all_beats_2d"]
+    a = table[("nao+ip+xtion", "dempster")][is_plain] == truth[is_plain]
+    b = table[("nao+ip", "dempster")][is_plain] == truth[is_plain]
+    d = paired_difference(a, b, n_boot=300, seed=1)
+    assert (row.value, row.ci_low, row.ci_high, row.n) == (d.value, d.ci_low, d.ci_high, 20)
+    assert row.kind == "question" and row.verdict == "holds"
+    assert "plain objects only (20 views)" in row.condition
+    assert cl.loc["ch4_plain_all_beats_xtion", "baseline"] == "xtion"
+    assert (cl.drop(index=["ch4_plain_all_beats_2d", "ch4_plain_all_beats_xtion"]).n == 50).all()
 
 
 def test_rate_table_merges_rules_that_decide_alike():

@@ -88,6 +88,12 @@ class RecognitionConfig:
     descriptor_3d : {"shot", "fpfh"}
         SHOT352 (the thesis's; default) or Open3D's FPFH (33 bins, same radius and
         keypoints) as the comparison descriptor.
+    vote_prior_weight : float ≥ 0
+        W of :func:`nao_fusion.core.masses.from_votes`: the camera's N votes are normalised
+        by N + W and Ω keeps W / (N + W), so a camera that found only a handful of points (a
+        textureless object in 2D) is close to ignorance instead of certain
+        (docs/design.md §4.10). 2 is Jøsang & Elouedi's non-informative prior weight, fixed
+        beforehand, not tuned; 0 is the plain normalisation.
     """
 
     method_2d: str = "sift"
@@ -102,12 +108,16 @@ class RecognitionConfig:
     shot_radius_m: float = 0.04
     plane_threshold_m: float = 0.008
     descriptor_3d: str = "shot"
+    vote_prior_weight: float = 2.0
 
     def __post_init__(self) -> None:
         if self.descriptor_3d not in ("shot", "fpfh"):
             raise ValueError(
                 f"descriptor_3d: expected 'shot' or 'fpfh', got {self.descriptor_3d!r}"
             )
+        w = self.vote_prior_weight
+        if isinstance(w, bool) or not isinstance(w, int | float) or not (np.isfinite(w) and w >= 0):
+            raise ValueError(f"vote_prior_weight: expected a finite number ≥ 0, got {w!r}")
         if self.method_2d not in features2d.METHODS:
             raise ValueError(
                 f"method_2d: expected one of {features2d.METHODS}, got {self.method_2d!r}"

@@ -14,7 +14,8 @@ Pipeline (each step a plain function, batched over views):
 1. :func:`learning_base` — the descriptors of every learning view, labelled by object.
 2. :func:`camera_votes` — two best matches per query point with the class-aware ratio test
    (:func:`~nao_fusion.vision.features2d.match_to_classes`) → votes (N, 2).
-3. :func:`sensor_masses` — :func:`nao_fusion.core.masses.from_votes` per view.
+3. :func:`sensor_masses` — :func:`nao_fusion.core.masses.from_votes` per view, with the
+   configuration's ``vote_prior_weight`` (a camera with few points stays near ignorance).
 4. :func:`fuse_and_decide` — :func:`nao_fusion.core.belief.combine` (Dempster; Yager and
    Florea as extra rows) and :func:`nao_fusion.core.belief.decide` (maximum BetP).
 5. :func:`run` — all of it on a dataset; :func:`worked_example` — one test view step by
@@ -155,14 +156,23 @@ def camera_votes(
     )
 
 
-def sensor_masses(votes: list[np.ndarray], frame: Frame | None = None) -> MassFunction:
+def _prior_weight(prior_weight: float | None) -> float:
+    return RecognitionConfig().vote_prior_weight if prior_weight is None else prior_weight
+
+
+def sensor_masses(
+    votes: list[np.ndarray], frame: Frame | None = None, prior_weight: float | None = None
+) -> MassFunction:
     """Mass functions (batch (V,)) of one sensor from the votes (N_v, 2) of V views.
 
     :func:`nao_fusion.core.masses.from_votes` per view (the views have different numbers of
-    points), stacked into one batch.
+    points), stacked into one batch. ``prior_weight``: W of ``from_votes`` (default: the
+    :class:`~nao_fusion.studies.object_features.RecognitionConfig` default); a view with no
+    point gives the vacuous mass, one with a few points a mass mostly on Ω.
     """
     frame = frame or object_frame()
-    return frame.stack([masses_mod.from_votes(v, frame) for v in votes])
+    w = _prior_weight(prior_weight)
+    return frame.stack([masses_mod.from_votes(v, frame, w) for v in votes])
 
 
 def _focal_masses(m: MassFunction) -> list[tuple[str, float]]:
@@ -175,14 +185,19 @@ def _focal_masses(m: MassFunction) -> list[tuple[str, float]]:
     ]
 
 
-def accumulated_votes(votes: np.ndarray, frame: Frame | None = None) -> pd.DataFrame:
+def accumulated_votes(
+    votes: np.ndarray, frame: Frame | None = None, prior_weight: float | None = None
+) -> pd.DataFrame:
     """Votes per hypothesis of one view (thesis Table 4.4 "Accumulated vote for each
-    hypothesis"): ``hypothesis``, ``votes``, ``mass`` (= votes / N), sorted by votes."""
+    hypothesis"): ``hypothesis``, ``votes`` (the points' votes), ``mass`` (= votes / (N + W),
+    plus W / (N + W) on Ω: :func:`nao_fusion.core.masses.from_votes` with ``prior_weight``
+    W, default as :func:`sensor_masses`), sorted by votes; Ω is listed whenever it has mass,
+    even without a vote."""
     frame = frame or object_frame()
     n = len(votes)
-    rows = [
-        (name, round(v * n), v) for name, v in _focal_masses(masses_mod.from_votes(votes, frame))
-    ]
+    counts = dict(_focal_masses(masses_mod.from_votes(votes, frame)))
+    mass = dict(_focal_masses(masses_mod.from_votes(votes, frame, _prior_weight(prior_weight))))
+    rows = [(name, round(counts.get(name, 0.0) * n), v) for name, v in mass.items()]
     df = pd.DataFrame(rows, columns=["hypothesis", "votes", "mass"])
     return df.sort_values(["votes", "hypothesis"], ascending=[False, True]).reset_index(drop=True)
 
@@ -268,8 +283,12 @@ def worked_example(
     sensor: dict[str, MassFunction],
     view: int,
     cameras: tuple[str, ...] = ("nao", "ip", "xtion"),
+    prior_weight: float | None = None,
 ) -> dict:
     """The numbers of one test view, laid out like thesis Tables 4.2–4.5.
+
+    ``prior_weight`` is the W with which ``sensor`` was made (:func:`sensor_masses`), used
+    for the masses of the votes table.
 
     Returns
     -------
@@ -308,7 +327,7 @@ def worked_example(
             }
         )
         match_rows += rows
-        acc = accumulated_votes(cm.votes, frame)
+        acc = accumulated_votes(cm.votes, frame, prior_weight)
         acc.insert(0, "camera", cam)
         vote_rows.append(acc)
         mass_rows += [
@@ -348,7 +367,9 @@ class RecognitionResult:
     views : DataFrame
         Every view of the dataset (``views.csv``).
     test : DataFrame
-        The test views, in the order of ``truth`` and of the masses.
+        The test views, in the order of ``truth`` and of the masses, with the object's
+        ``surface`` (``"textured"`` or ``"plain"``, :func:`nao_fusion.sim.objects.object_table`)
+        added as a condition column.
     truth : ndarray (V,) int
         True object index of each test view.
     features : dict
@@ -398,12 +419,15 @@ def run(
     feats = extract_all(views, root, cfg, workers, progress)
     frame = object_frame()
     test = views[views.split == "test"].reset_index(drop=True)
+    surface = objects_mod.object_table().set_index("object").surface
+    test["surface"] = test.object.map(surface).to_numpy()
     truth = np.array([frame.index(o) for o in test.object])
     bases, matches, sensor = {}, {}, {}
+    w = cfg.vote_prior_weight
     for cam in CAMERAS:
         bases[cam] = learning_base(feats, views, cam, cfg)
         matches[cam] = [camera_votes(feats[v][cam], bases[cam], cam, cfg) for v in test.view_id]
-        sensor[cam] = sensor_masses([cm.votes for cm in matches[cam]], frame)
+        sensor[cam] = sensor_masses([cm.votes for cm in matches[cam]], frame, w)
     decisions = fuse_and_decide(sensor)
     return RecognitionResult(
         views, test, truth, feats, bases, matches, sensor, decisions, cfg, Path(root)

@@ -15,6 +15,7 @@ used once, for the tables and claims.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 
 import numpy as np
@@ -28,16 +29,20 @@ from nao_fusion.evaluation.statistics import paired_difference
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.studies.object_features import CAMERAS, RecognitionConfig
 from nao_fusion.studies.object_recognition import (
+    COMBINATIONS,
     REPORTED,
     RULES,
     RecognitionResult,
+    fuse_and_decide,
     learning_base,
     object_frame,
+    sensor_masses,
 )
 from nao_fusion.vision import features2d
 
 __all__ = [
     "CONDITION_METHODS",
+    "FUSIONS",
     "claims",
     "condition_rates",
     "error_breakdown",
@@ -45,6 +50,7 @@ __all__ = [
     "learning_cross_validation_rates",
     "method_name",
     "overall_rates",
+    "prior_weight_sensitivity",
     "rate_table",
     "rates_by_condition",
     "shape_correct",
@@ -274,7 +280,8 @@ def condition_rates(
     ----------
     result : RecognitionResult
     by : str
-        A column of the test views (``"lighting"``, ``"blur_px"``, ``"distance_m"`` …).
+        A column of the test views (``"lighting"``, ``"blur_px"``, ``"distance_m"``,
+        ``"surface"`` — textured or plain, the object's — …).
     bins : sequence of float, optional
         Bin edges for a numeric column (``pandas.cut``); the condition is then written as
         the bin's label ``"(lo, hi]"``.
@@ -307,6 +314,78 @@ def condition_rates(
     return tidy.reset_index(drop=True)
 
 
+#: The fusions of :func:`prior_weight_sensitivity` (a single camera's decision does not
+#: depend on the prior weight).
+FUSIONS = ("nao+ip", "ip+xtion", "nao+ip+xtion")
+
+
+def prior_weight_sensitivity(
+    result: RecognitionResult,
+    weights=(0.0, 2.0),
+    by: str = "surface",
+    combinations: tuple[str, ...] = FUSIONS,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Fused recognition rates per condition for several vote prior weights W.
+
+    The run's matches are turned into masses again with each W
+    (:func:`~nao_fusion.studies.object_recognition.sensor_masses`; W of
+    :func:`nao_fusion.core.masses.from_votes`), fused by Dempster and decided by max BetP,
+    then rated per condition as :func:`condition_rates`. W only moves mass to Ω in
+    proportion W / (N + W) and so adds the same pignistic probability to every object: a
+    single camera's decision is the same for every W, which is why only fusions are
+    reported. A sensitivity analysis of a value fixed beforehand
+    (:class:`~nao_fusion.studies.object_features.RecognitionConfig`), not a choice.
+
+    Parameters
+    ----------
+    result : RecognitionResult
+        A run (its ``matches`` are reused; no feature is extracted again).
+    weights : sequence of float ≥ 0
+    by : str
+        A column of the test views (default ``"surface"``: textured or plain).
+    combinations : tuple of str
+        Fusions (names of :data:`~nao_fusion.studies.object_recognition.COMBINATIONS`).
+    n_boot, seed : int
+        As :func:`condition_rates`.
+
+    Returns
+    -------
+    DataFrame
+        ``vote_prior_weight`` then the columns of :func:`condition_rates`.
+    """
+    unknown = [c for c in combinations if c not in COMBINATIONS or "+" not in c]
+    if unknown:
+        raise ValueError(f"combinations: expected fusions of {tuple(COMBINATIONS)}, got {unknown}")
+    frame = object_frame()
+    out = []
+    for w in weights:
+        sensor = {
+            cam: sensor_masses([cm.votes for cm in result.matches[cam]], frame, w)
+            for cam in CAMERAS
+        }
+        decided = fuse_and_decide(
+            sensor, {c: COMBINATIONS[c] for c in combinations}, rules=("dempster",)
+        )
+        rates = condition_rates(
+            dataclasses.replace(result, decisions=decided),
+            by,
+            combinations=combinations,
+            n_boot=n_boot,
+            seed=seed,
+        )
+        rates.insert(0, "vote_prior_weight", float(w))
+        out.append(rates)
+    return pd.concat(out, ignore_index=True)
+
+
+def _is_plain(truth: np.ndarray) -> np.ndarray:
+    """True where the true object of a test view is one of the plain (textureless) pair."""
+    plain = np.array([o.print == objects_mod.PLAIN for o in objects_mod.OBJECTS])
+    return plain[np.asarray(truth)]
+
+
 def claims(
     decisions: pd.DataFrame,
     truth: np.ndarray,
@@ -319,7 +398,13 @@ def claims(
     Thesis (Résumé, docs/thesis.md; §4.4.2 has captions only): "fusion of heterogeneous
     sensors raises the recognition rate" — tested against each sensor alone (kind
     ``thesis``); heterogeneous against homogeneous and "all three against NAO + IP" are our
-    questions (kind ``question``).
+    questions (kind ``question``). Two more questions are asked on the test views of the
+    **plain** objects only (thesis: not available; the textureless pair is ours,
+    docs/design.md §4.15), where the 2D cameras find almost no feature point: does adding
+    the Xtion to NAO + IP raise the rate there (``ch4_plain_all_beats_2d``), and do the
+    2D cameras, near ignorance, still add anything to the Xtion (``ch4_plain_all_beats_xtion``)?
+    Both can fail: a 2D camera's handful of points may outvote the Xtion, or add nothing.
+    They are left out when ``truth`` holds no plain object.
     Each row compares a fused system with a baseline on the same test views: ``value`` is the
     difference of recognition rates (system − baseline) with a paired bootstrap 95 %
     interval (:func:`nao_fusion.evaluation.statistics.paired_difference`, ``n_boot``
@@ -346,11 +431,25 @@ def claims(
         ("ch4_all_beats_homo", "nao+ip+xtion", "nao+ip", question,
          "adding the 3D camera to NAO + IP raises the recognition rate"),
     ]  # fmt: skip
-    systems = sorted({s for _, a, b, _, _ in tests for s in (a, b)})
+    plain_q = ("question", "thesis: not available (textureless objects): our question")
+    plain_tests = [
+        ("ch4_plain_all_beats_2d", "nao+ip+xtion", "nao+ip", plain_q,
+         "on the plain (textureless) objects, adding the 3D camera to NAO + IP raises the "
+         "recognition rate"),
+        ("ch4_plain_all_beats_xtion", "nao+ip+xtion", "xtion", plain_q,
+         "on the plain (textureless) objects, the two 2D cameras still add to the Xtion"),
+    ]  # fmt: skip
+    plain = _is_plain(truth)
+    subsets = [(t, None) for t in tests]
+    if plain.any():
+        subsets += [(t, plain) for t in plain_tests]
+    systems = sorted({s for (_, a, b, _, _), _ in subsets for s in (a, b)})
     correct = _correct(decisions, truth, {s: _reported_rule(s) for s in systems})
     rows = []
-    for cid, system, base, (kind, source), text in tests:
-        d = paired_difference(correct[system], correct[base], n_boot=n_boot, seed=seed)
+    for (cid, system, base, (kind, source), text), subset in subsets:
+        c = correct if subset is None else correct[subset]
+        d = paired_difference(c[system], c[base], n_boot=n_boot, seed=seed)
+        where = "" if subset is None else f"; plain objects only ({int(subset.sum())} views)"
         row = claim(
             cid,
             4,
@@ -362,7 +461,7 @@ def claims(
             d.ci_low,
             d.ci_high,
             d.n,
-            condition=f"{system} vs {base}" + (f"; {condition}" if condition else ""),
+            condition=f"{system} vs {base}" + where + (f"; {condition}" if condition else ""),
             measured=f"{system} {d.rate_a:.3f} vs {base} {d.rate_b:.3f}",
         )
         row.update(
@@ -378,24 +477,31 @@ def claims(
 # --------------------------------------------------------------------------------------------
 
 
-def error_breakdown(decisions: pd.DataFrame, truth: np.ndarray) -> pd.DataFrame:
+def error_breakdown(decisions: pd.DataFrame, truth: np.ndarray, views=None) -> pd.DataFrame:
     """Where each sensor set goes wrong, in terms of the object set's design.
 
-    Every test decision is one of: ``correct``; ``same_shape`` (the object with the same mesh
-    and another print was chosen — a 2D failure by design); ``same_print`` (the object with
-    the same print on another mesh — a 3D failure by design); ``other`` (any other object);
-    ``none`` (no decision). Returns rates per ``combination`` and ``rule`` (rows sum to 1).
+    Every test decision is one of: ``correct``; ``same_shape`` (an object with the same mesh
+    and another print or paint was chosen — a 2D failure by design); ``same_print`` (an
+    object with the same print or paint on another mesh — a 3D failure by design);
+    ``other`` (any other object); ``none`` (no decision). Returns rates per ``combination``
+    and ``rule`` (rows sum to 1) over every test view, or over the test views ``views``
+    (indices into ``truth``, e.g. those of the plain objects).
     """
-    tab = objects_mod.object_table()
-    frame = object_frame()
-    same_shape = np.array([frame.index(s) for s in tab.same_shape])
-    same_print = np.array([frame.index(s) for s in tab.same_print])
+    shapes = np.array([o.shape for o in objects_mod.OBJECTS])
+    prints = np.array([o.print for o in objects_mod.OBJECTS])
     truth = np.asarray(truth)
-    d = decisions.copy()
+    d = decisions
+    if views is not None:
+        views = np.asarray(views)
+        if views.ndim != 1 or views.size == 0 or not np.isin(views, d.view).all():
+            raise ValueError("views: expected a non-empty 1-D array of test view indices")
+        d = d[d.view.isin(views)]
+    d = d.copy()
     t = truth[d.view.to_numpy()]
     dec = d.decision.to_numpy()
+    safe = np.maximum(dec, 0)
     kind = np.select(
-        [dec == t, dec < 0, dec == same_shape[t], dec == same_print[t]],
+        [dec == t, dec < 0, shapes[safe] == shapes[t], prints[safe] == prints[t]],
         ["correct", "none", "same_shape", "same_print"],
         "other",
     )
@@ -425,8 +531,9 @@ def learning_cross_validation(
     -------
     DataFrame
         One row per learning view: ``view_id``, ``object``, ``yaw_deg``, ``decision`` (label
-        or "none"), ``correct``, ``same_shape`` (decided the same-shape partner),
-        ``same_print``.
+        or "none"), ``correct``, ``same_shape`` (decided another object of the same mesh),
+        ``same_print`` (another object of the same print or paint). The masses use the
+        configuration's ``vote_prior_weight``.
     """
     cfg = cfg or RecognitionConfig()
     frame = object_frame()
@@ -453,9 +560,10 @@ def learning_cross_validation(
             base.norm,
             ratio,
         )
-        m = masses_mod.from_votes(cm.votes, frame)
+        m = masses_mod.from_votes(cm.votes, frame, cfg.vote_prior_weight)
         d = int(decide(m, criterion="pignistic", ties="reject"))
         label = frame.labels[d] if d >= 0 else "none"
+        other = d >= 0 and label != obj
         rows.append(
             {
                 "view_id": vid,
@@ -463,8 +571,8 @@ def learning_cross_validation(
                 "yaw_deg": yaw,
                 "decision": label,
                 "correct": label == obj,
-                "same_shape": label == tab.loc[obj, "same_shape"],
-                "same_print": label == tab.loc[obj, "same_print"],
+                "same_shape": other and tab.loc[label, "shape"] == tab.loc[obj, "shape"],
+                "same_print": other and tab.loc[label, "print"] == tab.loc[obj, "print"],
             }
         )
     return pd.DataFrame(rows)
@@ -477,7 +585,8 @@ def learning_cross_validation_rates(
 
     :func:`learning_cross_validation` summarised per camera: ``exact`` (the object itself),
     ``exact or same-shape partner`` (what 3D can know: the meshes of a pair are identical) and
-    ``exact or same-print partner`` (what 2D can know: the prints of a pair are identical).
+    ``exact or same-print partner`` (what 2D can know: the prints of a pair are identical;
+    for the plain pair, the paint).
 
     Returns
     -------
