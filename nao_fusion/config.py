@@ -16,6 +16,9 @@ line all see the same rules:
 ``TQDM_DISABLE``
     ``1``: no progress bars, even where a function is asked for one (``nao-fusion reproduce``
     sets it for its kernels, so that no bar lands in a committed notebook).
+``NAO_FUSION_CACHE``
+    directory for caches that can be rebuilt at any time (the exact colour tables of
+    :mod:`nao_fusion.core.colour_table`); default: the user's cache directory.
 """
 
 from __future__ import annotations
@@ -78,3 +81,25 @@ def display_path(path: Path | str) -> str:
         return path.relative_to(REPO_ROOT).as_posix()
     except ValueError:
         return str(path)
+
+
+def cache_dir(*parts: str) -> Path:
+    """A directory for rebuildable caches, private to the user, created on first use.
+
+    ``$NAO_FUSION_CACHE`` if set, else the platform's per-user cache directory for
+    "nao-fusion" (``platformdirs.user_cache_dir``: ``$XDG_CACHE_HOME/nao-fusion`` or
+    ``~/.cache/nao-fusion`` on Linux), joined with ``parts``. Never a fixed path under the
+    shared temporary directory, where another user could plant a file in advance. Our choice
+    (docs/design.md §4.22): every cached file is checked against a checksum before use and
+    rebuilt when it does not match.
+    """
+    value = os.environ.get("NAO_FUSION_CACHE")
+    if value:
+        base = Path(value)
+    else:
+        import platformdirs
+
+        base = Path(platformdirs.user_cache_dir("nao-fusion", appauthor=False))
+    path = base.joinpath(*parts)
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return path

@@ -37,6 +37,26 @@ def test_hsv_units_against_colorsys():
     assert hsv[:, 0].min() >= 0 and hsv[:, 0].max() < 360
 
 
+def _skimage_hsv_degrees(rgb):
+    hsv = skcolor.rgb2hsv(np.asarray(rgb, dtype=np.float64).reshape(-1, 1, 3)).reshape(-1, 3)
+    hsv[:, 0] = np.mod(hsv[:, 0] * 360.0, 360.0)
+    return hsv
+
+
+def test_hsv_is_scikit_image_bit_for_bit():
+    """to_hsv does scikit-image's arithmetic without its boolean indexing: the same bits."""
+    rng = np.random.default_rng(3)
+    levels = np.arange(256, dtype=np.uint8)
+    sub = np.stack(np.meshgrid(levels[::5], levels, levels[::3], indexing="ij"), -1)
+    for rgb8 in (sub.reshape(-1, 3), rng.integers(0, 256, (100_000, 3), dtype=np.uint8)):
+        np.testing.assert_array_equal(colours.to_hsv(rgb8), _skimage_hsv_degrees(rgb8 / 255.0))
+    rgb = rng.random((20_000, 3))
+    rgb[::3, 1] = rgb[::3, 0]  # ties between channels: blue over green over red
+    rgb[::5, 2] = rgb[::5, 1]
+    rgb[::7] = 0.25  # greys
+    np.testing.assert_array_equal(colours.to_hsv(rgb), _skimage_hsv_degrees(rgb))
+
+
 def test_hsv_agrees_with_opencv_float_and_uint8_full_hue():
     rng = np.random.default_rng(1)
     rgb8 = rng.integers(0, 256, (50, 3), dtype=np.uint8)

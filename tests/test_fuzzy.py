@@ -1,5 +1,6 @@
 """Tests of nao_fusion.core.fuzzy: membership functions, the circular Sugeno system, the LUT."""
 
+import _fuzzy_reference as _reference
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -262,7 +263,7 @@ def test_lut_agrees_with_direct_within_quantisation(hsv_lut):
     rng = np.random.default_rng(1)
     img = rng.integers(0, 256, (40, 50, 3), dtype=np.uint8)
     fast = colour_map(img, hsv_lut)
-    slow = colour_map(img, fis)
+    slow = fis.evaluate_rgb(img)
     assert fast.shape == slow.shape == (40, 50)
     both = ~np.isnan(fast) & ~np.isnan(slow)
     # NaN (no colour) only differs for pixels next to the achromatic/black boundary
@@ -293,3 +294,71 @@ def test_lab_lut_exact_at_cell_centres():
     np.testing.assert_allclose(got, direct.astype(np.float32), equal_nan=True, rtol=1e-6)
     img = (lut.cell_centres()[q].round().astype(np.uint8))[None]  # centres are x.5: rounding
     assert lut(img).shape == (1, 300)  # stays inside the same cell
+
+
+# ------------------------------------------------------------------ blocked evaluation vs the definition
+def _random_inputs(fis, n, seed):
+    """Uniform inputs over 1.4 × each variable's range (outside it too), float64 (n, 3)."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([v.range[0] for v in fis.variables])
+    hi = np.array([v.range[1] for v in fis.variables])
+    return lo + (hi - lo) * rng.uniform(-0.2, 1.2, (n, len(lo)))
+
+
+@pytest.mark.parametrize("name", ["hsv", "lab"])
+def test_evaluate_equals_the_definition_rule_by_rule(name):
+    fis = rulebases.load(name)
+    rng = np.random.default_rng(11)
+    pixels = rng.integers(0, 256, (30_000, 3), dtype=np.uint8)
+    pixels[:256] = np.arange(256, dtype=np.uint8)[:, None]  # greys: no rule fires in HSV
+    for x in (fis.inputs_from_rgb(pixels), _random_inputs(fis, 30_000, 12)):
+        got, want = fis.evaluate(x), _reference.evaluate(fis, x)
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+        assert np.nanmax(np.abs(got - want)) <= 1e-12
+        # the firing strengths are the definition's, bit for bit
+        np.testing.assert_array_equal(
+            fis.firing_strengths(x[:500]), _reference.firing(fis, x[:500])
+        )
+
+
+@pytest.mark.parametrize("name", ["hsv", "lab"])
+def test_evaluate_of_an_input_does_not_depend_on_the_others(name):
+    fis = rulebases.load(name)
+    x = fis.inputs_from_rgb(np.random.default_rng(3).integers(0, 256, (20_000, 3), np.uint8))
+    y = fis.evaluate(x)
+    perm = np.random.default_rng(4).permutation(len(x))
+    np.testing.assert_array_equal(fis.evaluate(x[perm]), y[perm])  # another order, other blocks
+    one_by_one = np.array([fis.evaluate(v) for v in x[:300]])  # blocks of one input
+    np.testing.assert_array_equal(one_by_one, y[:300])
+    np.testing.assert_array_equal(fis.evaluate(x[:5000].reshape(50, 100, 3)).ravel(), y[:5000])
+
+
+@settings(max_examples=60, deadline=None)
+@given(systems_and_inputs())
+def test_property_evaluate_equals_definition_on_small_systems(case):
+    rules, x = case
+    fis = _one_input_system(
+        rules, extra={"v": MembershipFunction("trapezoid", (4, 4, 6, 6))}
+    ).with_rules([*rules, "x is v -> pink"])
+    np.testing.assert_allclose(fis.evaluate(x), _reference.evaluate(fis, x), atol=1e-12)
+
+
+def test_vertical_edges_and_circular_terms_match_the_definition():
+    h = MembershipFunction  # vertical edges at 90 and 120; a circular term with a = b
+    hue = LinguisticVariable(
+        "H",
+        {
+            "a": h("circular_trapezoid", (350, 350, 30, 60)),
+            "b": h("circular_trapezoid", (30, 60, 90, 90)),
+            "c": h("trapezoid", (90, 90, 120, 120)),
+            "d": h("triangle", (100, 200, 300)),
+        },
+        range=(0, 360),
+        circular=True,
+    )
+    fis = SugenoSystem(
+        [hue], ["H is a -> red", "H is b -> orange", "H is c -> yellow", "H is d -> blue"]
+    )
+    x = np.r_[np.arange(0.0, 360.0, 0.5), 350.0, 30.0, 60.0, 90.0, 120.0, -10.0, 370.0][:, None]
+    np.testing.assert_array_equal(np.isnan(fis.evaluate(x)), np.isnan(_reference.evaluate(fis, x)))
+    np.testing.assert_allclose(fis.evaluate(x), _reference.evaluate(fis, x), atol=1e-12)

@@ -389,6 +389,7 @@ class SugenoSystem:
         self._terms = terms
         self._constants = np.array([self.scale[r.colour] for r in parsed], dtype=np.float64)
         self._weights = np.array([r.weight for r in parsed], dtype=np.float64)
+        self._plan = _BlockPlan(self)
 
     def _where(self, i: int) -> str:
         line = self.line_of_rule[i] if i < len(self.line_of_rule) else None
@@ -503,20 +504,41 @@ class SugenoSystem:
         ndarray of float64
             y in [0.5, 9.5) on the colour scale (Blue 1 … Cyan 9); NaN where no rule fires
             ("no colour"; :func:`nao_fusion.core.threshold.decide` maps it to the no-colour code).
+
+        Notes
+        -----
+        Evaluated in blocks of :attr:`BLOCK` inputs. The inputs are first sorted by the cell
+        of the grid of all breakpoints they fall in (between two consecutive breakpoints of
+        every variable the set of non-zero labels does not change), so that a block holds
+        inputs of few cells. In each block, a membership function is computed only if the
+        block's range of its variable meets its support, and a rule only if all its premise
+        labels can be non-zero there: a block fires a handful of the rules. The firing strengths are the
+        definition's, bit for bit; the sums run over the rules that can fire, in rule order,
+        so every input's y is independent of the other inputs of its block, of the block
+        size and of the order of the inputs (tested, ``tests/test_fuzzy.py``). Against the
+        definition evaluated rule by rule (``tests/_fuzzy_reference.py``) y differs by
+        rounding only (≤ 1e-12 measured), with NaN in the same places.
         """
         arr = self._prepare(x)
         flat = arr.reshape(-1, self.n_inputs)
-        out = np.empty(flat.shape[0], dtype=np.float64)
-        step = self._BLOCK
-        for start in range(0, flat.shape[0], step):  # blocks keep the (n, R) temporaries in cache
-            part = flat[start : start + step]
-            out[start : start + step] = self._aggregate(self._firing(part))
-        return out.reshape(arr.shape[:-1])
+        n, step = flat.shape[0], self.BLOCK
+        xt = np.ascontiguousarray(flat.T)  # (n_inputs, N): one contiguous row per variable
+        order = self._plan.cell_order(xt) if n > 2 * step else None
+        if order is not None:  # inputs of one cell side by side
+            xt = np.take(xt, order, axis=1)
+        y = np.empty(n, dtype=np.float64)
+        for start in range(0, n, step):
+            y[start : start + step] = self._plan.evaluate_block(xt[:, start : start + step])
+        if order is not None:
+            out = np.empty_like(y)
+            out[order] = y
+            y = out
+        return y.reshape(arr.shape[:-1])
 
     __call__ = evaluate
 
-    #: rows per block in :meth:`evaluate` (memory traffic, not semantics)
-    _BLOCK = 4096
+    #: inputs per block in :meth:`evaluate` (speed only: y does not depend on it)
+    BLOCK = 4096
 
     def explain(self, sample) -> pd.DataFrame:
         """The rules that fired for one input vector, strongest first.
@@ -579,6 +601,194 @@ class SugenoSystem:
     def evaluate_rgb(self, image, *, order: str = "rgb") -> np.ndarray:
         """y for every pixel of an sRGB image (direct evaluation, no lookup table)."""
         return self.evaluate(self.inputs_from_rgb(image, order=order))
+
+
+class _BlockPlan:
+    """The arrays :meth:`SugenoSystem.evaluate` needs, prepared once per system.
+
+    Every membership function becomes a row (a, b − a, d, d − c) of a trapezoid on u, where
+    u = x for a plain trapezoid and u = (x − a₀) mod period for a circular one (then
+    a = 0); open shoulders become a = −inf or d = +inf with a unit slope denominator, so
+    that min((u − a)/(b − a), (d − u)/(d − c)) clipped to [0, 1] is, bit for bit, the
+    membership of :func:`trapezoid` (its divisions are the same; x ≥ b gives a ratio ≥ 1
+    because rounding is monotone). Vertical edges (a = b or c = d finite) are rows apart.
+    """
+
+    def __init__(self, system: SugenoSystem):
+        self.period = float(system.period)
+        self.low = system._wrap_low()
+        self.weights = system._weights
+        z = system._constants
+        # unwrapped[i, r]: rule i's constant when rule r is the strongest (docs/design.md §4.2)
+        self.unwrapped = z[:, None] + np.round((z[None, :] - z[:, None]) / self.period) * (
+            self.period
+        )
+        self.vars = []
+        for j, var in enumerate(system.variables):
+            rows = []
+            for mf in var.terms.values():
+                p = mf.params
+                if mf.kind == "triangle":
+                    p = (p[0], p[1], p[1], p[2])
+                shift = None
+                if mf.kind == "circular_trapezoid":
+                    shift, period = p[0], mf.period
+                    ob, oc, od = _circular_offsets(*p, period)
+                    p = (0.0, ob, oc, od)
+                else:
+                    period = math.inf
+                rows.append((shift, period, *p))
+            self.vars.append(_VariablePlan(rows, system._terms[:, j]))
+
+    def cell_order(self, xt: np.ndarray) -> np.ndarray:
+        """A permutation of the inputs xt (n_inputs, N) that groups them by breakpoint cell.
+
+        The cell of x along a variable is looked up on a fine uniform grid (a grid step that
+        straddles a breakpoint goes to one side: the order only changes speed, not y).
+        """
+        key = np.zeros(xt.shape[1], dtype=np.int64)
+        for vp, x in zip(self.vars, xt, strict=True):
+            key *= vp.n_cells
+            key += vp.cell_of(x)
+        if int(np.prod([vp.n_cells for vp in self.vars])) <= np.iinfo(np.uint16).max:
+            key = key.astype(np.uint16)  # numpy radix-sorts 16-bit keys
+        return np.argsort(key, kind="stable")
+
+    def evaluate_block(self, xt: np.ndarray) -> np.ndarray:
+        """y of a block of inputs, xt of shape (n_inputs, B) (one row per variable)."""
+        n = xt.shape[1]
+        possible = np.ones(len(self.weights), dtype=bool)
+        for vp, x in zip(self.vars, xt, strict=True):
+            possible &= vp.rules_possible(x)
+        rules = np.flatnonzero(possible)
+        out = np.full(n, np.nan)
+        if rules.size == 0 or n == 0:
+            return out
+        w = np.empty((rules.size, n))
+        w[:] = self.weights[rules, None]
+        for vp, x in zip(self.vars, xt, strict=True):  # variable order, as the definition
+            vp.multiply(w, x, rules)
+        if rules.size == 1:  # one rule: the same arithmetic, without the loops
+            fired = w[0] > 0
+            wf = w[0][fired]
+            y = (wf * self.unwrapped[rules[0], rules[0]]) / wf
+            out[fired] = np.mod(y - self.low, self.period) + self.low
+            return out
+        total = w[0].copy()
+        strongest = np.zeros(n, dtype=np.intp)  # first rule of largest strength, in rule order
+        best = w[0].copy()
+        for k in range(1, rules.size):
+            total += w[k]
+            stronger = w[k] > best
+            np.copyto(best, w[k], where=stronger)
+            strongest[stronger] = k
+        unwrapped = self.unwrapped[np.ix_(rules, rules)]  # [k, m]: rule k's, rule m strongest
+        num = w[0] * unwrapped[0, strongest]
+        for k in range(1, rules.size):
+            num += w[k] * unwrapped[k, strongest]
+        fired = total > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            y = num / total
+        y = np.mod(y - self.low, self.period) + self.low
+        out[fired] = y[fired]
+        return out
+
+
+class _VariablePlan:
+    """The membership rows of one variable and which rules use which label (-1: not used)."""
+
+    def __init__(self, rows, term_of_rule: np.ndarray):
+        arr = np.array([r[1:] for r in rows], dtype=np.float64)  # period, a, b, c, d
+        self.shift = np.array([0.0 if r[0] is None else r[0] for r in rows])
+        self.circular = np.array([r[0] is not None for r in rows])
+        self.period = arr[:, 0]
+        a, b, c, d = arr[:, 1], arr[:, 2], arr[:, 3], arr[:, 4]
+        self.a, self.b, self.c, self.d = a, b, c, d
+        self.left_step = np.isfinite(a) & (a == b)  # vertical left edge: μ(b) = 1
+        self.right_step = np.isfinite(d) & (c == d)
+        with np.errstate(invalid="ignore"):
+            self.ba = np.where(np.isfinite(a) & (b > a), b - a, 1.0)
+            self.dc = np.where(np.isfinite(d) & (d > c), d - c, 1.0)
+        points = [np.r_[a, b, c, d]]
+        if self.circular.any():
+            cp = self.period[self.circular]
+            sh = self.shift[self.circular]
+            for col in (a, b, c, d):
+                points.append(np.mod(sh + col[self.circular], cp))
+        pts = np.concatenate(points)
+        breaks = np.unique(pts[np.isfinite(pts)])
+        self.n_cells = breaks.size + 1
+        lo, hi = (breaks[0], breaks[-1]) if breaks.size else (0.0, 1.0)
+        span = max(hi - lo, 1e-12)
+        self._grid = (lo - span / 64, (self._GRID - 1) / (span * (1 + 2 / 64)))
+        centres = self._grid[0] + (np.arange(self._GRID) + 0.5) / self._grid[1]
+        self._cell_of_grid = np.searchsorted(breaks, centres).astype(np.intp)
+        self.term_of_rule = term_of_rule
+        self.n_terms = len(rows)
+        self.used = term_of_rule >= 0
+
+    _GRID = 4096
+
+    def cell_of(self, x: np.ndarray) -> np.ndarray:
+        """Breakpoint cell of each x (approximately: see :meth:`_BlockPlan.cell_order`)."""
+        g = x - self._grid[0]
+        g *= self._grid[1]
+        np.clip(g, 0, self._GRID - 1, out=g)
+        return self._cell_of_grid[g.astype(np.intp)]
+
+    def terms_possible(self, x: np.ndarray) -> np.ndarray:
+        """Labels whose membership can be > 0 somewhere in x (conservative: never a false no)."""
+        lo, hi = float(x.min()), float(x.max())
+        out = (hi >= self.a) & (lo <= self.d)
+        if self.circular.any():
+            p = self.period
+            margin = 1e-9 * np.where(np.isfinite(p), p, 1.0)
+            with np.errstate(invalid="ignore"):
+                ulo = np.mod(lo - self.shift, p)
+                arc = (ulo <= self.d + margin) | (ulo + (hi - lo) >= p - margin) | (hi - lo >= p)
+            out = np.where(self.circular, arc, out)
+        return out
+
+    def rules_possible(self, x: np.ndarray) -> np.ndarray:
+        possible = self.terms_possible(x)
+        return ~self.used | possible[np.maximum(self.term_of_rule, 0)]
+
+    def memberships(self, x: np.ndarray, terms: np.ndarray) -> np.ndarray:
+        """μ of the given labels, shape (len(terms), B), bit for bit :func:`trapezoid`'s."""
+        circ = self.circular[terms]
+        if circ.any():
+            u = np.empty((terms.size, x.size))
+            u[~circ] = x
+            c = terms[circ]
+            u[circ] = np.mod(x[None, :] - self.shift[c, None], self.period[c, None])
+        else:
+            u = np.broadcast_to(x, (terms.size, x.size))
+        left = u - self.a[terms, None]
+        left /= self.ba[terms, None]
+        right = self.d[terms, None] - u
+        right /= self.dc[terms, None]
+        for k in np.flatnonzero(self.left_step[terms]):
+            left[k] = np.where(u[k] >= self.b[terms[k]], np.inf, -np.inf)
+        for k in np.flatnonzero(self.right_step[terms]):
+            right[k] = np.where(u[k] <= self.c[terms[k]], np.inf, -np.inf)
+        np.minimum(left, right, out=left)
+        return np.clip(left, 0.0, 1.0, out=left)
+
+    def multiply(self, w: np.ndarray, x: np.ndarray, rules: np.ndarray) -> None:
+        """w *= μ of each rule's label of this variable (rules that do not use it: untouched)."""
+        t = self.term_of_rule[rules]
+        used = t >= 0
+        if not used.any():
+            return
+        needed = np.zeros(self.n_terms, dtype=bool)
+        needed[t[used]] = True
+        terms = np.flatnonzero(needed)
+        row = np.cumsum(needed) - 1  # label -> its row in mu
+        mu = self.memberships(x, terms)
+        if used.all():
+            w *= mu[row[t]]
+        else:
+            w[used] *= mu[row[t[used]]]
 
 
 # --------------------------------------------------------------------------------------------
@@ -649,27 +859,39 @@ class ColourLUT:
 
 
 def colour_map(image, system: SugenoSystem | ColourLUT, *, order: str = "rgb") -> np.ndarray:
-    """Per-pixel Sugeno output y of an sRGB image.
+    """Per-pixel Sugeno output y of a uint8 sRGB image.
 
     Parameters
     ----------
-    image : array_like, shape (..., 3)
-        uint8 RGB (or BGR with ``order="bgr"``); float images in [0, 1] are evaluated directly.
+    image : ndarray (..., 3) uint8
+        RGB (or BGR with ``order="bgr"``). For a float image, use
+        :meth:`SugenoSystem.evaluate_rgb`.
     system : SugenoSystem or ColourLUT
-        A ``ColourLUT`` maps uint8 images by table lookup (fast path, ~ms per VGA frame);
-        a ``SugenoSystem`` is evaluated directly.
+        A ``SugenoSystem``: the **exact** path. Every pixel is looked up in the system's
+        table of all 2²⁴ colours (:mod:`nao_fusion.core.colour_table`: built in a few
+        seconds on first use, then cached on disk), which returns bit for bit
+        ``system.evaluate(system.inputs_from_rgb(image))``, NaN in the same places.
+        A ``ColourLUT``: the **approximate** path, a table of cell centres of the quantised
+        cube (the same nearest colour as direct evaluation on about 96 % of a photo's pixels
+        at 6 bits; ``benchmarks/bench_colour.py`` measures it).
 
     Returns
     -------
-    ndarray, shape (...): y on the colour scale, NaN = no colour.
+    ndarray, shape (...): y on the colour scale (float64 exact, float32 approximate), NaN = no colour.
+
+    Raises
+    ------
+    TypeError
+        ``system`` is neither.
+    ValueError
+        ``image`` is not uint8 or not of shape (..., 3); ``order`` unknown.
     """
     if isinstance(system, ColourLUT):
-        arr = np.asarray(image)
-        if arr.dtype == np.uint8:
-            return system(arr, order=order)
-        return system.system.evaluate_rgb(arr, order=order)
+        return system(image, order=order)
     if isinstance(system, SugenoSystem):
-        return system.evaluate_rgb(image, order=order)
+        from nao_fusion.core.colour_table import colour_table
+
+        return colour_table(system)(image, order=order)
     raise TypeError(f"system: expected a SugenoSystem or ColourLUT, got {type(system).__name__}")
 
 
