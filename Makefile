@@ -57,8 +57,16 @@ test: lint unit notebooks
 reproduce: venv
 	$(VENV)/bin/nao-fusion reproduce
 
-bench: venv
-	$(VENV)/bin/nao-fusion bench
+# pyfuzzylite (GPL-3) is a benchmark peer only: installed outside .venv, never a dependency.
+GPL_BENCH := .bench-gpl
+
+$(GPL_BENCH)/.installed: benchmarks/requirements-gpl.txt | venv
+	$(UV) pip install -q --python $(PY) --no-deps --require-hashes --target $(GPL_BENCH) \
+	  -r benchmarks/requirements-gpl.txt
+	@touch $@
+
+bench: venv $(GPL_BENCH)/.installed
+	PYTHONPATH=$(GPL_BENCH) $(VENV)/bin/nao-fusion bench
 
 # Regenerate the hashed lock after editing pyproject.toml.
 lock:

@@ -1,10 +1,15 @@
 """One three-camera frame end to end: three 640×480 images → balls → colours → masses → fusion.
 
-Target (docs/design.md §6.2): ≤ 33 ms per frame on one core (the NAO camera's 30 fps). The frame is a
+Target (docs/design.md §6.2): ≤ 15 ms per frame on one core (30 fps with room to spare; the
+first target was 33 ms, the NAO camera's 30 fps). The frame is a
 real test frame of the ``balls_quick`` set (NAO, IP and web camera at the same moment);
 the ball is the one nearest to where the first ball of the scene truly is in each image
 (:func:`nao_fusion.studies.frame_pipeline.recognise_frame`). Rows: each stage alone and the
-whole chain, per frame, best of several repeats; one thread (OpenCV's thread pool set to 1).
+whole chain, per frame: CPU seconds of this process, best of several repeats, one thread
+(OpenCV's thread pool set to 1), so that other processes on a shared machine do not inflate
+them. The Hough transform (OpenCV ``HOUGH_GRADIENT_ALT``) is most of the time; the colour
+stages (mean colour, Sugeno on the ball's mean colour) are about a millisecond together,
+so a per-pixel colour map (even the exact 2 ms one) would only add time here.
 """
 
 from __future__ import annotations
@@ -15,16 +20,16 @@ import cv2
 import numpy as np
 import pandas as pd
 
-TARGET_MS = 33.0
+TARGET_MS = 15.0
 
 
 def _best_ms(fn, repeat: int) -> float:
     fn()
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best * 1e3
 
 
@@ -33,7 +38,7 @@ def main(quick: bool = False) -> pd.DataFrame:
     from nao_fusion.studies.colour_observations import load_observations
 
     cv2.setNumThreads(1)
-    repeat = 3 if quick else 15
+    repeat = 3 if quick else 30
     table = datasets.load_table("balls_quick")
     obs = load_observations("balls_quick")
     first = table[(table["split"] == "test") & (table["ball"] == 0)]
@@ -86,8 +91,8 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
                 "space": space,
                 "stage": name,
                 "ms_per_frame": round(t, 3),
-                "share_of_33ms": round(t / TARGET_MS, 3),
-                "meets_33ms": bool(t <= TARGET_MS) if whole else None,
+                "share_of_target": round(t / TARGET_MS, 3),
+                "meets_15ms": bool(t <= TARGET_MS) if whole else None,
                 "decision": decision["decision"] if whole else "",
                 "truth": rows.loc["nao", "colour"] if whole else "",
             }

@@ -32,7 +32,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="benchmarks to run (default: all)")
     parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    parser.add_argument(
+        "--save",
+        action="store_true",
+        help="write benchmarks/results/NAME.csv and the README's benchmark block (full runs only)",
+    )
     args = parser.parse_args(argv)
+    if args.save and args.quick:
+        parser.error("--save records full runs only")
     found = discover()
     unknown = sorted(set(args.names) - set(found))
     if unknown:
@@ -43,6 +50,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n=== {name} ===", flush=True)
         table = load(found[name]).main(quick=args.quick)
         print(table.to_string(index=False), flush=True)
+        if args.save:
+            out = HERE / "results" / f"{name}.csv"
+            out.parent.mkdir(exist_ok=True)
+            table.to_csv(out, index=False, float_format="%.6g", lineterminator="\n")
+    if args.save:
+        report = load(HERE / "report.py")
+        if (HERE / "results" / "colour.csv").exists() and (
+            HERE / "results" / "pipeline.csv"
+        ).exists():
+            print("README benchmark block", "rewritten" if report.update_readme() else "unchanged")
     return 0
 
 

@@ -1,7 +1,7 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]``
+``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [--save] [NAME ...]``
 """
 
 from __future__ import annotations
@@ -70,7 +70,8 @@ def _bench(args: argparse.Namespace) -> int:
     spec = importlib.util.spec_from_file_location("benchmarks_run", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.main((["--quick"] if args.quick else []) + list(args.names))
+    flags = (["--quick"] if args.quick else []) + (["--save"] if args.save else [])
+    return module.main(flags + list(args.names))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -124,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="run benchmarks/ and print ratios against peers")
     bench.add_argument("--quick", action="store_true")
+    bench.add_argument(
+        "--save", action="store_true", help="write benchmarks/results/ and README's block"
+    )
     bench.add_argument("names", nargs="*")
     bench.set_defaults(func=_bench)
     return parser

@@ -186,3 +186,10 @@ def test_saturation_channel_is_the_formula_exactly():
     )
     np.testing.assert_array_equal(vb.detection_channel(img, "chroma"), mx - mn)
     np.testing.assert_array_equal(vb.detection_channel(img, "value"), mx)
+    # and on every (max, min) pair of uint8 values: a (max, min, min) pixel for each
+    hi, lo = np.meshgrid(np.arange(256), np.arange(256), indexing="ij")
+    keep = lo <= hi
+    hi, lo = hi[keep], lo[keep]
+    pixels = np.stack([hi, lo, lo], axis=-1).astype(np.uint8)[None]
+    got = vb.detection_channel(pixels, "saturation")[0]
+    np.testing.assert_array_equal(got, vb._saturation_lut()[hi, hi - lo])

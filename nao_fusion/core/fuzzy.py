@@ -18,9 +18,10 @@ with the colour constants of Table 2.1, and the output y is numeric (docs/thesis
   never a silent 0 (simpful returns 0 and prints a warning).
 
 Membership functions are trapezoids, triangles and circular trapezoids (hue wraps at 360°),
-all vectorised over arrays of any shape. :class:`ColourLUT` tabulates a system over the
-quantised uint8 RGB cube so that :func:`colour_map` labels a 640×480 frame in about 2 ms
-(``benchmarks/bench_colour.py``); rule bases are data files read by
+all vectorised over arrays of any shape. :func:`colour_map` labels a uint8 frame exactly by
+a lookup in the system's table of all 2²⁴ colours (:mod:`nao_fusion.core.colour_table`,
+docs/design.md §4.22), or approximately through :class:`ColourLUT`, a table of the quantised
+cube (``benchmarks/bench_colour.py`` times both); rule bases are data files read by
 :mod:`nao_fusion.core.rulebases`.
 
 Note on simpful 2.12's rule weights: its Sugeno output is Σ wᵢ·weightᵢ·zᵢ / Σ wᵢ (the weight

@@ -150,15 +150,19 @@ def detection_channel(image, channel: str = "saturation", *, order: str = "rgb")
     chroma = cv2.subtract(mx, cv2.min(cv2.min(planes[0], planes[1]), planes[2]))
     if channel == "chroma":
         return chroma
-    return _saturation_lut()[mx, chroma]
+    # S·255 = round((max − min)·255 / max), 0 where max = 0: OpenCV's division gives, for
+    # every (max, max − min) pair of uint8 values, exactly the float32 formula of
+    # _saturation_lut (checked on all 32 896 pairs, tests/test_balls.py), 3× faster than
+    # looking the table up per pixel
+    return cv2.divide(chroma, mx, scale=255.0)
 
 
 @functools.cache
 def _saturation_lut() -> np.ndarray:
     """S·255 = round((max − min)·255 / max) for every (max, max − min) pair of uint8 values.
 
-    A (256, 256) table looked up per pixel: the same float32 arithmetic as the formula, done
-    once (≈ 20× faster per frame than evaluating it per pixel).
+    The definition of the saturation channel, as a (256, 256) table of the float32 formula
+    (the reference of :func:`detection_channel`'s OpenCV division).
     """
     mx, chroma = np.meshgrid(np.arange(256), np.arange(256), indexing="ij")
     s = chroma.astype(np.float32) * 255.0 / np.maximum(mx, 1).astype(np.float32)

@@ -1,0 +1,100 @@
+"""The README's benchmark block, rendered from the committed results of one benchmark run.
+
+``python benchmarks/run.py --save colour pipeline`` writes ``benchmarks/results/colour.csv``
+and ``benchmarks/results/pipeline.csv`` and rewrites the block between
+``<!-- bench:begin -->`` and ``<!-- bench:end -->`` in README.md with :func:`render`;
+``tests/test_benchmark_results.py`` checks that the block is what the CSVs give, so no number
+in it is typed by hand.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+README = HERE.parent / "README.md"
+BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
+
+#: README row label of each method of ``bench_colour`` (in this order).
+COLOUR_ROWS = {
+    "colour_map exact (24-bit table)": "exact: `colour_map(image, system)`, 24-bit table",
+    "ColourLUT 6 bit (approximate)": "approximate: `ColourLUT`, 6 bits",
+    "SugenoSystem.evaluate": "`SugenoSystem.evaluate` (the reference)",
+    "previous evaluate (every rule)": "the evaluation `evaluate` replaced",
+    "pyfuzzylite 8 (vectorised)": "pyfuzzylite 8, vectorised (plain average: the Cyan–Blue seam differs)",
+    "simpful 2.12 (scalar)": "simpful 2.12, one pixel at a time, rule weights left out (extrapolated; 200 pixels compared)",
+}
+
+
+def _ms(v: float) -> str:
+    if not np.isfinite(v):
+        return "—"
+    if v >= 10_000:
+        return f"{v / 1e3:.0f} s"
+    return f"{v:.3g} ms" if v < 100 else f"{v:.0f} ms"
+
+
+def _share(v: float) -> str:
+    if not np.isfinite(v):
+        return "—"
+    return "100 %" if v == 1.0 else f"{100 * v:.3f} %"
+
+
+def render(results: Path = RESULTS) -> str:
+    """The Markdown between the markers, from ``colour.csv`` and ``pipeline.csv``."""
+    colour = pd.read_csv(results / "colour.csv")
+    by = colour.set_index(["method", "rule_base"])
+    lines = [
+        "Written by `python benchmarks/run.py --save colour pipeline` from",
+        "`benchmarks/results/colour.csv` and `benchmarks/results/pipeline.csv`: CPU time of one",
+        "run on one core of this 2-core machine; do not edit by hand.",
+        "",
+        "| colour map of a 640×480 photo | HSV | Lab | same nearest colour as direct evaluation, HSV / Lab |",
+        "|---|---|---|---|",
+    ]
+    for method, label in COLOUR_ROWS.items():
+        h, lab = by.loc[(method, "hsv")], by.loc[(method, "lab")]
+        agree = f"{_share(h['same_colour'])} / {_share(lab['same_colour'])}"
+        if method.startswith("colour_map exact"):
+            agree += f" (max \\|Δy\\| {h['max_abs_dy']:.3g} / {lab['max_abs_dy']:.3g})"
+        elif method.startswith("SugenoSystem"):
+            agree = "—"
+        lines.append(
+            f"| {label} | {_ms(h['ms_per_frame'])} | {_ms(lab['ms_per_frame'])} | {agree} |"
+        )
+        if method.startswith("colour_map exact"):
+            lines.append(
+                f"| preparation of the exact table, once, then cached | "
+                f"{h['preparation_s']:.1f} s | {lab['preparation_s']:.1f} s | |"
+            )
+    pipe = pd.read_csv(results / "pipeline.csv").set_index(["stage", "space"])
+    whole = "whole frame (recognise_frame)"
+    hough = "find_balls x3 (Hough)"
+    lines += [
+        "",
+        "One three-camera frame end to end (`studies.frame_pipeline.recognise_frame`, three "
+        f"640×480 images): {_ms(pipe.loc[(whole, 'hsv'), 'ms_per_frame'])} (HSV), "
+        f"{_ms(pipe.loc[(whole, 'lab'), 'ms_per_frame'])} (Lab), of which the three Hough "
+        f"transforms take {_ms(pipe.loc[(hough, 'hsv'), 'ms_per_frame'])}; the target is 15 ms.",
+    ]
+    return "\n".join(lines)
+
+
+def update_readme(readme: Path = README, results: Path = RESULTS) -> bool:
+    """Rewrite the block in ``readme``; True if it changed."""
+    text = readme.read_text(encoding="utf-8")
+    start, stop = text.index(BEGIN) + len(BEGIN), text.index(END)
+    new = text[:start] + "\n" + render(results) + "\n" + text[stop:]
+    if new != text:
+        readme.write_text(new, encoding="utf-8")
+    return new != text
+
+
+def readme_block(readme: Path = README) -> str:
+    """The Markdown now between the markers of ``readme``."""
+    text = readme.read_text(encoding="utf-8")
+    return text[text.index(BEGIN) + len(BEGIN) : text.index(END)].strip("\n")
