@@ -13,6 +13,7 @@ from nao_fusion.core.fuzzy import (
     MembershipFunction,
     Rule,
     SugenoSystem,
+    _pairwise_sum,
     circular_trapezoid,
     colour_map,
     parse_rule,
@@ -331,6 +332,33 @@ def test_evaluate_of_an_input_does_not_depend_on_the_others(name):
     one_by_one = np.array([fis.evaluate(v) for v in x[:300]])  # blocks of one input
     np.testing.assert_array_equal(one_by_one, y[:300])
     np.testing.assert_array_equal(fis.evaluate(x[:5000].reshape(50, 100, 3)).ravel(), y[:5000])
+
+
+@pytest.mark.parametrize("name", ["hsv", "lab"])
+def test_blocked_evaluate_is_the_dense_formula_bit_for_bit(name):
+    """Skipping the rules that cannot fire changes no bit: the dense (N, R) formula's y."""
+    fis = rulebases.load(name)
+    rng = np.random.default_rng(21)
+    x = np.concatenate(
+        [
+            fis.inputs_from_rgb(rng.integers(0, 256, (20_000, 3), np.uint8)),
+            _random_inputs(fis, 20_000, 22),
+        ]
+    )
+    dense = np.concatenate([fis._aggregate(fis._firing(part)) for part in np.array_split(x, 10)])
+    np.testing.assert_array_equal(fis.evaluate(x), dense)
+
+
+@pytest.mark.parametrize("n", [*range(1, 20), 63, 64, 65, 127, 128, 129, 200, 300, 1000])
+def test_pairwise_sum_of_sparse_rows_is_numpys_sum(n):
+    rng = np.random.default_rng(n)
+    full = rng.normal(size=(16, n)) * (rng.random((16, n)) < 0.4)
+    positions = np.flatnonzero(np.abs(full).sum(axis=0) > 0)
+    got = _pairwise_sum([full[:, p] for p in positions], positions, n)
+    np.testing.assert_array_equal(np.broadcast_to(got, (16,)), full.sum(axis=1))
+    dense = rng.normal(size=(3, n))
+    got = _pairwise_sum(list(dense.T), np.arange(n), n)
+    np.testing.assert_array_equal(got, dense.sum(axis=1))
 
 
 @settings(max_examples=60, deadline=None)

@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 #: Version of the table's definition; bump when evaluation or conversion changes meaning.
-TABLE_VERSION = 1
+TABLE_VERSION = 2
 
 #: Number of 24-bit colours.
 N_COLOURS = 1 << 24

@@ -513,12 +513,13 @@ class SugenoSystem:
         every variable the set of non-zero labels does not change), so that a block holds
         inputs of few cells. In each block, a membership function is computed only if the
         block's range of its variable meets its support, and a rule only if all its premise
-        labels can be non-zero there: a block fires a handful of the rules. The firing strengths are the
-        definition's, bit for bit; the sums run over the rules that can fire, in rule order,
-        so every input's y is independent of the other inputs of its block, of the block
-        size and of the order of the inputs (tested, ``tests/test_fuzzy.py``). Against the
-        definition evaluated rule by rule (``tests/_fuzzy_reference.py``) y differs by
-        rounding only (≤ 1e-12 measured), with NaN in the same places.
+        labels can be non-zero there: a block fires a handful of the rules. The firing
+        strengths are the definition's, bit for bit, and the sums over the rules that can fire
+        are added in the order numpy adds a sum over all rules (:func:`_pairwise_sum`), so y
+        is, bit for bit, the dense formula's (:meth:`firing_strengths` then the weighted
+        average over every rule), whatever the block, its size or the order of the inputs
+        (tested, ``tests/test_fuzzy.py``); against the definition evaluated rule by rule in
+        another order (``tests/_fuzzy_reference.py``) it differs by rounding (≤ 1e-12).
         """
         arr = self._prepare(x)
         flat = arr.reshape(-1, self.n_inputs)
@@ -675,24 +676,66 @@ class _BlockPlan:
             y = (wf * self.unwrapped[rules[0], rules[0]]) / wf
             out[fired] = np.mod(y - self.low, self.period) + self.low
             return out
-        total = w[0].copy()
         strongest = np.zeros(n, dtype=np.intp)  # first rule of largest strength, in rule order
         best = w[0].copy()
         for k in range(1, rules.size):
-            total += w[k]
             stronger = w[k] > best
             np.copyto(best, w[k], where=stronger)
             strongest[stronger] = k
         unwrapped = self.unwrapped[np.ix_(rules, rules)]  # [k, m]: rule k's, rule m strongest
-        num = w[0] * unwrapped[0, strongest]
-        for k in range(1, rules.size):
-            num += w[k] * unwrapped[k, strongest]
+        n_rules = len(self.weights)
+        total = _pairwise_sum(list(w), rules, n_rules)
+        num = _pairwise_sum(
+            [w[k] * unwrapped[k, strongest] for k in range(rules.size)], rules, n_rules
+        )
         fired = total > 0
         with np.errstate(invalid="ignore", divide="ignore"):
             y = num / total
         y = np.mod(y - self.low, self.period) + self.low
         out[fired] = y[fired]
         return out
+
+
+def _pairwise_sum(rows: list, positions: np.ndarray, n: int, start: int = 0):
+    """Σ of a length-n vector that is ``rows[k]`` at ``positions[k]`` and 0 elsewhere.
+
+    Added in numpy's own order for ``ndarray.sum`` over a contiguous axis (pairwise: fewer
+    than 8 terms one after the other from −0.0; up to 128 in 8 interleaved partial sums
+    combined as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), the rest after; more
+    split in halves of a multiple of 8), so that the sum over the rules that can fire is,
+    bit for bit, the sum over all rules: the others add exact zeros. Rule order, block size
+    and the other inputs of a block therefore never change y (``tests/test_fuzzy.py`` checks
+    this against ``ndarray.sum``).
+    """
+    if n < 8:
+        total = -0.0
+        for row in rows:
+            total = total + row
+        return total
+    if n <= 128:
+        part = [0.0] * 8
+        last = start + n - n % 8
+        rest = []
+        for row, p in zip(rows, positions, strict=True):
+            if p < last:
+                k = (p - start) % 8
+                part[k] = part[k] + row
+            else:
+                rest.append(row)
+        total = ((part[0] + part[1]) + (part[2] + part[3])) + (
+            (part[4] + part[5]) + (part[6] + part[7])
+        )
+        for row in rest:
+            total = total + row
+        return total
+    half = n // 2
+    half -= half % 8
+    low = positions < start + half
+    rows_low = [r for r, keep in zip(rows, low, strict=True) if keep]
+    rows_high = [r for r, keep in zip(rows, low, strict=True) if not keep]
+    return _pairwise_sum(rows_low, positions[low], half, start) + _pairwise_sum(
+        rows_high, positions[~low], n - half, start + half
+    )
 
 
 class _VariablePlan:
