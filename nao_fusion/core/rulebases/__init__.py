@@ -39,16 +39,21 @@ from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, Sugeno
 
 __all__ = ["available", "load", "loads"]
 
-_BUILTIN = ("hsv", "lab")
+_DEFAULTS = ("hsv", "lab")
+#: Named alternatives shipped beside the defaults: fitted to human naming, breakpoints too
+#: (``tools/fit_rulebases.py``, ``nao_fusion.studies.naming_fit``, docs/design.md §4.23).
+ALTERNATIVES = ("hsv_fitted", "lab_fitted")
+_BUILTIN = _DEFAULTS + ALTERNATIVES
 
 
 def available() -> tuple[str, ...]:
-    """Names of the rule bases shipped with the package."""
-    return _BUILTIN
+    """Names of the default rule bases (one per colour space); see also :data:`ALTERNATIVES`."""
+    return _DEFAULTS
 
 
 def load(name_or_path: str | Path) -> SugenoSystem:
-    """Load a shipped rule base (``"hsv"``, ``"lab"``) or a TOML file at a path.
+    """Load a shipped rule base (``"hsv"``, ``"lab"``, or an alternative such as
+    ``"hsv_fitted"``) or a TOML file at a path.
 
     Raises
     ------

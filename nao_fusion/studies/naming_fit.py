@@ -1,0 +1,320 @@
+"""Rule bases fitted to human colour naming, and the baselines they are judged against.
+
+Thesis §2.4: the membership functions and rules were designed by hand (thesis: the tables
+are not available, docs/thesis.md §2.4.2–2.4.3). The shipped rule bases
+(``nao_fusion/core/rulebases/hsv.toml``, ``lab.toml``) keep hand-placed breakpoints and fit
+only the rule conclusions. Here the breakpoints are fitted too, on the xkcd **calibration**
+half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4.23):
+
+* every input variable keeps the labels of its shipped rule base and becomes a *partition*:
+  consecutive labels meet at a crossover x_k with a half-width w_k (label k rises on
+  [x_{k−1} − w_{k−1}, x_{k−1} + w_{k−1}] and falls on [x_k − w_k, x_k + w_k]; the end labels
+  are open shoulders, hue's labels go round the circle). Parametrised by the first crossover,
+  the positive gaps between crossovers and the half-widths, every trapezoid stays ordered
+  and valid whatever the optimiser tries (where two ramps would cross they meet at their
+  midpoint), and the circular hue stays circular;
+* the conclusions and weights are re-chosen for each trial by the class-balanced Wang–Mendel
+  vote of :func:`nao_fusion.core.rulebases.fit_consequents`, the achromatic cells (HSV:
+  S low or V dark; Lab: a and b both zero) keeping no rule;
+* the objective is a smooth surrogate of agreement: per name, the logistic
+  σ((0.5 − d)/τ) of the circular distance d from y to the name's constant (d < 0.5 is
+  agreement at ε = 0.5), averaged half per name and half per colour; maximised by Powell's
+  method (scipy.optimize), deterministic from the shipped breakpoints.
+
+Baselines on the same split: the **ceiling**, k nearest neighbours in CIE Lab fitted on the
+calibration names (k = 9), and the **floor**, a nine-line hue partition (each name takes the
+colour of the nearest circular median hue of the calibration names).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import colours, rulebases
+from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+from nao_fusion.data import naming
+from nao_fusion.evaluation.statistics import bootstrap_interval
+
+__all__ = [
+    "TAU",
+    "agreement_table",
+    "fit_rule_base",
+    "hue_partition_predict",
+    "knn_predict",
+    "partition_variables",
+    "predicted_colour",
+    "soft_agreement",
+    "to_toml",
+]
+
+#: Temperature of the logistic surrogate (scale units).
+TAU = 0.15
+
+_SKIP = {
+    "hsv": lambda lab: lab["S"] == "low" or lab["V"] == "dark",
+    "lab": lambda lab: lab["a"] == "zero" and lab["b"] == "zero",
+}
+_MIN_SUPPORT = {"hsv": 0.3, "lab": 0.3}
+
+
+def predicted_colour(y) -> np.ndarray:
+    """Index of the nearest colour constant of each y (−1 for NaN, "no colour")."""
+    y = np.asarray(y, dtype=np.float64)
+    out = np.full(y.shape, -1, dtype=np.intp)
+    ok = ~np.isnan(y)
+    out[ok] = (np.round(y[ok]).astype(np.intp) - 1) % len(colours.COLOURS)
+    return out
+
+
+# ------------------------------------------------------------------ parametrisation
+def _variable_start(var: LinguisticVariable) -> tuple[np.ndarray, np.ndarray]:
+    """Crossovers and half-widths read off a shipped variable (label k's falling ramp)."""
+    xs, ws = [], []
+    terms = list(var.terms.values())
+    n_cross = len(terms) if var.circular else len(terms) - 1
+    for k in range(n_cross):
+        p = terms[k].params
+        c, d = (p[1], p[2]) if terms[k].kind == "triangle" else (p[2], p[3])
+        if var.circular:
+            d = c + (d - c) % 360.0
+        xs.append((c + d) / 2)
+        ws.append(max((d - c) / 2, 1e-3))
+    return np.array(xs), np.array(ws)
+
+
+def _theta_start(system: SugenoSystem) -> np.ndarray:
+    parts = []
+    for var in system.variables:
+        xs, ws = _variable_start(var)
+        if var.circular:
+            xs = np.rad2deg(np.unwrap(np.deg2rad(xs)))
+        parts.append(np.r_[xs[0], np.diff(xs), ws])
+    return np.concatenate(parts)
+
+
+def partition_variables(system: SugenoSystem, theta) -> list[LinguisticVariable]:
+    """The variables of ``system`` with the partition breakpoints ``theta`` (see module)."""
+    theta = np.asarray(theta, dtype=np.float64)
+    out, pos = [], 0
+    for var in system.variables:
+        labels = var.labels
+        n_cross = len(labels) if var.circular else len(labels) - 1
+        first, gaps = theta[pos], np.abs(theta[pos + 1 : pos + n_cross])
+        widths = np.abs(theta[pos + n_cross : pos + 2 * n_cross]) + 1e-6
+        pos += 2 * n_cross
+        xs = first + np.concatenate([[0.0], np.cumsum(gaps)])
+        if var.circular:
+            span = xs[-1] - xs[0]
+            if span >= 360.0:  # keep the crossovers inside one turn
+                xs = xs[0] + (xs - xs[0]) * (359.0 / span)
+        terms = {}
+        for k, label in enumerate(labels):
+            if var.circular:
+                lo, hi = k - 1, k
+                x_lo = xs[lo] - 360.0 if lo < 0 else xs[lo]
+                x_hi = xs[hi]
+                w_lo, w_hi = widths[lo], widths[hi]
+            else:
+                x_lo = xs[k - 1] if k > 0 else -math.inf
+                x_hi = xs[k] if k < n_cross else math.inf
+                w_lo = widths[k - 1] if k > 0 else 0.0
+                w_hi = widths[k] if k < n_cross else 0.0
+            a, b, c, d = x_lo - w_lo, x_lo + w_lo, x_hi - w_hi, x_hi + w_hi
+            if b > c:  # ramps would cross: they meet at the midpoint
+                b = c = (b + c) / 2
+            a, d = min(a, b), max(c, d)
+            if var.circular:
+                params = tuple(float(v % 360.0) for v in (a, b, c, d))
+                terms[label] = MembershipFunction(
+                    "circular_trapezoid", params, var.terms[label].period
+                )
+            else:
+                terms[label] = MembershipFunction("trapezoid", (a, b, c, d))
+        out.append(LinguisticVariable(var.name, terms, var.unit, var.range, var.circular))
+    return out
+
+
+def _system(space: str, variables, x, truth) -> SugenoSystem:
+    lines = rulebases.fit_consequents(
+        variables,
+        x,
+        truth,
+        min_support=_MIN_SUPPORT[space],
+        weights="purity",
+        balance=True,
+        skip=_SKIP[space],
+    )
+    return SugenoSystem(variables, lines, name=f"{space}_fitted", space=space)
+
+
+def soft_agreement(y, truth, tau: float = TAU) -> float:
+    """The smooth surrogate: mean of σ((0.5 − d)/τ), half per name and half per colour."""
+    y = np.asarray(y, dtype=np.float64)
+    truth = np.asarray(truth)
+    const = np.array([colours.SCALE[c] for c in colours.COLOURS], dtype=np.float64)[truth]
+    d = colours.circular_scale_distance(np.where(np.isnan(y), const + 4.5, y), const)
+    soft = 1.0 / (1.0 + np.exp(-(0.5 - d) / tau))
+    per_colour = [soft[truth == k].mean() for k in np.unique(truth)]
+    return 0.5 * float(soft.mean()) + 0.5 * float(np.mean(per_colour))
+
+
+def fit_rule_base(
+    space: str,
+    calibration: pd.DataFrame | None = None,
+    *,
+    max_rules: int | None = None,
+    maxiter: int = 20,
+) -> tuple[SugenoSystem, dict]:
+    """Fit the breakpoints and conclusions of the ``space`` rule base on calibration names.
+
+    Parameters
+    ----------
+    space : {"hsv", "lab"}
+        Start from the shipped rule base of that space (its labels and breakpoints).
+    calibration : DataFrame, optional
+        Labelled names (default the calibration half of :func:`naming.split`).
+    max_rules : int, optional
+        Largest rule count allowed (default 40 for HSV, 80 for Lab); a trial with more
+        rules scores 0.
+    maxiter : int
+        Powell iterations.
+
+    Returns
+    -------
+    (system, info)
+        The fitted system and ``info`` (``theta``, ``surrogate_start``, ``surrogate``,
+        ``evaluations``).
+    """
+    from scipy import optimize
+
+    if space not in _SKIP:
+        raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
+    max_rules = max_rules or {"hsv": 40, "lab": 80}[space]
+    cal = naming.split()[0] if calibration is None else calibration
+    shipped = rulebases.load(space)
+    x = shipped.inputs_from_rgb(naming.rgb_array(cal))
+    truth = cal["truth"].to_numpy()
+
+    def loss(theta):
+        try:
+            fis = _system(space, partition_variables(shipped, theta), x, truth)
+        except ValueError:
+            return 0.0
+        if len(fis.rules) > max_rules:
+            return 0.0
+        return -soft_agreement(fis.evaluate(x), truth)
+
+    theta0 = _theta_start(shipped)
+    res = optimize.minimize(
+        loss, theta0, method="Powell", options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5}
+    )
+    fis = _system(space, partition_variables(shipped, res.x), x, truth)
+    info = {
+        "theta": res.x,
+        "surrogate_start": -loss(theta0),
+        "surrogate": -float(res.fun),
+        "evaluations": int(res.nfev),
+    }
+    return fis, info
+
+
+# ------------------------------------------------------------------ baselines
+def knn_predict(train: pd.DataFrame, test: pd.DataFrame, k: int = 9) -> np.ndarray:
+    """k nearest calibration names in CIE Lab (Euclidean), majority colour; ties → nearest."""
+    xa = colours.to_lab(naming.rgb_array(train))
+    xb = colours.to_lab(naming.rgb_array(test))
+    ta = train["truth"].to_numpy()
+    d = ((xb[:, None, :] - xa[None, :, :]) ** 2).sum(-1)
+    order = np.argsort(d, axis=1, kind="stable")[:, :k]
+    votes = np.zeros((len(xb), len(colours.COLOURS)))
+    for rank in range(k):  # a tiny tie-break towards the nearer neighbours
+        np.add.at(votes, (np.arange(len(xb)), ta[order[:, rank]]), 1.0 + 1e-6 * (k - rank))
+    return votes.argmax(axis=1)
+
+
+def hue_partition_predict(train: pd.DataFrame, test: pd.DataFrame) -> np.ndarray:
+    """Colour of the nearest circular median hue of the calibration names (the naive floor)."""
+    ha = colours.to_hsv(naming.rgb_array(train))[:, 0]
+    hb = colours.to_hsv(naming.rgb_array(test))[:, 0]
+    ta = train["truth"].to_numpy()
+    med = np.array([colours.circular_median_hue(ha[ta == k]) for k in range(len(colours.COLOURS))])
+    d = np.abs((hb[:, None] - med[None, :] + 180.0) % 360.0 - 180.0)
+    return d.argmin(axis=1)
+
+
+def agreement_table(
+    systems: dict[str, SugenoSystem],
+    calibration: pd.DataFrame,
+    evaluation: pd.DataFrame,
+    *,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Held-out agreement (nearest colour = the name's colour) with bootstrap intervals.
+
+    One row per method: the naive hue-partition floor, each system, the 9-NN ceiling;
+    columns ``method``, ``agreement``, ``ci_low``, ``ci_high``, ``brown`` (agreement on the
+    brown names), ``calibration`` (agreement on the calibration half), ``rules``.
+    """
+    truth_e = evaluation["truth"].to_numpy()
+    truth_c = calibration["truth"].to_numpy()
+    brown = colours.colour_index("brown")
+    preds = {
+        "nine-line hue partition (floor)": (
+            hue_partition_predict(calibration, evaluation),
+            hue_partition_predict(calibration, calibration),
+            0,
+        )
+    }
+    for name, fis in systems.items():
+        preds[name] = (
+            predicted_colour(fis.evaluate_rgb(naming.rgb_array(evaluation))),
+            predicted_colour(fis.evaluate_rgb(naming.rgb_array(calibration))),
+            len(fis.rules),
+        )
+    preds["9-NN in Lab (ceiling)"] = (
+        knn_predict(calibration, evaluation),
+        knn_predict(calibration, calibration),
+        0,
+    )
+    rows = []
+    for name, (pe, pc, n_rules) in preds.items():
+        hit = (pe == truth_e).astype(float)
+        lo, hi = bootstrap_interval(hit[:, None], n_boot=n_boot, seed=seed)
+        rows.append(
+            {
+                "method": name,
+                "agreement": float(hit.mean()),
+                "ci_low": float(lo[0]),
+                "ci_high": float(hi[0]),
+                "brown": float(hit[truth_e == brown].mean()),
+                "calibration": float(np.mean(pc == truth_c)),
+                "rules": n_rules or None,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def to_toml(system: SugenoSystem, header: str) -> str:
+    """The TOML text of a rule base (the format of :mod:`nao_fusion.core.rulebases`)."""
+
+    def num(v: float) -> str:
+        return "inf" if v == math.inf else "-inf" if v == -math.inf else repr(round(float(v), 4))
+
+    lines = [*(f"# {h}" if h else "#" for h in header.splitlines()), ""]
+    lines += ["[system]", f'name = "{system.name}"', f'space = "{system.space}"', ""]
+    for var in system.variables:
+        lines += ["[[variables]]", f'name = "{var.name}"', f'unit = "{var.unit}"']
+        lines.append(f"range = [{num(var.range[0])}, {num(var.range[1])}]")
+        if var.circular:
+            lines += ["circular = true", "period = 360"]
+        for label, mf in var.terms.items():
+            lines.append(f'terms.{label} = ["{mf.kind}", {", ".join(num(p) for p in mf.params)}]')
+        lines.append("")
+    lines += ["[rules]", "lines = ["]
+    lines += [f'  "{r}",' for r in system.rules]
+    lines += ["]", ""]
+    return "\n".join(lines)

@@ -1,0 +1,97 @@
+"""Rule bases fitted to human naming (nao_fusion.studies.naming_fit) and their baselines."""
+
+import re
+
+import numpy as np
+import pytest
+
+from nao_fusion.core import colours, rulebases
+from nao_fusion.data import naming
+from nao_fusion.studies import naming_fit
+
+
+@pytest.fixture(scope="module")
+def split():
+    return naming.split()
+
+
+@pytest.mark.parametrize("space", ["hsv", "lab"])
+def test_any_parameters_give_ordered_valid_partitions(space):
+    shipped = rulebases.load(space)
+    theta0 = naming_fit._theta_start(shipped)
+    rng = np.random.default_rng(0)
+    for scale in (0.0, 0.3, 3.0):
+        theta = theta0 + scale * rng.normal(size=theta0.shape) * np.maximum(np.abs(theta0), 1)
+        variables = naming_fit.partition_variables(shipped, theta)
+        for var, old in zip(variables, shipped.variables, strict=True):
+            assert var.labels == old.labels and var.circular == old.circular
+            lo, hi = old.range
+            x = np.linspace(lo - 50, hi + 50, 2001)
+            mu = var.memberships(x)
+            assert np.all((mu >= 0) & (mu <= 1))
+            if var.circular:
+                assert all(mf.kind == "circular_trapezoid" for mf in var.terms.values())
+                assert np.allclose(var.memberships(x + 360.0), mu)  # hue stays circular
+            else:
+                for mf in var.terms.values():
+                    assert list(mf.params) == sorted(mf.params)  # ordered trapezoids
+
+
+def test_start_reproduces_the_shipped_partition_shape():
+    shipped = rulebases.load("hsv")
+    variables = naming_fit.partition_variables(shipped, naming_fit._theta_start(shipped))
+    s_new, s_old = variables[1].terms["mid"].params, shipped.variable("S").terms["mid"].params
+    np.testing.assert_allclose(s_new, s_old, atol=1e-5)
+
+
+def test_soft_agreement_rewards_the_right_constant():
+    truth = np.array([0, 3, 4, 8])
+    right = np.array([colours.SCALE[colours.COLOURS[t]] for t in truth], float)
+    assert naming_fit.soft_agreement(right, truth) > 0.95
+    assert naming_fit.soft_agreement(right + 2.0, truth) < 0.01
+    assert naming_fit.soft_agreement(np.full(4, np.nan), truth) < 0.01
+    np.testing.assert_array_equal(
+        naming_fit.predicted_colour([1.2, 9.4, 0.6, np.nan]), [0, 8, 0, -1]
+    )
+
+
+def test_baselines(split):
+    cal, ev = split
+    assert np.array_equal(naming_fit.knn_predict(cal, cal, k=1), cal["truth"].to_numpy())
+    floor = naming_fit.hue_partition_predict(cal, ev)
+    assert floor.shape == (len(ev),) and set(floor) <= set(range(9))
+    # a name at a colour's median hue takes that colour
+    h = colours.to_hsv(naming.rgb_array(cal))[:, 0]
+    red = colours.colour_index("red")
+    med = colours.circular_median_hue(h[cal["truth"].to_numpy() == red])
+    rgb = (colours.from_hsv([med, 1.0, 1.0]) * 255).round().astype(np.uint8)[None]
+    probe = cal.iloc[:1].copy()
+    probe[["r", "g", "b"]] = rgb
+    assert naming_fit.hue_partition_predict(cal, probe)[0] == red
+
+
+def test_a_short_fit_does_not_lower_the_surrogate(split):
+    cal, _ = split
+    fis, info = naming_fit.fit_rule_base("hsv", cal, maxiter=1)
+    assert info["surrogate"] >= info["surrogate_start"]
+    assert len(fis.rules) <= 40 and fis.space == "hsv"
+
+
+@pytest.mark.parametrize(("name", "limit"), [("hsv_fitted", 40), ("lab_fitted", 80)])
+def test_committed_fitted_rule_bases_and_their_stated_agreement(split, name, limit):
+    cal, ev = split
+    fis = rulebases.load(name)
+    assert fis.space == name.split("_")[0] and len(fis.rules) <= limit
+    text = (rulebases.Path(rulebases.__file__).parent / f"{name}.toml").read_text()
+    stated = re.search(r"calibration (\d\.\d{3}); evaluation (\d\.\d{3})", text)
+    row = naming_fit.agreement_table({name: fis}, cal, ev, n_boot=0).set_index("method").loc[name]
+    assert float(stated.group(1)) == round(row["calibration"], 3)
+    assert float(stated.group(2)) == round(row["agreement"], 3)
+    assert (
+        fis.explain(
+            colours.to_hsv([0.5, 0.3, 0.1])
+            if name.startswith("hsv")
+            else colours.to_lab([0.5, 0.3, 0.1])
+        ).shape[0]
+        >= 1
+    )

@@ -1,0 +1,60 @@
+"""Fit the membership functions and rules of the HSV and Lab rule bases on human naming.
+
+Writes ``nao_fusion/core/rulebases/hsv_fitted.toml`` and ``lab_fitted.toml`` with
+:func:`nao_fusion.studies.naming_fit.fit_rule_base`, on the calibration half of the xkcd
+names only (docs/design.md §4.23); deterministic (Powell from the shipped breakpoints).
+Usage: ``.venv/bin/python tools/fit_rulebases.py [hsv] [lab]``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from nao_fusion.core import rulebases
+from nao_fusion.data import naming
+from nao_fusion.studies import naming_fit
+
+OUT = Path(rulebases.__file__).resolve().parent
+
+HEADER = """nao-fusion {space} rule base FITTED to human colour naming (a named alternative:
+rulebases.load("{space}_fitted"); the default rule base stays {space}.toml).
+
+Written by tools/fit_rulebases.py, never by hand: nao_fusion.studies.naming_fit.fit_rule_base
+fitted the breakpoints (every variable a partition of the shipped labels: crossovers and
+ramp half-widths) and, for each trial, the rule conclusions and weights (class-balanced
+Wang-Mendel vote, achromatic cells without rules), maximising a logistic surrogate of
+agreement by Powell's method, on the CALIBRATION half of the xkcd names only
+(nao_fusion.data.naming.split(), seed 0). Breakpoints rounded to 4 decimals.
+Agreement (nearest constant, eps = 0.5): calibration {cal:.3f}; evaluation {ev:.3f}.
+Thesis: the membership functions and rules are not available (docs/thesis.md 2.4.2-2.4.3)."""
+
+
+def main(spaces: list[str]) -> None:
+    cal, ev = naming.split()
+    for space in spaces:
+        fis, info = naming_fit.fit_rule_base(space, cal)
+        path = OUT / f"{space}_fitted.toml"
+        path.write_text(naming_fit.to_toml(fis, "probe"), encoding="utf-8")
+        loaded = rulebases.load(path)
+        table = naming_fit.agreement_table({space: loaded}, cal, ev, n_boot=0)
+        row = table.set_index("method").loc[space]
+        header = HEADER.format(space=space, cal=row["calibration"], ev=row["agreement"])
+        path.write_text(naming_fit.to_toml(loaded, header), encoding="utf-8")
+        print(
+            space,
+            len(loaded.rules),
+            "rules",
+            info["surrogate_start"],
+            "->",
+            info["surrogate"],
+            "calibration",
+            row["calibration"],
+            "evaluation",
+            row["agreement"],
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["hsv", "lab"])
