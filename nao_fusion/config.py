@@ -90,16 +90,35 @@ def cache_dir(*parts: str) -> Path:
     "nao-fusion" (``platformdirs.user_cache_dir``: ``$XDG_CACHE_HOME/nao-fusion`` or
     ``~/.cache/nao-fusion`` on Linux), joined with ``parts``. Never a fixed path under the
     shared temporary directory, where another user could plant a file in advance. Our choice
-    (docs/design.md §4.22): every cached file is checked against a checksum before use and
+    (docs/design.md §4.31): every cached file is checked against a checksum before use and
     rebuilt when it does not match.
+
+    Raises
+    ------
+    PermissionError
+        The directory belongs to another user or others may write into it.
     """
+    import stat
+
     value = os.environ.get("NAO_FUSION_CACHE")
     if value:
-        base = Path(value)
+        base = Path(value).expanduser()
     else:
         import platformdirs
 
         base = Path(platformdirs.user_cache_dir("nao-fusion", appauthor=False))
     path = base.joinpath(*parts)
     path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    info = path.stat()
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        raise PermissionError(
+            f"{path}: the cache directory belongs to another user (uid {info.st_uid}); set "
+            "NAO_FUSION_CACHE to a directory of your own"
+        )
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise PermissionError(
+            f"{path}: the cache directory is writable by other users (mode "
+            f"{stat.S_IMODE(info.st_mode):o}), who could plant files in it; `chmod go-w` it or "
+            "set NAO_FUSION_CACHE to a private directory"
+        )
     return path

@@ -186,6 +186,10 @@ def test_cache_is_per_user_and_private(tables, monkeypatch, tmp_path):
     path = ct.cache_path(tables["hsv"].system)
     assert path.parent == tmp_path / "here" / "colour-tables"
     assert path.parent.stat().st_mode & 0o077 == 0  # created private to the user
+    path.parent.chmod(0o777)  # others could plant a table: refused
+    with pytest.raises(PermissionError, match="writable by other users"):
+        ct.cache_path(tables["hsv"].system)
+    path.parent.chmod(0o700)
 
 
 def test_a_good_cache_is_loaded(cache_with_hsv):

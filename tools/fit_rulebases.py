@@ -2,7 +2,7 @@
 
 Writes ``nao_fusion/core/rulebases/hsv_fitted.toml`` and ``lab_fitted.toml`` with
 :func:`nao_fusion.studies.naming_fit.fit_rule_base`, on the calibration half of the xkcd
-names only (docs/design.md §4.23); deterministic (Powell from the shipped breakpoints).
+names only (docs/design.md §4.32); deterministic (Powell from the shipped breakpoints).
 Usage: ``.venv/bin/python tools/fit_rulebases.py [hsv] [lab]``.
 """
 

@@ -7,7 +7,7 @@ float64, computed by those very functions on the whole cube in chunks. Both are 
 an input's y does not depend on the other inputs of the call (``SugenoSystem.evaluate``,
 Notes), and neither does its HSV or L*a*b* conversion (``tests/test_colour_table.py`` checks
 both), so a lookup returns, bit for bit, what direct evaluation of the image returns, NaN in
-the same places. Our choice, not the thesis's (docs/design.md §4.22).
+the same places. Our choice, not the thesis's (docs/design.md §4.31).
 
 Why float64: y lies in [0.5, 9.5); float32 keeps 24 bits, a step of 2⁻²⁰ ≈ 1e-6 near 9, a
 thousand times the 1e-9 the exact path promises. The table is 2²⁴ × 8 bytes = 128 MiB.

@@ -20,7 +20,7 @@ with the colour constants of Table 2.1, and the output y is numeric (docs/thesis
 Membership functions are trapezoids, triangles and circular trapezoids (hue wraps at 360°),
 all vectorised over arrays of any shape. :func:`colour_map` labels a uint8 frame exactly by
 a lookup in the system's table of all 2²⁴ colours (:mod:`nao_fusion.core.colour_table`,
-docs/design.md §4.22), or approximately through :class:`ColourLUT`, a table of the quantised
+docs/design.md §4.31), or approximately through :class:`ColourLUT`, a table of the quantised
 cube (``benchmarks/bench_colour.py`` times both); rule bases are data files read by
 :mod:`nao_fusion.core.rulebases`.
 

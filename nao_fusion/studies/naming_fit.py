@@ -4,7 +4,7 @@ Thesis §2.4: the membership functions and rules were designed by hand (thesis: 
 are not available, docs/thesis.md §2.4.2–2.4.3). The shipped rule bases
 (``nao_fusion/core/rulebases/hsv.toml``, ``lab.toml``) keep hand-placed breakpoints and fit
 only the rule conclusions. Here the breakpoints are fitted too, on the xkcd **calibration**
-half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4.23):
+half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4.32):
 
 * every input variable keeps the labels of its shipped rule base and becomes a *partition*:
   consecutive labels meet at a crossover x_k with a half-width w_k (label k rises on

@@ -41,7 +41,7 @@ __all__ = ["available", "load", "loads"]
 
 _DEFAULTS = ("hsv", "lab")
 #: Named alternatives shipped beside the defaults: fitted to human naming, breakpoints too
-#: (``tools/fit_rulebases.py``, ``nao_fusion.studies.naming_fit``, docs/design.md §4.23).
+#: (``tools/fit_rulebases.py``, ``nao_fusion.studies.naming_fit``, docs/design.md §4.32).
 ALTERNATIVES = ("hsv_fitted", "lab_fitted")
 _BUILTIN = _DEFAULTS + ALTERNATIVES
 
