@@ -95,3 +95,33 @@ def test_committed_fitted_rule_bases_and_their_stated_agreement(split, name, lim
         ).shape[0]
         >= 1
     )
+
+
+def test_ball_tables_hold_both_chapters_for_each_rule_base():
+    from nao_fusion.studies.colour_observations import load_observations, single_camera_rates
+
+    obs = load_observations("balls_quick")
+    systems = {
+        "shipped": {"hsv": rulebases.load("hsv")},
+        "fitted": {"hsv": rulebases.load("hsv_fitted")},
+    }
+    t = naming_fit.ball_tables(obs, systems, 0.25, n_boot=0)
+    assert set(t["table"]) == {"2.5-2.6 reliable", "3.11-3.14 recognition"}
+    assert set(t["rule_base"]) == {"shipped", "fitted"} and (t["space"] == "hsv").all()
+    assert t["rate"].between(0, 1).all()
+    direct = single_camera_rates(obs, "hsv", [0.25], n_boot=0)
+    nao = direct[
+        (direct["camera"] == "nao") & (direct["colour"] == "all") & (direct["metric"] == "reliable")
+    ]
+    got = t[
+        (t["rule_base"] == "shipped") & (t["table"] == "2.5-2.6 reliable") & (t["method"] == "nao")
+    ]
+    assert float(got["rate"].iloc[0]) == pytest.approx(float(nao["value"].iloc[0]))
+    recognition = t[t["table"] == "3.11-3.14 recognition"]
+    assert set(recognition["method"]) == {
+        "nao",
+        "ip",
+        "webcam",
+        "nao+ip/dempster",
+        "nao+ip+webcam/dempster",
+    }

@@ -41,6 +41,7 @@ from nao_fusion.evaluation.statistics import bootstrap_interval
 __all__ = [
     "TAU",
     "agreement_table",
+    "ball_tables",
     "fit_rule_base",
     "hue_partition_predict",
     "knn_predict",
@@ -318,3 +319,67 @@ def to_toml(system: SugenoSystem, header: str) -> str:
     lines += [f'  "{r}",' for r in system.rules]
     lines += ["]", ""]
     return "\n".join(lines)
+
+
+def ball_tables(
+    obs: pd.DataFrame,
+    systems: dict[str, dict[str, SugenoSystem]],
+    eps: float = 0.25,
+    *,
+    n_boot: int = 1000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """The balls' chapter 2–3 rates of several rule bases, on the test split.
+
+    For each rule base (``systems[label][space]``): each camera's reliable detection rate
+    at ``eps`` (Tables 2.5–2.6) and the recognition rate (max-BetP decision = the ball's
+    colour) of each camera alone and of NAO + IP and NAO + IP + web camera fused by
+    Dempster's rule (Tables 3.11–3.14), the discount reliabilities re-estimated on the
+    calibration split for each rule base.
+
+    Returns
+    -------
+    DataFrame
+        ``rule_base``, ``space``, ``table`` ("2.5-2.6 reliable" or "3.11-3.14 recognition"),
+        ``method``, ``rate``, ``ci_low``, ``ci_high``, ``n``.
+    """
+    from nao_fusion.studies.colour_fusion import compare_camera_sets, recognition_table
+    from nao_fusion.studies.colour_observations import add_fuzzy_outputs, single_camera_rates
+
+    rows = []
+    for label, by_space in systems.items():
+        for space, fis in by_space.items():
+            o = add_fuzzy_outputs(obs, [space], {space: fis})
+            single = single_camera_rates(o, space, [eps], n_boot=n_boot, seed=seed)
+            rel = single[(single["colour"] == "all") & (single["metric"] == "reliable")]
+            for _, r in rel.iterrows():
+                rows.append(
+                    {
+                        "rule_base": label,
+                        "space": space,
+                        "table": "2.5-2.6 reliable",
+                        "method": r["camera"],
+                        "rate": r["value"],
+                        "ci_low": r["ci_low"],
+                        "ci_high": r["ci_high"],
+                        "n": r["n"],
+                    }
+                )
+            sets = [("nao", "ip"), ("nao", "ip", "webcam")]
+            trials = compare_camera_sets(o, sets, space, eps, rules=("dempster",))
+            methods = ["nao", "ip", "webcam", "nao+ip/dempster", "nao+ip+webcam/dempster"]
+            rec = recognition_table(trials, methods, n_boot=n_boot, seed=seed)
+            for _, r in rec[rec["colour"] == "all"].iterrows():
+                rows.append(
+                    {
+                        "rule_base": label,
+                        "space": space,
+                        "table": "3.11-3.14 recognition",
+                        "method": r["method"],
+                        "rate": r["rate"],
+                        "ci_low": r["ci_low"],
+                        "ci_high": r["ci_high"],
+                        "n": r["n"],
+                    }
+                )
+    return pd.DataFrame(rows)
