@@ -125,3 +125,13 @@ def test_ball_tables_hold_both_chapters_for_each_rule_base():
         "nao+ip/dempster",
         "nao+ip+webcam/dempster",
     }
+
+
+def test_choose_iterations_scores_inside_the_calibration_half(split):
+    cal, _ = split
+    table = naming_fit.choose_iterations("hsv", cal, maxiter=1)
+    assert list(table["iterations"]) == [0, 1]
+    assert table["agreement"].between(0, 1).all()
+    assert table.attrs["chosen"] in (0, 1)
+    start = naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal)
+    assert len(start.rules) <= 40

@@ -19,7 +19,9 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
 * the objective is a smooth surrogate of agreement: per name, the logistic
   σ((0.5 − d)/τ) of the circular distance d from y to the name's constant (d < 0.5 is
   agreement at ε = 0.5), averaged half per name and half per colour; maximised by Powell's
-  method (scipy.optimize), deterministic from the shipped breakpoints.
+  method (scipy.optimize), deterministic from the shipped breakpoints, and stopped after the
+  number of iterations that a 2-fold cross-validation inside the calibration half prefers
+  (:func:`choose_iterations`).
 
 Baselines on the same split: the **ceiling**, k nearest neighbours in CIE Lab fitted on the
 calibration names (k = 9), and the **floor**, a nine-line hue partition (each name takes the
@@ -42,12 +44,14 @@ __all__ = [
     "TAU",
     "agreement_table",
     "ball_tables",
+    "choose_iterations",
     "fit_rule_base",
     "hue_partition_predict",
     "knn_predict",
     "partition_variables",
     "predicted_colour",
     "soft_agreement",
+    "system_at",
     "to_toml",
 ]
 
@@ -209,8 +213,13 @@ def fit_rule_base(
         return -soft_agreement(fis.evaluate(x), truth)
 
     theta0 = _theta_start(shipped)
+    history: list[np.ndarray] = []
     res = optimize.minimize(
-        loss, theta0, method="Powell", options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5}
+        loss,
+        theta0,
+        method="Powell",
+        options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5},
+        callback=lambda xk: history.append(np.array(xk, dtype=np.float64)),
     )
     fis = _system(space, partition_variables(shipped, res.x), x, truth)
     info = {
@@ -218,8 +227,52 @@ def fit_rule_base(
         "surrogate_start": -loss(theta0),
         "surrogate": -float(res.fun),
         "evaluations": int(res.nfev),
+        "history": history,
+        "iterations": len(history),
     }
     return fis, info
+
+
+def system_at(space: str, theta, calibration: pd.DataFrame) -> SugenoSystem:
+    """The rule base of breakpoints ``theta``, conclusions voted on ``calibration``."""
+    shipped = rulebases.load(space)
+    x = shipped.inputs_from_rgb(naming.rgb_array(calibration))
+    return _system(space, partition_variables(shipped, theta), x, calibration["truth"].to_numpy())
+
+
+def choose_iterations(
+    space: str, calibration: pd.DataFrame | None = None, *, maxiter: int = 20, seed: int = 1
+) -> pd.DataFrame:
+    """Early stopping chosen inside the calibration half: agreement against Powell iterations.
+
+    The calibration names are split in two (stratified, ``seed``); the rule base is fitted
+    on each part and scored, after every Powell iteration, on the other. Returns one row per
+    iteration count (0 = the shipped breakpoints, conclusions re-voted): ``iterations``,
+    ``agreement`` (mean over the two folds); ``df.attrs["chosen"]`` is the count of largest
+    agreement (the smallest on ties). The evaluation half is never used.
+    """
+    cal = naming.split()[0] if calibration is None else calibration
+    folds = naming.split(cal, seed=seed)
+    scores: dict[int, list[float]] = {}
+    for k, (fit_part, score_part) in enumerate((folds, folds[::-1])):
+        _, info = fit_rule_base(space, fit_part, maxiter=maxiter)
+        thetas = [_theta_start(rulebases.load(space)), *info["history"]]
+        truth = score_part["truth"].to_numpy()
+        for it, theta in enumerate(thetas):
+            fis = system_at(space, theta, fit_part)
+            pred = predicted_colour(fis.evaluate_rgb(naming.rgb_array(score_part)))
+            scores.setdefault(it, [np.nan, np.nan])[k] = float(np.mean(pred == truth))
+    last = {k: max(i for i, v in scores.items() if not np.isnan(v[k])) for k in (0, 1)}
+    for v in scores.values():  # a fold that stopped early keeps its last iterate
+        for k in (0, 1):
+            if np.isnan(v[k]):
+                v[k] = scores[last[k]][k]
+    table = pd.DataFrame(
+        [{"iterations": it, "agreement": float(np.mean(v))} for it, v in sorted(scores.items())]
+    )
+    best = table["agreement"].max()
+    table.attrs["chosen"] = int(table.loc[table["agreement"] == best, "iterations"].min())
+    return table
 
 
 # ------------------------------------------------------------------ baselines
