@@ -463,10 +463,28 @@ def write_gallery(figures: Path, captions: dict | None = None) -> Path:
     return out
 
 
+#: Notebooks whose name starts with this render the merged claims, so they run last.
+OVERVIEW_PREFIX = "00_"
+
+
+def _run_one(path: Path, outputs, width: int) -> None:
+    """Execute one notebook into ``outputs.notebooks``, printing its name and time."""
+    print(f"reproduce: {path.name:<{width}} ", end="", flush=True)
+    began = time.perf_counter()
+    try:
+        execute_notebook(path, outputs.notebooks / path.name)
+    except BaseException:
+        print(f"failed after {time.perf_counter() - began:.1f} s", flush=True)
+        raise
+    print(f"{time.perf_counter() - began:6.1f} s", flush=True)
+
+
 def reproduce(
     *, quick: bool = False, only: Sequence[str] | None = None, out: Path | None = None
 ) -> Path:
     """Build the datasets, execute the notebooks in order, merge the claims.
+
+    The overview (``00_…``) runs last, after the merge, because it renders ``claims.csv``.
 
     Parameters
     ----------
@@ -511,16 +529,12 @@ def reproduce(
         "MPLBACKEND": None,  # the inline backend, so executed notebooks keep their figures
     }
     width = max(len(p.name) for p in paths)
+    # the overview renders the merged claims: it runs after the chapters and the merge
+    overview = [p for p in paths if p.name.startswith(OVERVIEW_PREFIX)]
+    chapters = [p for p in paths if p not in overview]
     with _environment(kernel_environment):
-        for path in paths:
-            print(f"reproduce: {path.name:<{width}} ", end="", flush=True)
-            began = time.perf_counter()
-            try:
-                execute_notebook(path, outputs.notebooks / path.name)
-            except BaseException:
-                print(f"failed after {time.perf_counter() - began:.1f} s", flush=True)
-                raise
-            print(f"{time.perf_counter() - began:6.1f} s", flush=True)
+        for path in chapters:
+            _run_one(path, outputs, width)
     if only is None:
         from nao_fusion.evaluation import claims
 
@@ -528,6 +542,9 @@ def reproduce(
         write_gallery(outputs.figures)
         if merged is not None and outputs.figures == config.REPO_ROOT / "figures":
             claims.update_results_block(config.REPO_ROOT / "README.md", merged)
+    with _environment(kernel_environment):
+        for path in overview:
+            _run_one(path, outputs, width)
     print(f"reproduce: {len(paths)} notebook(s) in {time.perf_counter() - start:.1f} s")
     where = (
         config.display_path(outputs.figures)

@@ -29,6 +29,7 @@ FIGURES = ROOT / "figures"
 
 #: Notebooks whose markdown is checked (the others are still being converted).
 CHECKED: tuple[str, ...] = (
+    "00_overview.ipynb",
     "01_colour_spaces.ipynb",
     "02_sugeno_colour_detection.ipynb",
     "03_threshold_tradeoff.ipynb",
@@ -49,6 +50,7 @@ EXTRA_TABLES: dict[str, tuple[str, ...]] = {
     "06": ("table_3_1[34]*.csv", "rules_*.csv", "fused_set_rates.csv"),
     "07": ("table_4_*.csv",),
     "09": ("claims_non_distinct.csv",),
+    "00": ("claims.csv",),
 }
 
 _NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")

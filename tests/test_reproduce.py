@@ -3,6 +3,7 @@ runs away from the committed outputs, no pybullet banners."""
 
 import copy
 import hashlib
+import json
 import os
 import re
 import subprocess
@@ -146,7 +147,8 @@ def _only_error(only) -> str:
 
 def test_notebooks_in_order():
     names = [p.name for p in reproduce.notebook_paths()]
-    assert names == sorted(names) and names[0].startswith("01_")
+    assert names == sorted(names) and names[0] == "00_overview.ipynb"
+    assert names[1].startswith("01_")
 
 
 def test_datasets_needed_follow_the_notebooks_and_the_mode():
@@ -350,3 +352,18 @@ def test_every_committed_table_has_a_caption():
     captions = reproduce.load_captions()["tables"]
     missing = sorted(p.name for p in FIGURES.glob("*.csv") if p.name not in captions)
     assert not missing, f"tables without a caption in nao_fusion/figure_captions.toml: {missing}"
+
+
+def test_every_notebook_is_in_the_readme_map_and_the_overview():
+    """README's table and notebook 00's map list the same notebooks as notebooks/."""
+    names = sorted(p.stem for p in (config.REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+    readme = (config.REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    overview = json.loads(
+        (config.REPO_ROOT / "notebooks" / "00_overview.ipynb").read_text(encoding="utf-8")
+    )
+    overview_text = "".join("".join(c["source"]) for c in overview["cells"])
+    for name in names:
+        if name == "00_overview":
+            continue
+        assert f"| `{name}` |" in readme, f"README's notebook table misses {name}"
+        assert f"| `{name}` |" in overview_text, f"notebook 00's map misses {name}"
