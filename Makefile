@@ -13,7 +13,8 @@ PYTEST_WORKERS ?= 2
 
 venv: $(STAMP)
 
-# open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0).
+# open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0); the find-the-ball demo
+# speaks with the espeak-ng program (Debian package espeak-ng).
 system-deps:
 	@if ! ldconfig -p | grep -q 'libusb-1.0.so.0'; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
@@ -21,6 +22,15 @@ system-deps:
 	    (apt-get install -y -q libusb-1.0-0 || (apt-get update -q && apt-get install -y -q libusb-1.0-0)) >/dev/null; \
 	  else \
 	    echo "error: open3d needs the system library libusb-1.0 (Debian/Ubuntu: sudo apt-get install libusb-1.0-0)." >&2; \
+	    exit 1; \
+	  fi; \
+	fi
+	@if ! command -v espeak-ng >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing espeak-ng (speech synthesis of the find-the-ball demo)"; \
+	    (apt-get install -y -q espeak-ng || (apt-get update -q && apt-get install -y -q espeak-ng)) >/dev/null; \
+	  else \
+	    echo "error: the find-the-ball demo needs espeak-ng (Debian/Ubuntu: sudo apt-get install espeak-ng)." >&2; \
 	    exit 1; \
 	  fi; \
 	fi

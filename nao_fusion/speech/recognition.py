@@ -1,0 +1,322 @@
+"""Spoken-command recognition with PocketSphinx over a grammar of registered commands.
+
+Thesis §2.1.2 and Appendix B.1 (title only): NAO hears "NAO, please find the purple ball!"
+through ALSpeechRecognition, whose vocabulary is registered beforehand, and keeps the
+command recognised with the highest confidence. ALSpeechRecognition is NAO's own (closed)
+engine; thesis: its settings are not available. Our choice (docs/design.md §4.22):
+**PocketSphinx** (the ``pocketsphinx`` wheel from PyPI, which ships a US-English acoustic
+model and the CMU pronouncing dictionary), with the registered commands written as a JSGF
+grammar (:func:`jsgf_grammar`), because it is the open, offline recogniser that takes a
+grammar of commands as ALSpeechRecognition does.
+
+Two ways of deciding, both measured in notebook 08:
+
+``"grammar"`` (the naive setting)
+    PocketSphinx's finite-state-grammar search over the JSGF grammar; the hypothesis is its
+    best path, the confidence PocketSphinx's lattice posterior of that path. On
+    espeak-ng's synthetic speech this hears "purple" as "blue" and often reaches no final
+    state at all (no hypothesis), because espeak-ng's pauses are *digital* silence (exact
+    zeros), whose log-spectrum the acoustic model has never seen.
+
+``"rescored"`` (the default)
+    Every registered phrase is aligned to the whole utterance (PocketSphinx's forced
+    alignment, wide beams, so no phrase is pruned away), its acoustic score turned into a
+    posterior over the registered phrases with the acoustic scale 1/20 (the ``ascale``
+    PocketSphinx uses for its own posteriors), and the posteriors of the phrases of one
+    colour summed: the command of highest confidence is kept. Before decoding, a seeded
+    noise floor at −60 dBFS (a quiet room's microphone) replaces digital silence.
+
+Below :data:`CONFIDENCE_THRESHOLD` the command is *not accepted*: the robot asks again
+rather than guess (:attr:`Recognition.accepted`).
+
+Pronunciations: CMUdict has no "NAO"; it is registered as N AW ("now", as Aldebaran says it).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from nao_fusion.core import colours
+from nao_fusion.speech import audio
+
+__all__ = [
+    "CARRIERS",
+    "CONFIDENCE_THRESHOLD",
+    "METHODS",
+    "Command",
+    "Recogniser",
+    "Recognition",
+    "jsgf_grammar",
+    "registered_commands",
+]
+
+#: The carrier phrases of a command, ``{colour}`` standing for the colour word. Thesis
+#: §2.1.2 quotes "NAO, please find the purple ball!"; the vocabulary itself is not
+#: available. Our choice: that sentence, with "NAO" and "please" optional.
+CARRIERS: tuple[str, ...] = (
+    "find the {colour} ball",
+    "nao find the {colour} ball",
+    "nao please find the {colour} ball",
+)
+
+#: Words missing from CMUdict, with their ARPABET pronunciation.
+EXTRA_PRONUNCIATIONS: dict[str, str] = {"nao": "N AW"}
+
+#: Confidence below which a command is not accepted (the robot asks again). Our choice.
+CONFIDENCE_THRESHOLD = 0.8
+
+#: Sample rate of the acoustic model (Hz).
+MODEL_RATE_HZ = 16000
+
+#: Decision methods, see the module docstring.
+METHODS = ("grammar", "rescored")
+
+#: Acoustic scale of the posteriors: PocketSphinx's default ``ascale`` (20).
+ACOUSTIC_SCALE = 20.0
+
+#: PocketSphinx hypothesis scores are log-base-1.0001 values shifted right by 10 bits.
+_NATS_PER_SCORE_UNIT = 1024 * np.log(1.0001)
+
+#: Paths read from the word lattice's N-best list.
+N_BEST = 200
+
+#: Beams wide enough that no registered phrase is pruned during its alignment.
+_WIDE_BEAMS = {"beam": 1e-80, "pbeam": 1e-80, "wbeam": 1e-60}
+
+
+@dataclass(frozen=True)
+class Command:
+    """One registered command: the colour asked for and the phrases that say it."""
+
+    colour: str
+    phrases: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        colours.colour_index(self.colour)
+        if not self.phrases or not all(isinstance(p, str) and p.strip() for p in self.phrases):
+            raise ValueError(f"phrases: expected non-empty strings, got {self.phrases!r}")
+
+
+def registered_commands(
+    terms: tuple[str, ...] = colours.COLOURS, carriers: tuple[str, ...] = CARRIERS
+) -> tuple[Command, ...]:
+    """One :class:`Command` per colour term, each with every carrier phrase.
+
+    Examples
+    --------
+    >>> registered_commands(("purple",), ("find the {colour} ball",))[0].phrases
+    ('find the purple ball',)
+    """
+    if not carriers or not all("{colour}" in c for c in carriers):
+        raise ValueError(f"carriers: expected phrases containing '{{colour}}', got {carriers!r}")
+    return tuple(Command(term, tuple(c.format(colour=term) for c in carriers)) for term in terms)
+
+
+def jsgf_grammar(commands: tuple[Command, ...]) -> str:
+    """The JSGF grammar whose sentences are exactly the registered phrases.
+
+    One public rule ``<command>``, an alternative per phrase (JSGF V1.0).
+
+    Examples
+    --------
+    >>> print(jsgf_grammar(registered_commands(("red",), ("find the {colour} ball",))))
+    #JSGF V1.0;
+    grammar nao_commands;
+    public <command> = find the red ball;
+    """
+    phrases = [p for c in commands for p in c.phrases]
+    if not phrases:
+        raise ValueError("commands: expected at least one registered command")
+    return "#JSGF V1.0;\ngrammar nao_commands;\npublic <command> = " + " | ".join(phrases) + ";"
+
+
+@dataclass(frozen=True)
+class Recognition:
+    """What the recogniser heard.
+
+    Attributes
+    ----------
+    text : str or None
+        The registered phrase kept (highest confidence); None when nothing was recognised.
+    colour : str or None
+        Its colour.
+    confidence : float
+        In [0, 1]: the posterior of ``colour`` (``"rescored"``) or PocketSphinx's path
+        posterior (``"grammar"``); 0 when nothing was recognised.
+    accepted : bool
+        ``confidence ≥ threshold``: the robot acts; otherwise it asks again.
+    method : str
+    posteriors : dict
+        Colour → posterior (``"rescored"`` only; empty for ``"grammar"``).
+    """
+
+    text: str | None
+    colour: str | None
+    confidence: float
+    accepted: bool
+    method: str
+    posteriors: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        """``{"text", "colour", "confidence", "accepted"}`` for an episode's JSON record."""
+        return {
+            "text": self.text,
+            "colour": self.colour,
+            "confidence": round(float(self.confidence), 4),
+            "accepted": bool(self.accepted),
+        }
+
+
+@functools.cache
+def _decoder(wide: bool):
+    """One PocketSphinx decoder per process and beam setting (loading the model takes ~0.3 s)."""
+    import pocketsphinx
+
+    kwargs = {"lm": None, "loglevel": "FATAL", "bestpath": True}
+    if wide:
+        kwargs.update(_WIDE_BEAMS)
+    decoder = pocketsphinx.Decoder(**kwargs)
+    for word, phones in EXTRA_PRONUNCIATIONS.items():
+        decoder.add_word(word, phones)
+    return decoder
+
+
+def _search(decoder, grammar: str) -> None:
+    """Activate the grammar search of ``grammar`` in ``decoder`` (added once per decoder)."""
+    name = "commands_" + hashlib.sha256(grammar.encode()).hexdigest()[:12]
+    if decoder.get_fsg(name) is None:
+        decoder.add_jsgf_string(name, grammar)
+    decoder.activate_search(name)
+
+
+class Recogniser:
+    """Recognise one of the registered commands in an utterance.
+
+    Parameters
+    ----------
+    commands : tuple of Command, optional
+        Default :func:`registered_commands` (9 colours × :data:`CARRIERS`).
+    method : {"rescored", "grammar"}
+        See the module docstring.
+    threshold : float
+        Confidence below which the command is not accepted.
+    noise_dbfs : float or None
+        RMS of the noise floor added before decoding (dB re full scale); None adds none.
+        Default −60 for ``"rescored"``, None for ``"grammar"`` (the naive setting).
+    seed : int
+        Seed of the noise floor: the same utterance and seed give the same result.
+    """
+
+    def __init__(
+        self,
+        commands: tuple[Command, ...] | None = None,
+        *,
+        method: str = "rescored",
+        threshold: float = CONFIDENCE_THRESHOLD,
+        noise_dbfs: float | str | None = "default",
+        seed: int = 0,
+    ) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+        if not 0 <= threshold <= 1:
+            raise ValueError(f"threshold: expected a confidence in [0, 1], got {threshold!r}")
+        self.commands = registered_commands() if commands is None else tuple(commands)
+        if not self.commands or not all(isinstance(c, Command) for c in self.commands):
+            raise TypeError("commands: expected a non-empty tuple of Command")
+        self.method = method
+        self.threshold = float(threshold)
+        if noise_dbfs == "default":
+            noise_dbfs = -60.0 if method == "rescored" else None
+        self.noise_dbfs = noise_dbfs
+        self.seed = int(seed)
+        self.grammar = jsgf_grammar(self.commands)
+        self._phrases = [(c.colour, p) for c in self.commands for p in c.phrases]
+
+    def recognise_wav(self, path) -> Recognition:
+        """:meth:`recognise` the command in a WAV file (any sample rate ≥ 8 kHz)."""
+        rate, samples = audio.read_wav(path)
+        return self.recognise(samples, rate)
+
+    def recognise(self, samples, rate: int) -> Recognition:
+        """Recognise the command spoken in mono float ``samples`` at ``rate`` Hz.
+
+        The audio is resampled to 16 kHz (:func:`nao_fusion.speech.audio.resample_to`),
+        given 0.2 s of leading and trailing pause and the noise floor, then decoded.
+        """
+        x = np.asarray(samples, dtype=np.float64)
+        if x.ndim != 1 or x.size < audio.MIN_DURATION_S * rate:
+            raise audio.WavError(
+                f"samples: expected a mono utterance of at least {audio.MIN_DURATION_S} s, "
+                f"got shape {x.shape} at {rate} Hz"
+            )
+        y = audio.resample_to(x, rate, MODEL_RATE_HZ)
+        pad = np.zeros(int(0.2 * MODEL_RATE_HZ))
+        y = np.concatenate([pad, y, pad])
+        if self.noise_dbfs is not None:
+            y = y + audio.noise_floor(y.size, self.noise_dbfs, self.seed)
+        pcm = audio.to_int16(y).tobytes()
+        if self.method == "grammar":
+            return self._grammar(pcm)
+        return self._rescored(pcm)
+
+    def _grammar(self, pcm: bytes) -> Recognition:
+        decoder = _decoder(False)
+        _search(decoder, self.grammar)
+        decoder.start_utt()
+        decoder.process_raw(pcm, full_utt=True)
+        decoder.end_utt()
+        hyp = decoder.hyp()
+        if hyp is None or not hyp.hypstr:
+            return Recognition(None, None, 0.0, False, "grammar")
+        colour = next((c for c, p in self._phrases if p == hyp.hypstr), None)
+        confidence = float(hyp.prob)
+        accepted = colour is not None and confidence >= self.threshold
+        return Recognition(hyp.hypstr, colour, confidence, accepted, "grammar")
+
+    def phrase_scores(self, pcm: bytes) -> np.ndarray:
+        """Log-likelihood (nats) of every registered phrase on the utterance; −inf if absent.
+
+        One pass of PocketSphinx's grammar search with wide beams (no phrase pruned early),
+        then its N-best list from the word lattice (up to :data:`N_BEST` paths): a phrase's
+        score is that of its best path. A phrase on no listed path scores −inf.
+        """
+        decoder = _decoder(True)
+        _search(decoder, self.grammar)
+        decoder.start_utt()
+        decoder.process_raw(pcm, full_utt=True)
+        decoder.end_utt()
+        logmath = decoder.get_logmath()
+        index = {p: i for i, (_, p) in enumerate(self._phrases)}
+        scores = np.full(len(self._phrases), -np.inf)
+        if decoder.hyp() is None:
+            return scores
+        for hyp in itertools.islice(decoder.nbest(), N_BEST):
+            i = index.get(hyp.hypstr)
+            if i is not None and hyp.score > 0:
+                scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
+        return scores
+
+    def _rescored(self, pcm: bytes) -> Recognition:
+        scores = self.phrase_scores(pcm)
+        terms = [c.colour for c in self.commands]
+        if not np.isfinite(scores).any():
+            return Recognition(None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0))
+        z = scores / ACOUSTIC_SCALE
+        p = np.exp(z - z[np.isfinite(z)].max())
+        p = np.where(np.isfinite(z), p, 0.0)
+        p /= p.sum()
+        by_colour = {t: 0.0 for t in terms}
+        for (colour, _), pi in zip(self._phrases, p, strict=True):
+            by_colour[colour] += float(pi)
+        colour = max(terms, key=lambda t: (by_colour[t], -terms.index(t)))
+        best = [i for i, (c, _) in enumerate(self._phrases) if c == colour]
+        text = self._phrases[max(best, key=lambda i: p[i])][1]
+        confidence = by_colour[colour]
+        return Recognition(
+            text, colour, confidence, confidence >= self.threshold, "rescored", by_colour
+        )

@@ -1,0 +1,813 @@
+"""Appendix B: "NAO, please find the purple ball!" — search, detect, fuse, decide, answer.
+
+Thesis Appendix B (Fig. B.1 "Ball searching flow"; titles only: B.1 speech recognition,
+B.2 motion to find the ball, B.3 two cameras detect balls, B.4 fusion and decision) and
+§2.1.2 (the scenario). Everything but the order of the steps is *not available* in the
+thesis; our choices are in docs/design.md §4.22–4.25. One **episode**:
+
+1. a seeded room (:func:`episode_setup`): 3–6 balls of distinct colours on the floor around
+   the robot, neutral distractor boxes, one of the named lights; the colour requested
+   (absent from the room in about one episode in ten, to see whether the robot says so);
+2. the robot stands at the origin and turns its head (:class:`nao_fusion.sim.robot.NaoHead`)
+   through the search pattern while the IP camera, fixed on a shelf, watches the room;
+3. every view of every camera: Hough balls → mean HSV colour → Sugeno y → mass
+   (ε = 0.25, thesis §3.3); each detection's floor position from the camera geometry (the
+   ray through its centre meets the plane z = ball radius), rejected when the apparent radius
+   does not fit that distance;
+4. detections are associated by floor position into **tracks** (one per ball); a track's
+   fused mass combines all its detections, each discounted by its camera's reliability and
+   by the age of its view (×λ per view); the search stops when one track's fused BetP of the
+   requested colour reaches τ, or when the pattern ends ("I could not find it");
+5. the answer: the head turns to centre the ball, the position is measured again in that
+   view, and the robot says where the ball is.
+
+The expensive part (rendering, detection) is shared by every *method* — camera set (NAO
+alone, NAO + IP) × combination rule — so :func:`run_episode` renders views one at a time and
+feeds each to every method still searching, until all have stopped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import belief, colours, masses, rulebases
+from nao_fusion.evaluation import statistics
+from nao_fusion.sim import cameras, lighting, scenes
+from nao_fusion.sim.robot import NaoHead, SearchPattern, default_search_pattern
+from nao_fusion.studies.colour_fusion import combine_sources
+from nao_fusion.vision import balls as vision_balls
+
+__all__ = [
+    "CAMERA_SETS",
+    "DISCOUNT_RELIABILITY",
+    "IP_WATCHER",
+    "RULES",
+    "Detection",
+    "EpisodeResult",
+    "EpisodeSetup",
+    "Method",
+    "View",
+    "answer_text",
+    "centre_on",
+    "decide",
+    "episode_setup",
+    "episodes_table",
+    "fusion_gain",
+    "methods",
+    "observe",
+    "run_episode",
+    "run_episodes",
+    "summary_table",
+]
+
+#: ε of the masses (thesis §3.3; the value of the chapter-3 tables, docs/design.md §4.4).
+EPSILON = 0.25
+
+#: Discount reliability r of each camera (docs/design.md §4.7): its reliable detection rate
+#: at ε = 0.25, HSV, on the calibration split of the ``balls`` dataset, as
+#: ``studies.colour_observations.discount_reliability`` gives (notebook 05 prints it;
+#: tests/test_find_ball.py checks it against the dataset when that is built).
+DISCOUNT_RELIABILITY: dict[str, float] = {"nao": 0.4481, "ip": 0.5259}
+
+#: The fused BetP of the requested colour at which the robot stops (our choice; the episode
+#: table also holds the sweep :data:`TAUS`).
+TAU = 0.7
+
+#: Each view older than the current one multiplies a detection's reliability by λ (our
+#: choice: a view from five steps ago counts about a third as much).
+FORGETTING = 0.8
+
+#: Two detections whose floor positions are closer than this (m) are the same ball.
+GATE_M = 0.3
+
+#: Radius of the balls (m), known to the robot.
+BALL_RADIUS_M = 0.05
+
+#: The rules compared (thesis §3.3.2; docs/design.md §4.8).
+RULES: tuple[str, ...] = ("dempster", "yager", "florea")
+
+#: Camera sets compared: NAO alone against NAO + IP.
+CAMERA_SETS: dict[str, tuple[str, ...]] = {"nao": ("nao",), "nao+ip": ("nao", "ip")}
+
+#: The IP camera watching the room: on a shelf 1.3 m high, 0.9 m to the robot's left and
+#: 0.4 m behind it, aimed at the floor 1.5 m ahead (our choice; thesis Fig. 3.12 shows an IP
+#: camera beside the robot).
+IP_WATCHER = cameras.IP_CAMERA.at((-0.4, 0.9, 1.3), (1.5, 0.0, 0.0))
+
+#: NAO streams QVGA (320 × 240, ALVideoDevice's kQVGA) while it searches: a quarter of the
+#: pixels of VGA, so the scan renders four times faster. Our choice.
+NAO_SEARCH_RESOLUTION = (320, 240)
+
+#: The IP camera streams 480 × 360 (our choice, for the same reason).
+IP_SEARCH_RESOLUTION = (480, 360)
+
+
+def hough_for(width: int) -> dict:
+    """:data:`nao_fusion.vision.balls.HOUGH_DEFAULTS` (tuned at 640 px wide) with every
+    length scaled to an image ``width`` pixels wide (our choice)."""
+    d = vision_balls.HOUGH_DEFAULTS
+    s = width / 640.0
+    return {
+        **d,
+        "blur": d["blur"] * s,
+        "min_dist": d["min_dist"] * s,
+        "min_radius": max(2, round(d["min_radius"] * s)),
+        "max_radius": round(d["max_radius"] * s),
+    }
+
+
+_FRAME = masses.colour_frame()
+
+
+@dataclass(frozen=True)
+class Method:
+    """One way of deciding: the cameras used and the combination rule."""
+
+    cameras: tuple[str, ...]
+    rule: str
+
+    @property
+    def label(self) -> str:
+        return f"{'+'.join(self.cameras)}/{self.rule}"
+
+
+def methods() -> tuple[Method, ...]:
+    """Every camera set × rule, NAO alone first."""
+    return tuple(Method(cams, rule) for cams in CAMERA_SETS.values() for rule in RULES)
+
+
+# --------------------------------------------------------------------------------------------
+# The room
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EpisodeSetup:
+    """What an episode starts from: the seed, the room and the colour asked for."""
+
+    seed: int
+    scene: scenes.Scene
+    requested: str
+
+    @property
+    def present(self) -> bool:
+        return any(b.colour == self.requested for b in self.scene.balls)
+
+    def target(self) -> scenes.Ball | None:
+        """The ball of the requested colour, or None when the room has none."""
+        return next((b for b in self.scene.balls if b.colour == self.requested), None)
+
+
+def _seeds(seed: int, *key: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(int(seed), spawn_key=tuple(key))
+
+
+def episode_setup(seed: int, requested: str | None = None) -> EpisodeSetup:
+    """The seeded room of episode ``seed`` (docs/design.md §4.24).
+
+    3–6 balls of distinct colours at 0.8–2.6 m from the robot, bearings within ±75°, at
+    least 0.35 m apart; 3 distractor boxes at 1–3.4 m (they may hide a ball from one camera);
+    one of the named lights (:data:`nao_fusion.sim.lighting.LIGHTINGS`); a random floor. The
+    colour requested is ``requested`` if given, else one of the balls' colours, or (with
+    probability 0.1) a colour that is not in the room.
+
+    Raises
+    ------
+    ValueError
+        ``requested`` is not one of the nine colour terms.
+    """
+    if not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
+    if requested is not None:
+        colours.colour_index(requested)
+    rng = np.random.default_rng(_seeds(seed, 0))
+    n = int(rng.integers(3, 7))
+    chosen = tuple(str(c) for c in rng.choice(colours.COLOURS, n, replace=False))
+    placed: list[np.ndarray] = []
+    while len(placed) < n:
+        bearing = np.radians(rng.uniform(-75.0, 75.0))
+        distance = rng.uniform(0.8, 2.6)
+        xy = distance * np.array([np.cos(bearing), np.sin(bearing)])
+        if all(np.linalg.norm(xy - q) >= 0.35 for q in placed):
+            placed.append(xy)
+    ball_list = tuple(
+        scenes.Ball(c, (float(q[0]), float(q[1])), BALL_RADIUS_M)
+        for c, q in zip(chosen, placed, strict=True)
+    )
+    boxes = []
+    while len(boxes) < 3:
+        bearing = np.radians(rng.uniform(-80.0, 80.0))
+        distance = rng.uniform(1.0, 3.4)
+        xy = distance * np.array([np.cos(bearing), np.sin(bearing)])
+        size = tuple(float(s) for s in rng.uniform([0.2, 0.2, 0.15], [0.45, 0.45, 0.5]))
+        if all(np.linalg.norm(xy - q) >= 0.25 + max(size[:2]) for q in placed):
+            albedo = scenes.DISTRACTOR_ALBEDOS[int(rng.integers(len(scenes.DISTRACTOR_ALBEDOS)))]
+            boxes.append(
+                scenes.Box((float(xy[0]), float(xy[1])), size, rng.uniform(0, np.pi), albedo)
+            )
+    names = sorted(lighting.LIGHTINGS)
+    light = lighting.LIGHTINGS[names[int(rng.integers(len(names)))]]
+    room = scenes.Room(
+        x_range=(-1.5, 4.5),
+        y_range=(-4.0, 4.0),
+        floor=("parquet", "tiles", "carpet")[int(rng.integers(3))],
+        texture_seed=int(rng.integers(8)),
+    )
+    if requested is None:
+        absent = [c for c in colours.COLOURS if c not in chosen]
+        if rng.random() < 0.1:
+            requested = str(absent[int(rng.integers(len(absent)))])
+        else:
+            requested = chosen[int(rng.integers(n))]
+    scene = scenes.Scene(ball_list, light, room, tuple(boxes), (), f"find_ball_{seed}")
+    return EpisodeSetup(int(seed), scene, requested)
+
+
+# --------------------------------------------------------------------------------------------
+# Views and detections
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One ball found in one camera's view.
+
+    ``u, v, r`` pixels; ``x, y`` its floor position (m, world) from the camera geometry;
+    ``y_sugeno`` the Sugeno output of its mean HSV colour (NaN when no rule fired).
+    """
+
+    camera: str
+    view: int
+    u: float
+    v: float
+    r: float
+    x: float
+    y: float
+    y_sugeno: float
+
+
+@dataclass
+class View:
+    """One step of the search: the head angles, the time, each camera's image and detections."""
+
+    index: int
+    yaw_deg: float
+    pitch_deg: float
+    time_s: float
+    images: dict = field(default_factory=dict)
+    detections: list = field(default_factory=list)
+
+
+def floor_position(camera: cameras.Camera, u: float, v: float, height_m: float):
+    """Where the ray through pixel (u, v) meets the plane z = ``height_m`` (world, m).
+
+    Returns
+    -------
+    (x, y, range_m) or None
+        None when the ray does not go down to the plane (the pixel is above the horizon).
+    """
+    k = camera.intrinsics
+    ray_cam = np.array([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0])
+    ray = camera.pose.rotation().T @ ray_cam
+    origin = np.asarray(camera.pose.position)
+    if ray[2] >= -1e-6:
+        return None
+    t = (height_m - origin[2]) / ray[2]
+    point = origin + t * ray
+    return float(point[0]), float(point[1]), float(np.linalg.norm(point - origin))
+
+
+def _detect(
+    image: np.ndarray, camera: cameras.Camera, view: int, system, hough: dict
+) -> list[Detection]:
+    found = vision_balls.find_balls(image, **hough)
+    out = []
+    k = camera.intrinsics
+    f = 0.5 * (k.fx + k.fy)
+    for ball in found:
+        hit = floor_position(camera, ball.x, ball.y, BALL_RADIUS_M)
+        if hit is None:
+            continue
+        x, y, rng_m = hit
+        expected = f * BALL_RADIUS_M / max(rng_m, 1e-6)
+        if not 0.6 <= ball.r / expected <= 1.6 or rng_m > 6.0:
+            continue  # a circle whose size does not fit its distance is not a floor ball
+        hsv = vision_balls.mean_colour(image, ball, "hsv")
+        y_s = float(system.evaluate(hsv)) if np.all(np.isfinite(hsv)) else np.nan
+        out.append(Detection(camera.name, view, ball.x, ball.y, ball.r, x, y, y_s))
+    return out
+
+
+def _resized(camera: cameras.Camera, size: tuple[int, int]) -> cameras.Camera:
+    """The same camera streaming ``size`` = (width, height) pixels, same field of view."""
+    k = camera.intrinsics
+    return replace(camera, intrinsics=cameras.Intrinsics.from_fov(*size, k.hfov_deg, k.vfov_deg))
+
+
+def _nao_search_camera(head: NaoHead, yaw: float, pitch: float) -> cameras.Camera:
+    return _resized(head.camera(yaw, pitch), NAO_SEARCH_RESOLUTION)
+
+
+# --------------------------------------------------------------------------------------------
+# Tracks and fusion
+# --------------------------------------------------------------------------------------------
+
+
+class _Tracker:
+    """Associates one camera set's detections by floor position; fuses each track's masses."""
+
+    def __init__(self, method: Method, reliability: dict, forgetting: float, gate_m: float):
+        self.method = method
+        self.reliability = reliability
+        self.forgetting = forgetting
+        self.gate_m = gate_m
+        self.tracks: list[list[Detection]] = []
+
+    def add(self, detections: list[Detection]) -> None:
+        used: set[tuple[str, int]] = set()  # a track takes one detection per camera and view
+        for det in detections:
+            if det.camera not in self.method.cameras:
+                continue
+            best, best_d = None, self.gate_m
+            for i in range(len(self.tracks)):
+                if (det.camera, i) in used:
+                    continue
+                d = float(np.hypot(*(self.position(i) - (det.x, det.y))))
+                if d < best_d:
+                    best, best_d = i, d
+            if best is None:
+                self.tracks.append([det])
+                best = len(self.tracks) - 1
+            else:
+                self.tracks[best].append(det)
+            used.add((det.camera, best))
+
+    def position(self, i: int) -> np.ndarray:
+        """Floor position of track ``i``: the mean of its detections (m)."""
+        return np.mean([(d.x, d.y) for d in self.tracks[i]], axis=0)
+
+    def betp(self, now: int) -> np.ndarray:
+        """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
+        out = np.zeros((len(self.tracks), len(colours.COLOURS)))
+        for i, track in enumerate(self.tracks):
+            ys = np.array([d.y_sugeno for d in track])
+            r = np.array(
+                [self.reliability[d.camera] * self.forgetting ** (now - d.view) for d in track]
+            )
+            m = masses.from_fuzzy_output(ys, EPSILON, _FRAME)  # batch (n_detections,)
+            sources = [
+                belief.MassFunction(_FRAME, m.focal[j], m.mass[j], validate=False)
+                for j in range(len(track))
+            ]
+            sources = belief.discount(sources, list(r))
+            fused = sources[0] if len(sources) == 1 else _combine(sources, self.method.rule)
+            out[i] = fused.pignistic()
+        return out
+
+
+def _combine(sources, rule: str):
+    if rule in ("dempster", "yager", "florea"):
+        options = {"method": "dense"}
+        if rule == "dempster":
+            options["on_total_conflict"] = "vacuous"
+        return belief.combine(sources, rule=rule, **options)
+    return combine_sources(sources, rule)
+
+
+@dataclass
+class MethodTrace:
+    """How one method searched: its tracks' BetP after each view, and where it stopped."""
+
+    method: Method
+    betp: list = field(default_factory=list)  # per view: (n_tracks, 9)
+    positions: list = field(default_factory=list)  # per view: (n_tracks, 2)
+    stop_view: int | None = None
+    chosen: int | None = None
+
+    @property
+    def found(self) -> bool:
+        return self.chosen is not None
+
+
+@dataclass
+class EpisodeResult:
+    """An episode: its setup, the views rendered, and every method's trace."""
+
+    setup: EpisodeSetup
+    pattern: SearchPattern
+    views: list
+    traces: dict  # method label → MethodTrace
+    tau: float = TAU
+
+
+def observe(
+    setup: EpisodeSetup,
+    pattern: SearchPattern | None = None,
+    *,
+    keep_images: bool = False,
+    cameras_used: tuple[str, ...] = ("nao", "ip"),
+) -> list[View]:
+    """Render and detect every view of the search pattern in the room of ``setup``.
+
+    NAO's view at each head angle of the pattern (QVGA, :data:`NAO_SEARCH_RESOLUTION`); the
+    IP camera's fixed view (VGA), rasterised once per episode and re-exposed with fresh sensor
+    noise at every view. Every random draw comes from ``setup.seed``: same setup, same views.
+
+    Parameters
+    ----------
+    setup : EpisodeSetup
+    pattern : SearchPattern
+        Default :func:`nao_fusion.sim.robot.default_search_pattern`.
+    keep_images : bool
+        Keep every view's images (for the animation); False keeps only detections.
+    cameras_used : tuple of str
+        ``("nao",)`` skips the IP camera.
+    """
+    if not isinstance(setup, EpisodeSetup):
+        raise TypeError(f"setup: expected EpisodeSetup, got {type(setup).__name__}")
+    unknown = set(cameras_used) - {"nao", "ip"}
+    if unknown or "nao" not in cameras_used:
+        raise ValueError(f"cameras_used: expected ('nao',) or ('nao', 'ip'), got {cameras_used!r}")
+    pattern = pattern or default_search_pattern()
+    system = rulebases.load("hsv")
+    head = NaoHead()
+    scene = setup.scene
+    ip_cam = _resized(IP_WATCHER, IP_SEARCH_RESOLUTION)
+    ip_raster = scenes.raster(scene, ip_cam) if "ip" in cameras_used else None
+    times = pattern.times_s()
+    views = []
+    try:
+        for k, (yaw, pitch) in enumerate(pattern.angles_deg):
+            view = View(k, yaw, pitch, float(times[k]))
+            nao_cam = _nao_search_camera(head, yaw, pitch)
+            frame = scenes.render(scene, nao_cam, _seeds(setup.seed, 1, k))
+            view.detections += _detect(
+                frame.image, nao_cam, k, system, hough_for(nao_cam.intrinsics.width)
+            )
+            if keep_images:
+                view.images["nao"] = frame.image
+            if ip_raster is not None:
+                rng = np.random.default_rng(_seeds(setup.seed, 2, k))
+                ip_image = cameras.apply_sensor(ip_raster.radiance, ip_cam.sensor, rng)
+                view.detections += _detect(
+                    ip_image, ip_cam, k, system, hough_for(ip_cam.intrinsics.width)
+                )
+                if keep_images:
+                    view.images["ip"] = ip_image
+            views.append(view)
+    finally:
+        head.close()
+    return views
+
+
+def decide(
+    setup: EpisodeSetup,
+    views: list[View],
+    method: Method,
+    *,
+    tau: float = TAU,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+) -> MethodTrace:
+    """Replay the views in order with one method; stop at the first view where a track's
+    fused BetP of the requested colour reaches ``tau``.
+
+    Parameters
+    ----------
+    setup : EpisodeSetup
+    views : list of View
+        From :func:`observe`.
+    method : Method
+    tau : float
+        BetP threshold in (0, 1].
+    forgetting : float
+        λ in (0, 1]: the reliability of a view ``a`` views old is multiplied by λ^a.
+    reliability : dict
+        Camera → discount reliability (default :data:`DISCOUNT_RELIABILITY`).
+    """
+    if not 0 < tau <= 1:
+        raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
+    if not 0 < forgetting <= 1:
+        raise ValueError(f"forgetting: expected λ in (0, 1], got {forgetting!r}")
+    if not isinstance(method, Method):
+        raise TypeError(f"method: expected Method, got {type(method).__name__}")
+    reliability = dict(DISCOUNT_RELIABILITY if reliability is None else reliability)
+    target = colours.colour_index(setup.requested)
+    tracker = _Tracker(method, reliability, forgetting, GATE_M)
+    trace = MethodTrace(method)
+    for view in views:
+        tracker.add(view.detections)
+        betp = tracker.betp(view.index)
+        trace.betp.append(betp)
+        trace.positions.append(
+            np.array([tracker.position(i) for i in range(len(tracker.tracks))]).reshape(-1, 2)
+        )
+        if betp.shape[0] and betp[:, target].max() >= tau:
+            trace.stop_view = view.index
+            trace.chosen = int(np.argmax(betp[:, target]))
+            return trace
+    trace.stop_view = len(views) - 1
+    return trace
+
+
+def run_episode(
+    setup: EpisodeSetup,
+    *,
+    method_list: tuple[Method, ...] | None = None,
+    pattern: SearchPattern | None = None,
+    tau: float = TAU,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+    keep_images: bool = False,
+) -> EpisodeResult:
+    """:func:`observe` the whole pattern once, then :func:`decide` with every method.
+
+    Every method sees the same views (the comparison is paired); a method that stops at view
+    k has used views 0…k only.
+    """
+    method_list = methods() if method_list is None else tuple(method_list)
+    pattern = pattern or default_search_pattern()
+    used = ("nao", "ip") if any("ip" in m.cameras for m in method_list) else ("nao",)
+    views = observe(setup, pattern, keep_images=keep_images, cameras_used=used)
+    traces = {
+        m.label: decide(setup, views, m, tau=tau, forgetting=forgetting, reliability=reliability)
+        for m in method_list
+    }
+    return EpisodeResult(setup, pattern, views, traces, tau)
+
+
+# --------------------------------------------------------------------------------------------
+# The answer
+# --------------------------------------------------------------------------------------------
+
+
+def centre_on(setup: EpisodeSetup, position_xy, seed_key: int = 3) -> dict:
+    """Turn the head to centre the floor point ``position_xy``, look again, measure the ball.
+
+    The head angles come from :meth:`NaoHead.look_at`; one VGA view is rendered; the
+    detection nearest the image centre gives the ball's floor position from the camera
+    geometry (:func:`floor_position`), else the tracked position is kept.
+
+    Returns
+    -------
+    dict
+        ``yaw_deg``, ``pitch_deg``, ``image`` (VGA RGB), ``detection`` (Detection or None),
+        ``position_m`` (x, y).
+    """
+    head = NaoHead()
+    try:
+        xy = np.asarray(position_xy, dtype=float)
+        yaw, pitch = head.look_at((xy[0], xy[1], BALL_RADIUS_M))
+        cam = head.camera(yaw, pitch)
+    finally:
+        head.close()
+    frame = scenes.render(setup.scene, cam, _seeds(setup.seed, seed_key))
+    dets = _detect(frame.image, cam, -1, rulebases.load("hsv"), hough_for(cam.intrinsics.width))
+    k = cam.intrinsics
+    det = None
+    if dets:
+        det = min(dets, key=lambda d: (d.u - k.cx) ** 2 + (d.v - k.cy) ** 2)
+        if np.hypot(det.x - xy[0], det.y - xy[1]) > GATE_M:
+            det = None
+    position = (det.x, det.y) if det is not None else (float(xy[0]), float(xy[1]))
+    return {
+        "yaw_deg": yaw,
+        "pitch_deg": pitch,
+        "image": frame.image,
+        "detection": det,
+        "position_m": position,
+    }
+
+
+def answer_text(colour: str, position_xy=None) -> str:
+    """What the robot says: where the ball is, or that it could not find it.
+
+    Distance on the floor from the robot, rounded to 0.1 m; "straight ahead" within ±10° of
+    the robot's heading, else "on the left" / "on the right" (our wording, after thesis
+    §2.1.2's "answers").
+
+    Examples
+    --------
+    >>> answer_text("purple", (1.6, 0.8))
+    'I found the purple ball, 1.8 metres ahead, on the left.'
+    >>> answer_text("pink")
+    'I could not find the pink ball.'
+    """
+    colours.colour_index(colour)
+    if position_xy is None:
+        return f"I could not find the {colour} ball."
+    x, y = (float(v) for v in position_xy)
+    distance = float(np.hypot(x, y))
+    bearing = float(np.degrees(np.arctan2(y, x)))
+    if abs(bearing) <= 10:
+        where = f"{distance:.1f} metres straight ahead"
+    else:
+        where = f"{distance:.1f} metres ahead, on the {'left' if bearing > 0 else 'right'}"
+    return f"I found the {colour} ball, {where}."
+
+
+# --------------------------------------------------------------------------------------------
+# Many episodes
+# --------------------------------------------------------------------------------------------
+
+#: Columns of :func:`episodes_table`.
+EPISODE_COLUMNS = (
+    "episode",
+    "method",
+    "cameras",
+    "rule",
+    "tau",
+    "requested",
+    "present",
+    "n_balls",
+    "lighting",
+    "found",
+    "correct",
+    "wrong_ball",
+    "success",
+    "views",
+    "time_s",
+    "position_error_m",
+    "betp_requested",
+)
+
+
+def episode_rows(result: EpisodeResult) -> list[dict]:
+    """One row per method of an episode (the columns of :data:`EPISODE_COLUMNS`).
+
+    ``correct``: a ball was chosen and it is the requested one (its fused position within
+    :data:`GATE_M` of the true ball); ``wrong_ball``: a ball was chosen and it is not;
+    ``success``: correct when the colour is in the room, "could not find it" when it is not;
+    ``views`` and ``time_s``: the views used and the simulated time when the method stopped;
+    ``position_error_m``: distance between the chosen track and the true ball (NaN if none).
+    """
+    setup = result.setup
+    target = setup.target()
+    times = result.pattern.times_s()
+    k_req = colours.colour_index(setup.requested)
+    rows = []
+    for label, trace in result.traces.items():
+        error = np.nan
+        betp_req = np.nan
+        correct = False
+        if trace.found:
+            pos = trace.positions[trace.stop_view][trace.chosen]
+            betp_req = float(trace.betp[trace.stop_view][trace.chosen, k_req])
+            if target is not None:
+                error = float(np.hypot(*(pos - np.asarray(target.position))))
+                correct = error <= GATE_M
+        rows.append(
+            {
+                "episode": setup.seed,
+                "method": label,
+                "cameras": "+".join(trace.method.cameras),
+                "rule": trace.method.rule,
+                "tau": result.tau,
+                "requested": setup.requested,
+                "present": setup.present,
+                "n_balls": len(setup.scene.balls),
+                "lighting": setup.scene.lighting.name,
+                "found": trace.found,
+                "correct": correct,
+                "wrong_ball": trace.found and not correct,
+                "success": correct if setup.present else not trace.found,
+                "views": trace.stop_view + 1,
+                "time_s": float(times[trace.stop_view]),
+                "position_error_m": error,
+                "betp_requested": betp_req,
+            }
+        )
+    return rows
+
+
+#: The thresholds τ of the episode table: the main one and a sweep around it.
+TAUS: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9)
+
+
+def _episode_rows_of_seed(item: tuple[int, tuple[float, ...]]) -> list[dict]:
+    seed, taus = item
+    setup = episode_setup(seed)
+    views = observe(setup)
+    rows = []
+    for tau in taus:
+        traces = {m.label: decide(setup, views, m, tau=tau) for m in methods()}
+        result = EpisodeResult(setup, default_search_pattern(), views, traces, tau)
+        rows += episode_rows(result)
+    return rows
+
+
+def run_episodes(
+    seeds, *, taus: tuple[float, ...] = TAUS, jobs: int | None = None, progress: bool = False
+) -> pd.DataFrame:
+    """:func:`episode_rows` of every seed, every method and every τ of ``taus``.
+
+    Each episode is observed once (:func:`observe`) and replayed for every (method, τ); the
+    work is spread over ``jobs`` worker processes, and the result does not depend on
+    ``jobs`` (each episode carries its own seeds).
+    """
+    from nao_fusion.data.registry import run_jobs
+
+    taus = tuple(float(t) for t in taus)
+    items = [(int(s), taus) for s in seeds]
+    rows = run_jobs(
+        _episode_rows_of_seed, items, jobs=jobs, progress=progress, desc="episodes", unit="ep"
+    )
+    return episodes_table([r for group in rows for r in group])
+
+
+def episodes_table(rows: list[dict]) -> pd.DataFrame:
+    """The episode rows as a DataFrame with the columns of :data:`EPISODE_COLUMNS`, rounded."""
+    table = pd.DataFrame(rows, columns=list(EPISODE_COLUMNS))
+    for column in ("time_s", "position_error_m", "betp_requested"):
+        table[column] = table[column].astype(float).round(4)
+    return table.sort_values(["tau", "episode", "method"], kind="stable").reset_index(drop=True)
+
+
+def summary_table(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Per method: success, wrong-ball and found rates, views and time to a decision.
+
+    Rates with percentile bootstrap intervals over episodes
+    (:func:`nao_fusion.evaluation.statistics.bootstrap_interval`): ``success`` over all
+    episodes, ``correct`` over episodes whose colour is in the room, ``wrong_ball`` over all
+    episodes, ``false_find`` over episodes whose colour is not in the room; ``views`` and
+    ``time_s`` means over the episodes where the method chose a ball.
+
+    Returns
+    -------
+    DataFrame
+        One row per (τ, method, metric): ``tau``, ``method``, ``cameras``, ``rule``, ``metric``,
+        ``value``, ``ci_low``, ``ci_high``, ``n``.
+    """
+    rows = []
+    for (tau, label), group in episodes.groupby(["tau", "method"], sort=False):
+        present = group["present"].to_numpy(bool)
+        found = group["found"].to_numpy(bool)
+        metrics = {
+            "success": (group["success"].to_numpy(float), np.ones(len(group), bool)),
+            "correct_when_present": (group["correct"].to_numpy(float), present),
+            "wrong_ball": (group["wrong_ball"].to_numpy(float), np.ones(len(group), bool)),
+            "false_find_when_absent": (found.astype(float), ~present),
+            "views_to_decision": (group["views"].to_numpy(float), found),
+            "time_to_decision_s": (group["time_s"].to_numpy(float), found),
+        }
+        for name, (values, mask) in metrics.items():
+            v = values[mask]
+            low, high = statistics.bootstrap_interval(v[:, None], n_boot=n_boot, seed=seed)
+            rows.append(
+                {
+                    "tau": tau,
+                    "method": label,
+                    "cameras": group["cameras"].iloc[0],
+                    "rule": group["rule"].iloc[0],
+                    "metric": name,
+                    "value": float(v.mean()) if v.size else np.nan,
+                    "ci_low": float(low[0]),
+                    "ci_high": float(high[0]),
+                    "n": int(v.size),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """NAO + IP against NAO alone, per rule: paired bootstrap of the success difference.
+
+    Returns
+    -------
+    DataFrame
+        ``tau``, ``rule``, ``metric`` (``success``, ``wrong_ball``), ``value`` (fused − NAO alone),
+        ``ci_low``, ``ci_high``, ``n``, ``verdict``
+        (:func:`nao_fusion.evaluation.statistics.verdict`).
+    """
+    rows = []
+    for tau, rule in sorted(
+        {(t, r) for t, r in zip(episodes["tau"], episodes["rule"], strict=True)}
+    ):
+        here = episodes[(episodes["tau"] == tau) & (episodes["rule"] == rule)]
+        a = here[here["cameras"] == "nao+ip"]
+        b = here[here["cameras"] == "nao"]
+        if a.empty or b.empty:
+            continue
+        a = a.set_index("episode")
+        b = b.set_index("episode").loc[a.index]
+        for metric in ("success", "wrong_ball"):
+            d = statistics.paired_difference(
+                a[metric].to_numpy(float), b[metric].to_numpy(float), n_boot=n_boot, seed=seed
+            )
+            better = (d.ci_low, d.ci_high) if metric == "success" else (-d.ci_high, -d.ci_low)
+            rows.append(
+                {
+                    "tau": tau,
+                    "rule": rule,
+                    "metric": metric,
+                    "value": d.value,
+                    "ci_low": d.ci_low,
+                    "ci_high": d.ci_high,
+                    "n": d.n,
+                    "verdict": statistics.verdict(*better),
+                }
+            )
+    return pd.DataFrame(rows)
