@@ -1,7 +1,8 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]``
+``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [NAME ...]`` ·
+``nao-fusion demo find-ball [--colour C | --speech WAV] [--seed N] [--quick] --out DIR``
 """
 
 from __future__ import annotations
@@ -73,6 +74,105 @@ def _bench(args: argparse.Namespace) -> int:
     return module.main((["--quick"] if args.quick else []) + list(args.names))
 
 
+def _demo(args: argparse.Namespace) -> int:
+    from nao_fusion.speech import audio, synthesis
+
+    try:
+        return _find_ball(args)
+    except (ValueError, TypeError, audio.WavError, synthesis.SynthesisUnavailableError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+
+
+def _find_ball(args: argparse.Namespace) -> int:
+    """Thesis Appendix B as one command: hear, search, fuse, decide, answer (docs/design.md §4.25)."""
+    import json
+
+    from nao_fusion.core import colours
+    from nao_fusion.plotting import find_ball as plot
+    from nao_fusion.speech import audio, recognition, synthesis
+    from nao_fusion.studies import find_ball as fb
+
+    if args.seed < 0:
+        raise ValueError(f"--seed: expected a non-negative integer, got {args.seed}")
+    if args.colour is not None:
+        colours.colour_index(args.colour)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    recognised = None
+    requested = args.colour
+    if args.speech is not None:
+        heard = recognition.Recogniser().recognise_wav(args.speech)
+        recognised = heard.as_dict()
+        if not heard.accepted:
+            text = "Sorry, I did not understand. Please say it again."
+            record = {
+                "seed": args.seed,
+                "requested": None,
+                "recognised": recognised,
+                "found": False,
+                "views": 0,
+                "position_m": None,
+                "answer": text,
+            }
+            _write_answer(out, text, synthesis, audio)
+            frame = _message_frame(text, heard)
+            plot.save_gif([frame], out / "episode.gif")
+            (out / "episode.json").write_text(json.dumps(record, indent=2) + "\n")
+            print(text)
+            return 0
+        requested = heard.colour
+    setup = fb.episode_setup(args.seed, requested)
+    method = fb.Method(("nao", "ip"), "dempster")
+    pattern = fb.quick_search_pattern() if args.quick else None
+    result = fb.run_episode(setup, method_list=(method,), pattern=pattern, keep_images=True)
+    trace = result.traces[method.label]
+    answer = None
+    if trace.found:
+        answer = fb.centre_on(setup, trace.positions[trace.stop_view][trace.chosen])
+        text = fb.answer_text(setup.requested, answer["position_m"])
+    else:
+        text = fb.answer_text(setup.requested)
+    wav = _write_answer(out, text, synthesis, audio)
+    frames = plot.episode_frames(
+        result, method.label, answer=None if answer is None else {**answer, "text": text}
+    )
+    plot.save_gif(frames, out / "episode.gif")
+    record = fb.episode_record(
+        result, method.label, answer=answer, text=text, recognised=recognised
+    )
+    record["answer_wav"] = None if wav is None else wav.name
+    (out / "episode.json").write_text(json.dumps(record, indent=2) + "\n")
+    print(text)
+    return 0
+
+
+def _write_answer(out: Path, text: str, synthesis, audio):
+    """Speak ``text`` into ``out/answer.wav``; None (with a warning) without espeak-ng."""
+    if not synthesis.espeak_available():
+        print("warning: espeak-ng is not installed; answer.wav not written", file=sys.stderr)
+        return None
+    rate, samples = synthesis.synthesise(text)
+    return audio.write_wav(out / "answer.wav", rate, samples)
+
+
+def _message_frame(text: str, heard):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig = plt.figure(figsize=(6.0, 2.0), dpi=80)
+    heard_text = heard.text or "nothing"
+    fig.text(0.5, 0.62, f"heard: {heard_text} (confidence {heard.confidence:.2f})", ha="center")
+    fig.text(0.5, 0.32, text, ha="center")
+    fig.canvas.draw()
+    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return frame
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="nao-fusion", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -126,6 +226,22 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true")
     bench.add_argument("names", nargs="*")
     bench.set_defaults(func=_bench)
+
+    demo = sub.add_parser("demo", help="run a demonstration")
+    demo_sub = demo.add_subparsers(dest="demo_command", required=True)
+    find = demo_sub.add_parser(
+        "find-ball",
+        help="thesis Appendix B: hear a command, search the room, fuse, answer",
+    )
+    source = find.add_mutually_exclusive_group()
+    source.add_argument("--colour", default=None, help="the colour asked for (one of the nine)")
+    source.add_argument(
+        "--speech", type=Path, default=None, help="a WAV file of the spoken command"
+    )
+    find.add_argument("--seed", type=int, default=0, help="the room (default 0)")
+    find.add_argument("--quick", action="store_true", help="the far row of the search only")
+    find.add_argument("--out", type=Path, required=True, help="directory for the outputs")
+    find.set_defaults(func=_demo)
     return parser
 
 

@@ -53,11 +53,13 @@ __all__ = [
     "answer_text",
     "centre_on",
     "decide",
+    "episode_record",
     "episode_setup",
     "episodes_table",
     "fusion_gain",
     "methods",
     "observe",
+    "quick_search_pattern",
     "run_episode",
     "run_episodes",
     "summary_table",
@@ -811,3 +813,89 @@ def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) ->
                 }
             )
     return pd.DataFrame(rows)
+
+
+def _r(value, digits: int = 4):
+    return None if value is None else round(float(value), digits)
+
+
+def quick_search_pattern() -> SearchPattern:
+    """The far row of :func:`nao_fusion.sim.robot.default_search_pattern` only (4 views)."""
+    full = default_search_pattern()
+    return SearchPattern(full.angles_deg[:4], full.speed_deg_s, full.dwell_s)
+
+
+def episode_record(
+    result: EpisodeResult,
+    method_label: str,
+    *,
+    answer: dict | None,
+    text: str,
+    recognised: dict | None = None,
+) -> dict:
+    """The JSON record of a demonstrated episode (``episode.json``).
+
+    Keys: ``seed``, ``requested``, ``recognised`` (``{text, colour, confidence, accepted}``
+    or null), ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``,
+    ``position_m`` ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text
+    spoken), ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
+    angles, time, detections, best BetP of the requested colour). Floats rounded to 4 digits.
+    """
+    setup = result.setup
+    trace = result.traces[method_label]
+    k_req = colours.colour_index(setup.requested)
+    position = answer["position_m"] if (answer is not None and trace.found) else None
+    target = setup.target()
+    error = None
+    if position is not None and target is not None:
+        error = float(np.hypot(position[0] - target.position[0], position[1] - target.position[1]))
+    log = []
+    for view, betp in zip(result.views[: trace.stop_view + 1], trace.betp, strict=False):
+        log.append(
+            {
+                "view": view.index,
+                "yaw_deg": _r(view.yaw_deg, 2),
+                "pitch_deg": _r(view.pitch_deg, 2),
+                "time_s": _r(view.time_s, 3),
+                "detections": [
+                    {
+                        "camera": d.camera,
+                        "u": _r(d.u, 1),
+                        "v": _r(d.v, 1),
+                        "r": _r(d.r, 1),
+                        "x_m": _r(d.x),
+                        "y_m": _r(d.y),
+                        "sugeno_y": None if not np.isfinite(d.y_sugeno) else _r(d.y_sugeno),
+                    }
+                    for d in view.detections
+                    if d.camera in trace.method.cameras
+                ],
+                "best_betp_requested": _r(betp[:, k_req].max()) if betp.shape[0] else None,
+            }
+        )
+    return {
+        "seed": setup.seed,
+        "requested": setup.requested,
+        "recognised": recognised,
+        "method": method_label,
+        "tau": result.tau,
+        "found": trace.found,
+        "views": trace.stop_view + 1,
+        "time_s": _r(result.pattern.times_s()[trace.stop_view], 3),
+        "position_m": None if position is None else [_r(position[0]), _r(position[1])],
+        "distance_m": None if position is None else _r(np.hypot(*position), 3),
+        "bearing_deg": None
+        if position is None
+        else _r(np.degrees(np.arctan2(position[1], position[0])), 2),
+        "answer": text,
+        "truth": {
+            "balls": [
+                {"colour": b.colour, "x_m": _r(b.position[0]), "y_m": _r(b.position[1])}
+                for b in setup.scene.balls
+            ],
+            "lighting": setup.scene.lighting.name,
+            "requested_present": setup.present,
+            "position_error_m": _r(error),
+        },
+        "view_log": log,
+    }

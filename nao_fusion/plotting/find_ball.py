@@ -1,0 +1,314 @@
+"""Figures of the find-the-ball episodes (thesis Appendix B): the animation and the metrics.
+
+The animation (:func:`episode_frames`, :func:`save_gif`) shows, view by view, NAO's image and
+the IP camera's image with their detections (circles in the colour the Sugeno system named),
+a map of the room seen from above with the head's field of view and the tracks, and the
+fused BetP of the requested colour of every track against τ. Frames are drawn by matplotlib
+(Agg, fixed size and dpi) and written by Pillow with one adaptive palette per frame and no
+timestamps, so the same episode gives the same GIF bytes.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.patches import Circle, Wedge
+
+from nao_fusion.core import colours
+from nao_fusion.plotting.style import require_columns
+
+__all__ = [
+    "episode_frames",
+    "metrics_figure",
+    "recognition_figure",
+    "save_gif",
+    "tau_sweep_figure",
+]
+
+
+def _colour_of(y: float):
+    if not np.isfinite(y):
+        return (0.5, 0.5, 0.5)
+    k = int(np.round(y) - 1) % len(colours.COLOURS)
+    return colours.DISPLAY_RGB[colours.COLOURS[k]]
+
+
+def _draw_image(ax, image, detections, title: str) -> None:
+    ax.imshow(image, interpolation="nearest")
+    for d in detections:
+        ax.add_patch(Circle((d.u, d.v), d.r, fill=False, lw=1.6, ec=_colour_of(d.y_sugeno)))
+        ax.add_patch(Circle((d.u, d.v), d.r + 1.5, fill=False, lw=0.6, ec="white"))
+    ax.set_title(title, fontsize=8)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _draw_map(ax, result, trace, k: int, yaw: float, answer_xy=None) -> None:
+    scene = result.setup.scene
+    for b in scene.balls:
+        ax.add_patch(Circle(b.position, 0.07, color=colours.DISPLAY_RGB[b.colour], zorder=3))
+        if b.colour == result.setup.requested:
+            ax.add_patch(Circle(b.position, 0.14, fill=False, ec="black", lw=1.0, zorder=3))
+    for box in scene.distractors:
+        ax.add_patch(
+            plt.Rectangle(
+                (box.position[0] - box.size[0] / 2, box.position[1] - box.size[1] / 2),
+                box.size[0],
+                box.size[1],
+                color=(0.6, 0.6, 0.6),
+                zorder=2,
+            )
+        )
+    ax.add_patch(Wedge((0, 0), 3.0, yaw - 30.45, yaw + 30.45, color=(0.3, 0.5, 0.9), alpha=0.2))
+    ax.plot([0], [0], marker="^", color="black", ms=7, zorder=4)
+    ax.plot([-0.4], [0.9], marker="s", color="dimgray", ms=6, zorder=4)
+    ax.text(-0.4, 1.05, "IP", fontsize=6, ha="center")
+    if k < len(trace.positions):
+        for pos in trace.positions[k]:
+            ax.plot(*pos, marker="x", color="black", ms=5, mew=1.0, zorder=5)
+    if answer_xy is not None:
+        ax.plot(*answer_xy, marker="o", mfc="none", mec="red", ms=14, mew=1.5, zorder=6)
+    ax.set_xlim(-0.8, 3.2)
+    ax.set_ylim(-2.8, 2.8)
+    ax.invert_xaxis()  # seen from above with the robot looking up the page: +y to the left
+    ax.set_aspect("equal")
+    ax.set_title("room from above (x: tracks)", fontsize=8)
+    ax.tick_params(labelsize=6)
+
+
+def _draw_bars(ax, result, trace, k: int, tau: float) -> None:
+    req = colours.colour_index(result.setup.requested)
+    betp = trace.betp[k] if k < len(trace.betp) else np.zeros((0, 9))
+    values = betp[:, req] if betp.shape[0] else np.zeros(0)
+    names = [colours.COLOURS[int(np.argmax(b))] for b in betp]
+    x = np.arange(len(values))
+    ax.bar(x, values, color=[colours.DISPLAY_RGB[n] for n in names], edgecolor="black", lw=0.5)
+    ax.axhline(tau, color="black", ls="--", lw=0.8)
+    ax.text(
+        len(values) - 0.5 if len(values) else 0.5,
+        tau + 0.02,
+        f"τ = {tau:g}",
+        fontsize=6,
+        ha="right",
+    )
+    ax.set_ylim(0, 1)
+    ax.set_xlim(-0.6, max(len(values), 1) - 0.4)
+    ax.set_xticks(x)
+    ax.set_xticklabels([f"{i}" for i in x], fontsize=6)
+    ax.set_xlabel("track (bar colour: its most probable colour)", fontsize=7)
+    ax.set_ylabel(f"fused BetP({result.setup.requested})", fontsize=7)
+    ax.tick_params(labelsize=6)
+
+
+def _to_rgb(fig) -> np.ndarray:
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+
+
+def episode_frames(result, method_label: str, *, answer: dict | None = None) -> list[np.ndarray]:
+    """The frames of an episode's animation, RGB uint8, one per view (plus the answer).
+
+    Parameters
+    ----------
+    result : nao_fusion.studies.find_ball.EpisodeResult
+        With images kept (``keep_images=True``).
+    method_label : str
+        The method whose tracks and BetP are drawn (e.g. ``"nao+ip/dempster"``).
+    answer : dict, optional
+        ``centre_on``'s output plus ``"text"``: a last frame with the centred view.
+
+    Returns
+    -------
+    list of ndarray (H, W, 3) uint8
+    """
+    if method_label not in result.traces:
+        raise ValueError(
+            f"method_label: expected one of {sorted(result.traces)}, got {method_label!r}"
+        )
+    trace = result.traces[method_label]
+    if not result.views or "nao" not in result.views[0].images:
+        raise ValueError("result: expected views with images (run_episode(..., keep_images=True))")
+    frames = []
+    last = trace.stop_view
+    for view in result.views[: last + 1]:
+        fig = plt.figure(figsize=(8.0, 5.0), dpi=80)
+        grid = fig.add_gridspec(2, 3, height_ratios=[1.0, 0.8])
+        nao = [d for d in view.detections if d.camera == "nao"]
+        _draw_image(
+            fig.add_subplot(grid[0, 0]),
+            view.images["nao"],
+            nao,
+            f"NAO, head yaw {view.yaw_deg:+.0f}°, pitch {view.pitch_deg:.0f}°",
+        )
+        if "ip" in view.images and "ip" in trace.method.cameras:
+            ip = [d for d in view.detections if d.camera == "ip"]
+            _draw_image(fig.add_subplot(grid[0, 1]), view.images["ip"], ip, "IP camera")
+        else:
+            ax = fig.add_subplot(grid[0, 1])
+            ax.axis("off")
+            ax.text(0.5, 0.5, "IP camera not used", ha="center", va="center", fontsize=8)
+        _draw_map(fig.add_subplot(grid[0, 2]), result, trace, view.index, view.yaw_deg)
+        _draw_bars(fig.add_subplot(grid[1, :]), result, trace, view.index, result.tau)
+        status = f"view {view.index + 1}, t = {view.time_s:.1f} s"
+        if view.index == last:
+            status += " — " + ("found" if trace.found else "scan ended")
+        fig.suptitle(
+            f"“find the {result.setup.requested} ball” — {method_label} — {status}", fontsize=9
+        )
+        fig.subplots_adjust(left=0.06, right=0.98, top=0.9, bottom=0.1, wspace=0.15, hspace=0.35)
+        frames.append(_to_rgb(fig))
+        plt.close(fig)
+    if answer is not None:
+        fig = plt.figure(figsize=(8.0, 5.0), dpi=80)
+        grid = fig.add_gridspec(1, 2, width_ratios=[1.3, 1.0])
+        ax = fig.add_subplot(grid[0, 0])
+        dets = [answer["detection"]] if answer.get("detection") is not None else []
+        _draw_image(
+            ax,
+            answer["image"],
+            dets,
+            f"head turned to the ball: yaw {answer['yaw_deg']:+.0f}°, pitch {answer['pitch_deg']:.0f}°",
+        )
+        _draw_map(
+            fig.add_subplot(grid[0, 1]),
+            result,
+            trace,
+            last,
+            answer["yaw_deg"],
+            answer_xy=answer.get("position_m"),
+        )
+        fig.suptitle(answer.get("text", ""), fontsize=10)
+        fig.subplots_adjust(left=0.04, right=0.98, top=0.88, bottom=0.08, wspace=0.1)
+        frames.append(_to_rgb(fig))
+        plt.close(fig)
+    return frames
+
+
+def save_gif(frames: list[np.ndarray], path, *, seconds_per_frame: float = 1.2) -> Path:
+    """Write RGB frames as an animated GIF (Pillow, adaptive palette, loops forever).
+
+    The bytes depend only on the frames: no timestamp or comment is written.
+    """
+    from PIL import Image
+
+    if not frames:
+        raise ValueError("frames: expected at least one frame")
+    images = [
+        Image.fromarray(np.asarray(f, dtype=np.uint8)).quantize(
+            colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        )
+        for f in frames
+    ]
+    buffer = io.BytesIO()
+    images[0].save(
+        buffer,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=round(seconds_per_frame * 1000),
+        loop=0,
+        optimize=False,
+    )
+    path = Path(path)
+    path.write_bytes(buffer.getvalue())
+    return path
+
+
+def _metric(summary: pd.DataFrame, metric: str, tau: float) -> pd.DataFrame:
+    sub = summary[(summary["metric"] == metric) & np.isclose(summary["tau"], tau)]
+    return sub.set_index("method")
+
+
+def metrics_figure(summary: pd.DataFrame, tau: float) -> plt.Figure:
+    """Success, wrong-ball rate and views to a decision per method at ``tau``, with intervals.
+
+    ``summary`` is :func:`nao_fusion.studies.find_ball.summary_table`'s output.
+    """
+    require_columns(summary, ["tau", "method", "metric", "value", "ci_low", "ci_high"], "summary")
+    fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
+    panels = (
+        ("success", "success rate"),
+        ("wrong_ball", "wrong-ball rate"),
+        ("views_to_decision", "views to a decision"),
+    )
+    for ax, (metric, label) in zip(axes, panels, strict=True):
+        sub = _metric(summary, metric, tau)
+        y = np.arange(len(sub))
+        colour = ["tab:orange" if m.startswith("nao+ip") else "tab:blue" for m in sub.index]
+        ax.barh(y, sub["value"], color=colour, alpha=0.8)
+        err = np.vstack([sub["value"] - sub["ci_low"], sub["ci_high"] - sub["value"]])
+        ax.errorbar(sub["value"], y, xerr=np.nan_to_num(err), fmt="none", ecolor="black", lw=1)
+        ax.set_yticks(y)
+        ax.set_yticklabels(sub.index if ax is axes[0] else [])
+        ax.set_xlabel(label)
+        if metric != "views_to_decision":
+            ax.set_xlim(0, 1)
+    fig.suptitle(f"find the ball, τ = {tau:g} (95 % bootstrap intervals over episodes)")
+    fig.tight_layout()
+    return fig
+
+
+def tau_sweep_figure(summary: pd.DataFrame) -> plt.Figure:
+    """Success against wrong-ball rate as τ varies, one line per method."""
+    require_columns(summary, ["tau", "method", "metric", "value"], "summary")
+    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    wide = summary.pivot_table(index=["method", "tau"], columns="metric", values="value")
+    for method, group in wide.groupby(level=0, sort=False):
+        g = group.droplevel(0).sort_index()
+        style = "-" if method.startswith("nao+ip") else "--"
+        ax.plot(g["wrong_ball"], g["success"], style, marker="o", label=method)
+        for tau, row in g.iterrows():
+            ax.annotate(
+                f"{tau:g}",
+                (row["wrong_ball"], row["success"]),
+                fontsize=6,
+                xytext=(3, 2),
+                textcoords="offset points",
+            )
+    ax.set_xlabel("wrong-ball rate")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=7)
+    ax.set_title("the threshold τ trades success for wrong balls", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def recognition_figure(per_colour: pd.DataFrame) -> plt.Figure:
+    """Recognition rate per colour with its interval, one series per method.
+
+    ``per_colour``: columns ``method``, ``colour``, ``rate``, ``ci_low``, ``ci_high``.
+    """
+    require_columns(per_colour, ["method", "colour", "rate", "ci_low", "ci_high"], "per_colour")
+    fig, ax = plt.subplots(figsize=(8.0, 3.4))
+    methods = list(dict.fromkeys(per_colour["method"]))
+    width = 0.8 / max(len(methods), 1)
+    x = np.arange(len(colours.COLOURS))
+    for i, method in enumerate(methods):
+        sub = (
+            per_colour[per_colour["method"] == method].set_index("colour").reindex(colours.COLOURS)
+        )
+        err = np.vstack([sub["rate"] - sub["ci_low"], sub["ci_high"] - sub["rate"]])
+        ax.bar(
+            x + (i - (len(methods) - 1) / 2) * width, sub["rate"], width, label=method, alpha=0.85
+        )
+        ax.errorbar(
+            x + (i - (len(methods) - 1) / 2) * width,
+            sub["rate"],
+            yerr=err,
+            fmt="none",
+            ecolor="black",
+            lw=0.8,
+        )
+    ax.set_xticks(x)
+    ax.set_xticklabels(colours.COLOURS)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("recognised (top-1)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("spoken commands recognised, per colour (95 % Wilson intervals)", fontsize=9)
+    fig.tight_layout()
+    return fig

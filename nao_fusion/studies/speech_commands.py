@@ -1,0 +1,133 @@
+"""How well the robot hears "find the <colour> ball": synthesised commands, measured per colour.
+
+Thesis Appendix B.1 (title only): commands are registered beforehand and the one of highest
+confidence is kept; no recognition rate is available. Here every registered command is
+spoken by espeak-ng (:mod:`nao_fusion.speech.synthesis`) in several voices and speeds,
+standing in for several people, and recognised by each recogniser setting
+(:data:`SETTINGS`). The **test grid** is 9 colours × 3 voices × 2 speeds × the carrier
+phrases; a **held-out grid** (3 other voices, 2 other speeds) checks the settings on voices
+that were not listened to while they were designed (docs/design.md §4.22).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import colours
+from nao_fusion.speech import recognition, synthesis
+
+__all__ = [
+    "HELD_OUT_SPEEDS",
+    "HELD_OUT_VOICES",
+    "SETTINGS",
+    "SPEEDS",
+    "VOICES",
+    "proportion_interval",
+    "rates",
+    "recognition_trials",
+]
+
+#: Test voices: American male, British male, American female (espeak-ng voice names).
+VOICES: tuple[str, ...] = ("en-us", "en-gb", "en-us+f3")
+#: Test speeds (words per minute): slow and espeak-ng's default.
+SPEEDS: tuple[int, ...] = (140, 175)
+#: Voices and speeds never listened to while the settings were chosen.
+HELD_OUT_VOICES: tuple[str, ...] = ("en-us-nyc", "en-gb-x-gbcwmd", "en-us+f4")
+HELD_OUT_SPEEDS: tuple[int, ...] = (130, 190)
+
+#: Recogniser settings compared: the naive grammar search, the same with a noise floor, and
+#: ours (N-best posteriors over the registered phrases, noise floor, wide beams).
+SETTINGS: dict[str, dict] = {
+    "grammar search (naive)": {"method": "grammar", "noise_dbfs": None},
+    "grammar search + noise floor": {"method": "grammar", "noise_dbfs": -60.0},
+    "N-best posterior (ours)": {"method": "rescored"},
+}
+
+
+def recognition_trials(
+    voices=VOICES,
+    speeds=SPEEDS,
+    carriers=recognition.CARRIERS,
+    settings: dict | None = None,
+    terms=colours.COLOURS,
+) -> pd.DataFrame:
+    """Synthesise every command and recognise it with every setting.
+
+    Returns
+    -------
+    DataFrame
+        One row per (setting, voice, speed, carrier, colour): ``setting``, ``voice``,
+        ``speed_wpm``, ``carrier``, ``colour``, ``heard`` (recognised colour or None),
+        ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``.
+    """
+    settings = SETTINGS if settings is None else settings
+    recognisers = {name: recognition.Recogniser(**kw) for name, kw in settings.items()}
+    rows = []
+    for voice, speed, carrier, term in itertools.product(voices, speeds, carriers, terms):
+        rate, samples = synthesis.synthesise(carrier.format(colour=term), voice, int(speed))
+        for name, rec in recognisers.items():
+            heard = rec.recognise(samples, rate)
+            rows.append(
+                {
+                    "setting": name,
+                    "voice": voice,
+                    "speed_wpm": int(speed),
+                    "carrier": carrier.replace("{colour}", "…"),
+                    "colour": term,
+                    "heard": heard.colour,
+                    "confidence": round(float(heard.confidence), 4),
+                    "accepted": bool(heard.accepted),
+                    "correct": heard.colour == term,
+                    "accepted_wrong": bool(heard.accepted and heard.colour != term),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def proportion_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion k/n (scipy.stats.binomtest); (NaN, NaN) if n = 0.
+
+    Wilson rather than the bootstrap here: with 18 trials per colour and most colours at 18
+    of 18, a bootstrap interval collapses to [1, 1].
+    """
+    if n == 0:
+        return (np.nan, np.nan)
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def rates(trials: pd.DataFrame, by: tuple[str, ...] = ("setting", "colour")) -> pd.DataFrame:
+    """Recognition, acceptance and accepted-but-wrong rates per group, with Wilson intervals.
+
+    Returns
+    -------
+    DataFrame
+        ``by`` columns, ``n``, ``rate`` (correct top-1), ``ci_low``, ``ci_high``,
+        ``accepted`` (share accepted), ``accepted_wrong`` (share accepted and wrong),
+        ``accepted_wrong_ci_high``.
+    """
+    rows = []
+    for key, group in trials.groupby(list(by), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        n = len(group)
+        k = int(group["correct"].sum())
+        low, high = proportion_interval(k, n)
+        kw = int(group["accepted_wrong"].sum())
+        rows.append(
+            {
+                **dict(zip(by, key, strict=True)),
+                "n": n,
+                "rate": k / n,
+                "ci_low": low,
+                "ci_high": high,
+                "accepted": float(group["accepted"].mean()),
+                "accepted_wrong": kw / n,
+                "accepted_wrong_ci_high": proportion_interval(kw, n)[1],
+            }
+        )
+    return pd.DataFrame(rows)
