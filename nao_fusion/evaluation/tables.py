@@ -23,6 +23,7 @@ __all__ = [
     "decision_table",
     "describe_masses",
     "focal_set_name",
+    "markdown_table",
     "mass_table",
     "rate_table",
     "rates_by_condition",
@@ -323,3 +324,28 @@ def decision_table(
             }
         )
     return pd.DataFrame(rows).round(digits)
+
+
+def markdown_table(table: pd.DataFrame, floatfmt: str = ".3f") -> str:
+    """A DataFrame as a GitHub Markdown table (no index), floats formatted with ``floatfmt``.
+
+    Notebooks print their results through it, so that the numbers of the prose come from
+    the computed tables.
+
+    Examples
+    --------
+    >>> print(markdown_table(pd.DataFrame({"a": [1.23456], "b": ["x"]})))
+    | a | b |
+    |---|---|
+    | 1.235 | x |
+    """
+
+    def cell(value) -> str:
+        if isinstance(value, float | np.floating):
+            return "" if np.isnan(value) else format(float(value), floatfmt)
+        return str(value).replace("|", "\\|")
+
+    header = "| " + " | ".join(str(c) for c in table.columns) + " |"
+    rule = "|" + "|".join("---" for _ in table.columns) + "|"
+    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(index=False)]
+    return "\n".join([header, rule, *body])

@@ -1,0 +1,177 @@
+"""The find-the-ball episode (thesis Appendix B): head kinematics, geometry, an episode end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from nao_fusion import cli
+from nao_fusion.speech import audio, synthesis
+from nao_fusion.studies import find_ball as fb
+
+
+def test_head_look_at_puts_the_point_on_the_optical_axis():
+    from nao_fusion.sim.robot import NaoHead
+
+    head = NaoHead()
+    try:
+        for point in [(1.5, 0.5, 0.05), (0.8, -0.6, 0.05), (3.0, 1.0, 0.05)]:
+            yaw, pitch = head.look_at(point)
+            uv = head.camera(yaw, pitch).project(np.array([point]))[0]
+            k = head.camera_model.intrinsics
+            assert np.hypot(uv[0] - k.cx, uv[1] - k.cy) < 0.5
+        with pytest.raises(ValueError, match="pitch_deg"):
+            head.camera_pose(0.0, 45.0)
+    finally:
+        head.close()
+
+
+def test_floor_position_inverts_the_projection():
+    from nao_fusion.sim.robot import NaoHead
+
+    head = NaoHead()
+    try:
+        cam = head.camera(20.0, 15.0)
+    finally:
+        head.close()
+    ball = np.array([[1.4, 0.45, fb.BALL_RADIUS_M]])
+    u, v = cam.project(ball)[0]
+    x, y, _ = fb.floor_position(cam, u, v, fb.BALL_RADIUS_M)
+    assert (x, y) == pytest.approx((1.4, 0.45), abs=1e-6)
+    assert fb.floor_position(cam, u, -1000.0, fb.BALL_RADIUS_M) is None  # above the horizon
+
+
+def test_setup_is_seeded_and_rejects_bad_input():
+    a, b = fb.episode_setup(7), fb.episode_setup(7)
+    assert a == b and 3 <= len(a.scene.balls) <= 6
+    assert len({ball.colour for ball in a.scene.balls}) == len(a.scene.balls)
+    with pytest.raises(ValueError, match="colour"):
+        fb.episode_setup(7, "magenta")
+    with pytest.raises(ValueError, match="seed"):
+        fb.episode_setup(-1)
+
+
+def test_answer_wording():
+    assert (
+        fb.answer_text("green", (2.0, -1.0))
+        == "I found the green ball, 2.2 metres ahead, on the right."
+    )
+    assert (
+        fb.answer_text("green", (2.0, 0.1)) == "I found the green ball, 2.0 metres straight ahead."
+    )
+
+
+def test_quick_episode_end_to_end_is_deterministic(tmp_path):
+    outs = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        assert (
+            cli.main(
+                [
+                    "demo",
+                    "find-ball",
+                    "--colour",
+                    "red",
+                    "--seed",
+                    "2",
+                    "--quick",
+                    "--out",
+                    str(out),
+                ]
+            )
+            == 0
+        )
+        outs.append(out)
+    record = json.loads((outs[0] / "episode.json").read_text())
+    assert record["requested"] == "red" and record["recognised"] is None
+    assert record["found"] and record["truth"]["requested_present"]
+    assert record["truth"]["position_error_m"] < 0.1
+    assert record["answer"].startswith("I found the red ball")
+    assert 1 <= record["views"] <= 4 and len(record["view_log"]) == record["views"]
+    for name in ("episode.json", "episode.gif"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes()
+    if synthesis.espeak_available():
+        rate, samples = audio.read_wav(outs[0] / "answer.wav")
+        assert rate == 22050 and samples.size > rate
+
+
+def test_demo_rejects_a_bad_colour_and_a_bad_wav(tmp_path, capsys):
+    assert cli.main(["demo", "find-ball", "--colour", "magenta", "--out", str(tmp_path)]) == 1
+    assert "colour: expected one of" in capsys.readouterr().err
+    (tmp_path / "bad.wav").write_text("no audio here")
+    assert (
+        cli.main(
+            ["demo", "find-ball", "--speech", str(tmp_path / "bad.wav"), "--out", str(tmp_path)]
+        )
+        == 1
+    )
+    err = capsys.readouterr().err
+    assert "not a readable WAV" in err and "Traceback" not in err
+
+
+@pytest.mark.skipif(
+    not synthesis.espeak_available(), reason="espeak-ng is not installed (Debian package espeak-ng)"
+)
+def test_demo_with_a_spoken_command(tmp_path):
+    rate, samples = synthesis.synthesise("nao please find the red ball", "en-gb", 175)
+    wav = audio.write_wav(tmp_path / "command.wav", rate, samples)
+    out = tmp_path / "out"
+    assert (
+        cli.main(
+            ["demo", "find-ball", "--speech", str(wav), "--seed", "2", "--quick", "--out", str(out)]
+        )
+        == 0
+    )
+    record = json.loads((out / "episode.json").read_text())
+    assert record["recognised"]["colour"] == "red" and record["recognised"]["accepted"]
+    assert record["requested"] == "red" and record["found"]
+
+
+def test_discount_reliability_matches_the_balls_dataset():
+    from nao_fusion.data import registry
+    from nao_fusion.studies import colour_observations
+
+    try:
+        obs = colour_observations.load_observations("balls")
+    except (registry.DatasetError, FileNotFoundError, AttributeError) as error:
+        pytest.skip(f"the balls dataset is not built here ({error})")
+    r = colour_observations.discount_reliability(obs, "hsv", fb.EPSILON)
+    for camera, value in fb.DISCOUNT_RELIABILITY.items():
+        assert r[camera] == pytest.approx(value, abs=5e-5)
+
+
+def test_summary_rates_come_from_the_episode_rows():
+    rows = []
+    for seed, (present, found, correct) in enumerate(
+        [(True, True, True), (True, False, False), (False, True, False), (False, False, False)]
+    ):
+        for cams in ("nao", "nao+ip"):
+            rows.append(
+                {
+                    "episode": seed,
+                    "method": f"{cams}/dempster",
+                    "cameras": cams,
+                    "rule": "dempster",
+                    "tau": 0.7,
+                    "requested": "red",
+                    "present": present,
+                    "n_balls": 3,
+                    "lighting": "daylight",
+                    "found": found,
+                    "correct": correct,
+                    "wrong_ball": found and not correct,
+                    "success": correct if present else not found,
+                    "views": 3,
+                    "time_s": 1.0,
+                    "position_error_m": np.nan,
+                    "betp_requested": np.nan,
+                }
+            )
+    summary = fb.summary_table(fb.episodes_table(rows), n_boot=50).set_index(["method", "metric"])[
+        "value"
+    ]
+    assert summary[("nao/dempster", "success")] == 0.5  # right ball, right "not found"
+    assert summary[("nao/dempster", "wrong_ball")] == 0.25
+    assert summary[("nao/dempster", "false_find_when_absent")] == 0.5

@@ -1,0 +1,109 @@
+"""Speech: WAV input at any rate, anti-aliased resampling, the grammar, recognition, typed errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.io import wavfile
+
+from nao_fusion.speech import audio, recognition, synthesis
+
+needs_espeak = pytest.mark.skipif(
+    not synthesis.espeak_available(),
+    reason="espeak-ng is not installed (Debian package espeak-ng; `make system-deps` installs it)",
+)
+
+
+def _tone(freq: float, rate: int, seconds: float = 0.5) -> np.ndarray:
+    t = np.arange(int(rate * seconds)) / rate
+    return 0.5 * np.sin(2 * np.pi * freq * t)
+
+
+def test_resampling_keeps_the_speech_band_and_removes_what_would_alias():
+    rate = 44100
+    kept = audio.resample_to(_tone(1000.0, rate), rate, 16000)
+    # 11 kHz lies above the new Nyquist frequency (8 kHz): decimated without a filter it would
+    # fold to 16 - 11 = 5 kHz, inside the speech band
+    folded = audio.resample_to(_tone(11000.0, rate), rate, 16000)
+    naive = _tone(11000.0, rate)[::1][np.round(np.arange(0, rate * 0.5, rate / 16000)).astype(int)]
+    mid = slice(500, -500)
+    assert kept.size == 8000
+    assert np.sqrt(np.mean(kept[mid] ** 2)) == pytest.approx(0.5 / np.sqrt(2), rel=0.01)
+    assert np.sqrt(np.mean(folded[mid] ** 2)) < 0.01  # at least 37 dB down
+    assert np.sqrt(np.mean(naive**2)) > 0.3  # the alias that point sampling leaves
+
+
+def test_read_wav_any_format_to_mono_float(tmp_path):
+    x = _tone(440.0, 22050)
+    stereo = np.stack([x, x], axis=1)
+    path = tmp_path / "stereo.wav"
+    wavfile.write(path, 22050, (stereo * 32767).astype(np.int16))
+    rate, y = audio.read_wav(path)
+    assert rate == 22050 and y.shape == x.shape
+    assert np.max(np.abs(y - x)) < 1e-4
+    wavfile.write(tmp_path / "float.wav", 48000, _tone(440.0, 48000).astype(np.float32))
+    assert audio.read_wav(tmp_path / "float.wav")[0] == 48000
+
+
+def test_bad_wav_files_are_typed_errors(tmp_path):
+    with pytest.raises(audio.WavError, match="no file"):
+        audio.read_wav(tmp_path / "missing.wav")
+    (tmp_path / "text.wav").write_text("not a wav file")
+    with pytest.raises(audio.WavError, match="not a readable WAV"):
+        audio.read_wav(tmp_path / "text.wav")
+    wavfile.write(tmp_path / "short.wav", 16000, np.zeros(100, np.int16))
+    with pytest.raises(audio.WavError, match="at least"):
+        audio.read_wav(tmp_path / "short.wav")
+    wavfile.write(tmp_path / "slow.wav", 4000, np.zeros(4000, np.int16))
+    with pytest.raises(audio.WavError, match="8000 Hz"):
+        audio.read_wav(tmp_path / "slow.wav")
+    assert issubclass(audio.WavError, ValueError)
+
+
+def test_grammar_holds_every_registered_phrase_and_pocketsphinx_parses_it():
+    import pocketsphinx
+
+    commands = recognition.registered_commands()
+    grammar = recognition.jsgf_grammar(commands)
+    assert len(commands) == 9
+    for command in commands:
+        for phrase in command.phrases:
+            assert f" {phrase} " in grammar.replace("=", " ").replace(";", " ").replace("|", " ")
+    decoder = pocketsphinx.Decoder(lm=None, loglevel="FATAL")
+    decoder.add_word("nao", "N AW")
+    assert decoder.parse_jsgf(grammar) is not None
+    with pytest.raises(ValueError, match="colour"):
+        recognition.Command("magenta", ("find the magenta ball",))
+
+
+def test_silence_is_not_a_command():
+    heard = recognition.Recogniser().recognise(np.zeros(16000), 16000)
+    assert not heard.accepted
+
+
+@needs_espeak
+def test_a_synthesised_command_is_recognised_at_another_sample_rate(tmp_path):
+    rate, samples = synthesis.synthesise("nao please find the purple ball", "en-us", 175)
+    assert rate == 22050
+    path = audio.write_wav(tmp_path / "command.wav", rate, samples)
+    heard = recognition.Recogniser().recognise_wav(path)
+    assert heard.colour == "purple" and heard.accepted
+    assert heard.text == "nao please find the purple ball"
+    assert heard.confidence == pytest.approx(
+        sum(heard.posteriors.values())
+        - sum(v for k, v in heard.posteriors.items() if k != "purple")
+    )
+    # the same command at 48 kHz (resampled with the anti-alias filter) is heard the same way
+    up = audio.resample_to(samples, rate, 48000)
+    assert recognition.Recogniser().recognise(up, 48000).colour == "purple"
+
+
+@needs_espeak
+def test_synthesis_is_deterministic_and_checks_its_arguments():
+    a = synthesis.synthesise("find the red ball", "en-gb", 140)
+    b = synthesis.synthesise("find the red ball", "en-gb", 140)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1])
+    with pytest.raises(ValueError, match="speed_wpm"):
+        synthesis.synthesise("find the red ball", speed_wpm=10)
+    with pytest.raises(ValueError, match="text"):
+        synthesis.synthesise("  ")
