@@ -36,6 +36,7 @@ CHECKED: tuple[str, ...] = (
     "05_two_camera_fusion.ipynb",
     "06_three_camera_fusion.ipynb",
     "07_heterogeneous_object_recognition.ipynb",
+    "08_find_the_ball.ipynb",
 )
 
 #: Tables a notebook writes under names without its ``NN_`` prefix (the thesis's table numbers
