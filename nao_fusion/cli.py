@@ -85,7 +85,7 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _find_ball(args: argparse.Namespace) -> int:
-    """Thesis Appendix B as one command: hear, search, fuse, decide, answer (docs/design.md §4.25)."""
+    """Thesis Appendix B as one command: hear, search, fuse, decide, answer (docs/design.md §4.36)."""
     import json
 
     from nao_fusion.core import colours

@@ -2,7 +2,7 @@
 
 Thesis Appendix B.2 (title only; Fig. B.2 "NAO and coordinate"): NAO moves (ALMotion) to
 find the ball. Thesis: the motion parameters are not available. Our choice
-(docs/design.md §4.23): the robot stands still and turns its head, because the head camera's
+(docs/design.md §4.34): the robot stands still and turns its head, because the head camera's
 pose is then known exactly from the two joint angles, and a search by head motion is what
 ALMotion's head joints give. The kinematic chain is NAO v4's (Aldebaran documentation,
 docs/design.md §9, D4):

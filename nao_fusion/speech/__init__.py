@@ -2,5 +2,5 @@
 
 Audio files in and out (:mod:`nao_fusion.speech.audio`), synthesis
 (:mod:`nao_fusion.speech.synthesis`) and recognition (:mod:`nao_fusion.speech.recognition`);
-thesis Appendix B.1 (title only), docs/design.md §4.22.
+thesis Appendix B.1 (title only), docs/design.md §4.33.
 """

@@ -3,7 +3,7 @@
 Thesis §2.1.2 and Appendix B.1 (title only): NAO hears "NAO, please find the purple ball!"
 through ALSpeechRecognition, whose vocabulary is registered beforehand, and keeps the
 command recognised with the highest confidence. ALSpeechRecognition is NAO's own (closed)
-engine; thesis: its settings are not available. Our choice (docs/design.md §4.22):
+engine; thesis: its settings are not available. Our choice (docs/design.md §4.33):
 **PocketSphinx** (the ``pocketsphinx`` wheel from PyPI, which ships a US-English acoustic
 model and the CMU pronouncing dictionary), with the registered commands written as a JSGF
 grammar (:func:`jsgf_grammar`), because it is the open, offline recogniser that takes a

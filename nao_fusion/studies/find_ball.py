@@ -3,7 +3,7 @@
 Thesis Appendix B (Fig. B.1 "Ball searching flow"; titles only: B.1 speech recognition,
 B.2 motion to find the ball, B.3 two cameras detect balls, B.4 fusion and decision) and
 §2.1.2 (the scenario). Everything but the order of the steps is *not available* in the
-thesis; our choices are in docs/design.md §4.22–4.25. One **episode**:
+thesis; our choices are in docs/design.md §4.33–4.25. One **episode**:
 
 1. a seeded room (:func:`episode_setup`): 3–6 balls of distinct colours on the floor around
    the robot, neutral distractor boxes, one of the named lights; the colour requested
@@ -168,7 +168,7 @@ def _seeds(seed: int, *key: int) -> np.random.SeedSequence:
 
 
 def episode_setup(seed: int, requested: str | None = None) -> EpisodeSetup:
-    """The seeded room of episode ``seed`` (docs/design.md §4.24).
+    """The seeded room of episode ``seed`` (docs/design.md §4.35).
 
     3–6 balls of distinct colours at 0.8–2.6 m from the robot, bearings within ±75°, at
     least 0.35 m apart; 3 distractor boxes at 1–3.4 m (they may hide a ball from one camera);

@@ -6,7 +6,7 @@ spoken by espeak-ng (:mod:`nao_fusion.speech.synthesis`) in several voices and s
 standing in for several people, and recognised by each recogniser setting
 (:data:`SETTINGS`). The **test grid** is 9 colours × 3 voices × 2 speeds × the carrier
 phrases; a **held-out grid** (3 other voices, 2 other speeds) checks the settings on voices
-that were not listened to while they were designed (docs/design.md §4.22).
+that were not listened to while they were designed (docs/design.md §4.33).
 """
 
 from __future__ import annotations
