@@ -3,7 +3,7 @@
 Thesis Appendix B (Fig. B.1 "Ball searching flow"; titles only: B.1 speech recognition,
 B.2 motion to find the ball, B.3 two cameras detect balls, B.4 fusion and decision) and
 §2.1.2 (the scenario). Everything but the order of the steps is *not available* in the
-thesis; our choices are in docs/design.md §4.33–4.25. One **episode**:
+thesis; our choices are in docs/design.md §4.33–4.36. One **episode**:
 
 1. a seeded room (:func:`episode_setup`): 3–6 balls of distinct colours on the floor around
    the robot, neutral distractor boxes, one of the named lights; the colour requested
