@@ -37,6 +37,7 @@ CHECKED: tuple[str, ...] = (
     "05_two_camera_fusion.ipynb",
     "06_three_camera_fusion.ipynb",
     "07_heterogeneous_object_recognition.ipynb",
+    "08_find_the_ball.ipynb",
     "09_non_distinct_sources.ipynb",
     "10_explorer.ipynb",
 )
