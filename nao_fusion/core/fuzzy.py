@@ -185,7 +185,11 @@ class MembershipFunction:
                 )
 
     def __call__(self, x) -> np.ndarray:
-        x = np.asarray(x, dtype=np.float64)
+        arr = np.asarray(x)
+        if not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+            # np.asarray(None, float) would be NaN: a missing input must not pass as "no colour"
+            raise TypeError(f"x: expected numbers, got {type(x).__name__} (dtype {arr.dtype})")
+        x = arr.astype(np.float64, copy=False)
         if self.kind == "triangle":
             a, b, c = self.params
             return _trapezoid(x, a, b, b, c)
