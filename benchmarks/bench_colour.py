@@ -91,23 +91,14 @@ def to_fuzzylite(system: fuzzy.SugenoSystem):
     """
     import fuzzylite as fl
 
-    big = 1e6
     inputs, split = [], set()
     for var in system.variables:
         terms = []
         for label, mf in var.terms.items():
-            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
-            if mf.kind == "triangle":
-                p = [p[0], p[1], p[1], p[2]]
-            elif mf.kind == "circular_trapezoid":
-                a, period = p[0], mf.period
-                p = [a, *(a + ((v - a) % period) for v in p[1:])]
-                if p[3] > period:
-                    split.add((var.name, label))
-                    terms.append(fl.Trapezoid(label + "xa", *p))
-                    terms.append(fl.Trapezoid(label + "xb", *(v - period for v in p)))
-                    continue
-            terms.append(fl.Trapezoid(label, *p))
+            pieces = mf.plain_trapezoids()
+            if len(pieces) > 1:
+                split.add((var.name, label))
+            terms.extend(fl.Trapezoid(label + suffix, *p) for suffix, p in pieces)
         lo, hi = var.range
         inputs.append(fl.InputVariable(name=var.name, minimum=lo, maximum=hi, terms=terms))
     output = fl.OutputVariable(

@@ -390,3 +390,16 @@ def test_vertical_edges_and_circular_terms_match_the_definition():
     x = np.r_[np.arange(0.0, 360.0, 0.5), 350.0, 30.0, 60.0, 90.0, 120.0, -10.0, 370.0][:, None]
     np.testing.assert_array_equal(np.isnan(fis.evaluate(x)), np.isnan(_reference.evaluate(fis, x)))
     np.testing.assert_allclose(fis.evaluate(x), _reference.evaluate(fis, x), atol=1e-12)
+
+
+def test_plain_trapezoids_of_a_split_circular_function_give_its_membership():
+    mf = MembershipFunction("circular_trapezoid", (340, 350, 20, 40), period=360.0)
+    pieces = mf.plain_trapezoids()
+    assert [suffix for suffix, _ in pieces] == ["xa", "xb"]
+    h = np.linspace(0, 359.5, 720)
+    plain = [MembershipFunction("trapezoid", p)(h) for _, p in pieces]
+    np.testing.assert_allclose(np.maximum(*plain), mf(h), atol=1e-12)
+    shoulder = MembershipFunction("trapezoid", (-np.inf, -np.inf, 0.2, 0.5))
+    assert shoulder.plain_trapezoids() == [("", (-1e6, -1e6, 0.2, 0.5))]
+    tri = MembershipFunction("triangle", (0.1, 0.2, 0.5))
+    assert tri.plain_trapezoids() == [("", (0.1, 0.2, 0.2, 0.5))]

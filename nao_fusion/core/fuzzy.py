@@ -197,6 +197,31 @@ class MembershipFunction:
             return _trapezoid(x, *self.params)
         return _circular_trapezoid(x, *self.params, self.period)
 
+    def plain_trapezoids(self, big: float = 1e6) -> list[tuple[str, tuple[float, ...]]]:
+        """This function as plain trapezoids (a, b, c, d), for peers without circular ones.
+
+        Infinite shoulders become ±``big``; a triangle is the trapezoid (a, b, b, c). A
+        circular trapezoid is unrolled from a; when it crosses the period it becomes two
+        trapezoids, suffixes ``"xa"`` and ``"xb"`` (the second shifted by −period), whose
+        maximum is the circular membership (they do not overlap). Used by :func:`to_simpful`
+        and the pyfuzzylite export of ``benchmarks/bench_colour.py``.
+
+        Returns
+        -------
+        list of (suffix, (a, b, c, d))
+            ``[("", p)]``, or ``[("xa", p), ("xb", p − period)]`` for a split function.
+        """
+        p = [big if v == np.inf else -big if v == -np.inf else v for v in self.params]
+        if self.kind == "triangle":
+            return [("", (p[0], p[1], p[1], p[2]))]
+        if self.kind == "trapezoid":
+            return [("", tuple(p))]
+        a, period = p[0], self.period
+        p = [a, *(a + ((v - a) % period) for v in p[1:])]
+        if p[3] > period:
+            return [("xa", tuple(p)), ("xb", tuple(v - period for v in p))]
+        return [("", tuple(p))]
+
     def core(self) -> tuple[float, float]:
         """The plateau [b, c] where μ = 1 (peak twice for a triangle)."""
         p = self.params
@@ -979,27 +1004,15 @@ def to_simpful(system: SugenoSystem, *, weighted: bool = False):
         raise ImportError("to_simpful needs simpful: pip install simpful") from error
 
     fs = sf.FuzzySystem(operators=["AND_PRODUCT"], show_banner=False, verbose=False)
-    big = 1e6  # simpful's trapezoids need finite shoulders
     split = set()
     for var in system.variables:
         sets = []
         for label, mf in var.terms.items():
-            p = [big if v == np.inf else -big if v == -np.inf else v for v in mf.params]
-            if mf.kind == "triangle":
-                p = [p[0], p[1], p[1], p[2]]
-            elif mf.kind == "circular_trapezoid":
-                a, period = p[0], mf.period
-                b, c, d = (a + ((v - a) % period) for v in p[1:])
-                p = [a, b, c, d]
-                if d > period:
-                    split.add((var.name, label))
-                    shifted = [v - period for v in p]
-                    sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label + "xa"))
-                    sets.append(
-                        sf.FuzzySet(function=sf.Trapezoidal_MF(*shifted), term=label + "xb")
-                    )
-                    continue
-            sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label))
+            pieces = mf.plain_trapezoids()  # simpful's trapezoids need finite shoulders
+            if len(pieces) > 1:
+                split.add((var.name, label))
+            for suffix, p in pieces:
+                sets.append(sf.FuzzySet(function=sf.Trapezoidal_MF(*p), term=label + suffix))
         fs.add_linguistic_variable(var.name, sf.LinguisticVariable(sets, concept=var.name))
     for name, constant in system.scale.items():
         fs.set_crisp_output_value(name, constant)
