@@ -80,3 +80,14 @@ def test_associative_rules_and_the_conflict_fold_many_sources():
         opts = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
         out = belief.combine(sources, rule=rule, **opts)
         assert np.allclose(out.mass.sum(axis=-1), 1.0)
+
+
+@pytest.mark.parametrize("rule", belief.RULES)
+def test_combine_of_empty_batches_is_an_empty_batch(rule):
+    # A filter that keeps no trial must give an empty result, not a reshape error deep in numpy.
+    frame = belief.Frame(("a", "b", "c"))
+    empty = belief.MassFunction(frame, np.tile(np.array([1, 2, 7]), (0, 1)), np.zeros((0, 3)))
+    out = belief.combine([empty, empty], rule=rule)
+    assert out.batch_shape == (0,)
+    assert out.frame == frame
+    assert belief.decide(out).shape == (0,)

@@ -1383,8 +1383,13 @@ def combine(masses: Sequence[MassFunction], rule: str = "dempster", **options) -
         return _combine_cautious(rule, sources, shape, options)
     frame = sources[0].frame
     rows = math.prod(shape)
-    focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
-    mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    # explicit widths: reshape(rows, -1) cannot infer a width when the batch is empty
+    focals = [
+        np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, s.n_focal) for s in sources
+    ]
+    mass_arrays = [
+        np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, s.n_focal) for s in sources
+    ]
     parts, pending = [], []  # blocks of merged chunk results; chunk results not merged yet
 
     def collect(focal: np.ndarray, mass: np.ndarray) -> None:
@@ -1475,8 +1480,13 @@ def conflict(masses: Sequence[MassFunction]) -> Any:
     """
     sources, shape = _sources(masses)
     rows = math.prod(shape)
-    focals = [np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
-    mass_arrays = [np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, -1) for s in sources]
+    # explicit widths: reshape(rows, -1) cannot infer a width when the batch is empty
+    focals = [
+        np.broadcast_to(s.focal, (*shape, s.n_focal)).reshape(rows, s.n_focal) for s in sources
+    ]
+    mass_arrays = [
+        np.broadcast_to(s.mass, (*shape, s.n_focal)).reshape(rows, s.n_focal) for s in sources
+    ]
     # folded like the conjunctive rule (associative), so that many sources stay bounded
     widths = [s.n_focal for s in sources]
     step = _rows_per_chunk(_terms_per_row("conjunctive", widths, sources[0].frame.n))
