@@ -15,12 +15,13 @@ KERNEL := $(VENV)/share/jupyter/kernels/$(KERNEL_NAME)/kernel.json
 LAB_CONFIG := $(VENV)/etc/jupyter/labconfig/page_config.json
 LAB_PORT ?= 8888
 
-.PHONY: venv quick-data test unit notebooks lint format reproduce bench lock clean-venv system-deps lab
+.PHONY: venv quick-data test unit notebooks browser lint format reproduce bench lock clean-venv system-deps lab
 
 venv: $(STAMP) $(KERNEL) $(LAB_CONFIG)
 
-# open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0); the find-the-ball demo
-# speaks with the espeak-ng program (Debian package espeak-ng).
+# open3d needs libusb-1.0 at import time (Debian package libusb-1.0-0); the browser test drives
+# Debian's chromium (never a downloaded build); the find-the-ball demo speaks with the espeak-ng
+# program (Debian package espeak-ng).
 system-deps:
 	@if ! ldconfig -p | grep -q 'libusb-1.0.so.0'; then \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
@@ -29,6 +30,14 @@ system-deps:
 	  else \
 	    echo "error: open3d needs the system library libusb-1.0 (Debian/Ubuntu: sudo apt-get install libusb-1.0-0)." >&2; \
 	    exit 1; \
+	  fi; \
+	fi
+	@if ! command -v chromium >/dev/null; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing chromium (the browser test drives it headless)"; \
+	    (apt-get install -y -q chromium || (apt-get update -q && apt-get install -y -q chromium)) >/dev/null; \
+	  else \
+	    echo "warning: chromium is not installed (Debian/Ubuntu: sudo apt-get install chromium); tests/test_browser.py will skip." >&2; \
 	  fi; \
 	fi
 	@if ! command -v espeak-ng >/dev/null; then \
@@ -81,12 +90,17 @@ quick-data: venv
 	$(VENV)/bin/nao-fusion data build objects_quick
 
 unit: quick-data
-	$(PY) -m pytest -n $(PYTEST_WORKERS) --doctest-modules nao_fusion tests
+	$(PY) -m pytest -n $(PYTEST_WORKERS) --doctest-modules nao_fusion tests --ignore=tests/test_browser.py
+
+# JupyterLab in headless Chromium (tests/test_browser.py): one server and one browser, so not
+# spread over pytest workers.
+browser: quick-data
+	$(PY) -m pytest tests/test_browser.py
 
 notebooks: venv
 	NAO_FUSION_QUICK=1 NAO_FUSION_BATCH=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --nbmake --nbmake-timeout=1200 notebooks
 
-test: lint unit notebooks
+test: lint unit notebooks browser
 
 reproduce: venv
 	$(VENV)/bin/nao-fusion reproduce
