@@ -7,6 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
+from _built_data import copy_of_built_dataset
 
 from nao_fusion import config
 from nao_fusion.data import balls
@@ -18,11 +19,12 @@ NAME = "balls_quick"
 
 @pytest.fixture(scope="session")
 def quick_root(tmp_path_factory):
-    """balls_quick built once into a temporary data directory (checks the recorded hashes)."""
+    """A verified copy of balls_quick in a temporary data directory (``make unit`` builds the
+    set first, checking the recorded hashes; test_run_independence builds it again)."""
     data = tmp_path_factory.mktemp("data")
+    root = copy_of_built_dataset(NAME, data)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("NAO_FUSION_DATA", str(data))
-        root = datasets.build(NAME, jobs=2)  # raises if the bytes differ from the manifest
         assert datasets.verify(NAME) == []
     return root
 

@@ -2,11 +2,11 @@
 
 ``figures/01_colour_spread_by_camera.csv`` and ``figures/01_colour_spread_red.png`` come from
 :func:`nao_fusion.plotting.rig.colour_spread_table` and :func:`~nao_fusion.plotting.rig.
-colour_spread_figure` on a built ``balls`` table. Here the quick set is built with a cold
-simulator cache, and the two outputs are then written twice, in separate processes that
-differ in thread counts (OpenCV, OpenMP/BLAS) and hash seed, both while another build of the
-same dataset loads the cores and writes meshes and textures into a second cold cache. Every
-file must come out byte-identical, and the concurrent build must reproduce the manifest.
+colour_spread_figure` on a built ``balls`` table. Here the two outputs are written twice from
+the quick set, in separate processes that differ in thread counts (OpenCV, OpenMP/BLAS) and
+hash seed, both while a build of the same dataset with a cold simulator cache loads the cores
+and writes meshes and textures into that cache. Every file must come out byte-identical, and
+the concurrent build must reproduce the manifest.
 """
 
 import os
@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-import cv2
+from _built_data import copy_of_built_dataset
 
 from nao_fusion.data import registry
 
@@ -58,13 +58,9 @@ def test_colour_spread_outputs_do_not_depend_on_threads_or_a_concurrent_build(
     tmp_path, monkeypatch
 ):
     data, other, cache2 = tmp_path / "data", tmp_path / "other", tmp_path / "cache2"
+    copy_of_built_dataset(NAME, data)  # as `make unit` built (and checked) it
     monkeypatch.setenv("NAO_FUSION_DATA", str(data))
     monkeypatch.setenv("NAO_FUSION_SIM_CACHE", str(tmp_path / "cache"))
-    n_cv = cv2.getNumThreads()
-    try:  # in-process (jobs=1) so that the cold cache is filled here, not in a pool
-        registry.build(NAME, jobs=1)  # raises unless the bytes are the recorded ones
-    finally:
-        cv2.setNumThreads(n_cv)  # the in-process build pins OpenCV to one thread
 
     builder = subprocess.Popen(
         [sys.executable, "-c", _BUILD, NAME],
