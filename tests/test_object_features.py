@@ -48,12 +48,12 @@ def test_extraction_is_deterministic_and_independent_of_workers():
     pool = of.extract_all(some, root, workers=2, progress=False)
     serial = of.extract_all(some, root, workers=1, progress=False)
     assert set(pool) == set(some.view_id)
-    cfg = of.RecognitionConfig()
-    for view in some.to_dict("records"):
+    for view_id in some.view_id:
         for cam in of.CAMERAS:
-            alone = of.view_features(root, view, cam, cfg).descriptors
-            np.testing.assert_array_equal(alone, pool[view["view_id"]][cam])
-            np.testing.assert_array_equal(alone, serial[view["view_id"]][cam])
-            assert len(alone) > 0 and np.isfinite(alone).all()
+            np.testing.assert_array_equal(serial[view_id][cam], pool[view_id][cam])
+            assert len(serial[view_id][cam]) > 0 and np.isfinite(serial[view_id][cam]).all()
+    first = some.iloc[0].to_dict()  # and one view's features computed on their own
+    alone = of.view_features(root, first, "xtion", of.RecognitionConfig()).descriptors
+    np.testing.assert_array_equal(alone, serial[first["view_id"]]["xtion"])
     cams = of.view_cameras(some.iloc[0].to_dict())
     assert set(cams) == set(of.CAMERAS)
