@@ -4,8 +4,8 @@
   the time from a changed control to a drawn view — the computation
   (:func:`nao_fusion.studies.fusion_settings.explore`: masses, discounting, combination,
   decision, bootstrap intervals, confusion, risk–coverage, example masses) and the drawing
-  (:func:`nao_fusion.plotting.explorer.plot_explorer` rendered to a PNG, as the notebook's
-  inline backend does) — for a few settings; the precomputation (:func:`prepare`) is done once.
+  (:func:`nao_fusion.plotting.explorer.view_png`, the PNG the widget displays) — for a few
+  settings; the precomputation (:func:`prepare`) is done once.
 * **Sweep scaling** (target ≥ 0.8 at 2 workers on this 2-core machine): configurations per
   second of the sweep's tasks on a Dask local cluster of 1 and of 2 worker processes, the
   clusters started before the clock (their start-up is reported apart); scaling efficiency =
@@ -14,13 +14,11 @@
 
 from __future__ import annotations
 
-import io
 import time
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import pandas as pd
 
 from nao_fusion.data import engine
@@ -45,9 +43,7 @@ def _explorer_rows(data) -> list[dict]:
         t0 = time.perf_counter()
         view = fusion_settings.explore(data, setting)
         t1 = time.perf_counter()
-        fig = explorer.plot_explorer(view)
-        fig.savefig(io.BytesIO(), format="png")
-        plt.close(fig)
+        explorer.view_png(view)  # what the widget displays
         t2 = time.perf_counter()
         rows.append(
             {

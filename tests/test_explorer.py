@@ -44,6 +44,21 @@ def test_plot_explorer_draws_every_panel(data):
     plt.close(fig)
 
 
+def test_the_displayed_png_is_drawn_once_uncropped_and_reproducible(data):
+    """view_png skips the inline backend's tight bounding box, so the fixed margins must hold
+    everything the figure draws."""
+    view = fusion_settings.explore(data, Setting(("nao", "ip", "web"), "lab"), n_boot=50)
+    png = explorer.view_png(view)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and png == explorer.view_png(view)
+    width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+    fig = explorer.plot_explorer(view)
+    assert (width, height) == tuple(round(v * fig.dpi) for v in fig.get_size_inches())
+    drawn = fig.get_tightbbox(fig.canvas.get_renderer())  # in inches
+    w, h = fig.get_size_inches()
+    assert drawn.x0 >= 0 and drawn.y0 >= 0 and drawn.x1 <= w and drawn.y1 <= h, drawn
+    plt.close(fig)
+
+
 def test_the_widget_builds_the_setting_its_controls_show(data):
     pytest.importorskip("ipywidgets")
     live = explorer.Explorer(data, Setting(("nao", "ip")), n_boot=20)
@@ -73,7 +88,7 @@ def test_the_widget_builds_the_setting_its_controls_show(data):
 def test_batch_runs_draw_the_explorer_statically(data, monkeypatch, capsys):
     monkeypatch.setenv("NAO_FUSION_BATCH", "1")
     assert explorer.explorer(data, Setting(("nao", "web")), n_boot=20) is None
-    assert "Figure" in capsys.readouterr().out  # displayed once, no widget
+    assert "Image" in capsys.readouterr().out  # displayed once (view_png), no widget
 
 
 def test_threshold_view_examples_and_rates(obs, monkeypatch, capsys):

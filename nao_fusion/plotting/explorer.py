@@ -49,6 +49,7 @@ __all__ = [
     "plot_threshold_view",
     "show_view",
     "threshold_explorer",
+    "view_png",
 ]
 
 #: How the views name the cameras and the colour spaces.
@@ -161,7 +162,7 @@ def plot_explorer(view: ExplorerView) -> plt.Figure:
     r = ", ".join(f"{c} {v:.2f}" for c, v in view.reliability.items())
     fig.suptitle(f"{view.setting.label()}\ndiscount reliability r: {r}", fontsize=10)
     # fixed margins: tight_layout would cost a fifth of the update time
-    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.09, top=0.88, wspace=0.3, hspace=0.42)
+    fig.subplots_adjust(left=0.17, right=0.97, bottom=0.09, top=0.88, wspace=0.3, hspace=0.42)
     return fig
 
 
@@ -183,13 +184,28 @@ def examples_table(view: ExplorerView) -> pd.DataFrame:
     return out.set_index(["ball (true colour)", "source"])
 
 
-def show_view(view: ExplorerView) -> None:
-    """Display a view in a notebook: the figure, then the example balls."""
-    from IPython.display import display
+def view_png(view: ExplorerView) -> bytes:
+    """:func:`plot_explorer` of ``view`` as PNG bytes, at the screen resolution (``figure.dpi``).
+
+    The figure's margins are fixed, so the PNG is drawn once; the inline backend's
+    ``bbox_inches="tight"`` would draw it twice, which is most of an update's time.
+    """
+    import io
 
     fig = plot_explorer(view)
-    display(fig)
-    plt.close(fig)
+    try:
+        png = io.BytesIO()
+        fig.savefig(png, format="png", dpi=fig.dpi, metadata={"Software": None})
+    finally:
+        plt.close(fig)
+    return png.getvalue()
+
+
+def show_view(view: ExplorerView) -> None:
+    """Display a view in a notebook: the figure (:func:`view_png`), then the example balls."""
+    from IPython.display import Image, display
+
+    display(Image(data=view_png(view), format="png"))
     display(examples_table(view))
 
 
