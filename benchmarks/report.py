@@ -1,8 +1,8 @@
 """The README's benchmark block, rendered from the committed results of one benchmark run.
 
-``python benchmarks/run.py --save colour pipeline`` writes ``benchmarks/results/colour.csv``
-and ``benchmarks/results/pipeline.csv`` and rewrites the block between
-``<!-- bench:begin -->`` and ``<!-- bench:end -->`` in README.md with :func:`render`;
+``python benchmarks/run.py --save colour pipeline explore`` writes
+``benchmarks/results/colour.csv``, ``pipeline.csv`` and ``explore.csv`` and rewrites the block
+between ``<!-- bench:begin -->`` and ``<!-- bench:end -->`` in README.md with :func:`render`;
 ``tests/test_benchmark_results.py`` checks that the block is what the CSVs give, so no number
 in it is typed by hand.
 """
@@ -49,9 +49,9 @@ def render(results: Path = RESULTS) -> str:
     colour = pd.read_csv(results / "colour.csv")
     by = colour.set_index(["method", "rule_base"])
     lines = [
-        "Written by `python benchmarks/run.py --save colour pipeline` from",
-        "`benchmarks/results/colour.csv` and `benchmarks/results/pipeline.csv`: CPU time of one",
-        "run on one core of this 2-core machine; do not edit by hand.",
+        "Written by `python benchmarks/run.py --save colour pipeline explore` from",
+        "`benchmarks/results/colour.csv`, `pipeline.csv` and `explore.csv`: CPU time of one",
+        "run on one core of this 2-core machine unless said otherwise; do not edit by hand.",
         "",
         "| colour map of a 640×480 photo | HSV | Lab | same nearest colour as direct evaluation, HSV / Lab |",
         "|---|---|---|---|",
@@ -81,7 +81,29 @@ def render(results: Path = RESULTS) -> str:
         f"{_ms(pipe.loc[(whole, 'lab'), 'ms_per_frame'])} (Lab), of which the three Hough "
         f"transforms take {_ms(pipe.loc[(hough, 'hsv'), 'ms_per_frame'])}; the target is 15 ms.",
     ]
+    if (results / "explore.csv").exists():
+        lines += ["", *_explore_lines(pd.read_csv(results / "explore.csv"))]
     return "\n".join(lines)
+
+
+def _explore_lines(explore: pd.DataFrame) -> list[str]:
+    """The explorer's update time and the sweep's scaling, from ``bench_explore``."""
+    updates = explore[explore["what"].str.startswith("explorer update")]
+    slowest = updates.loc[updates["total_s"].idxmax()]
+    sweeps = explore[explore["what"].str.startswith("sweep on")].reset_index(drop=True)
+    efficiency = explore.loc[explore["what"].str.startswith("sweep scaling"), "efficiency"]
+    rates = ", ".join(
+        f"{row['configurations_per_s']:g} configurations/s on {workers} worker"
+        + ("s" if workers > 1 else "")
+        for workers, row in zip((1, 2), sweeps.to_dict("records"), strict=True)
+    )
+    return [
+        "The explorer on the full balls set (`benchmarks/bench_explore.py`, wall clock): the "
+        f"slowest of {len(updates)} updates takes {slowest['total_s']:.2f} s "
+        f"({slowest['compute_s']:.2f} s computing, {slowest['draw_s']:.2f} s drawing); the "
+        "target is 1 s. The sweep's tasks on a Dask local cluster: "
+        f"{rates}, a scaling efficiency of {float(efficiency.iloc[0]):.2f} (target 0.8).",
+    ]
 
 
 def update_readme(readme: Path = README, results: Path = RESULTS) -> bool:
