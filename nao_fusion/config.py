@@ -102,8 +102,6 @@ def cache_dir(*parts: str) -> Path:
     PermissionError
         The directory belongs to another user or others may write into it.
     """
-    import stat
-
     value = os.environ.get("NAO_FUSION_CACHE")
     if value:
         base = Path(value).expanduser()
@@ -111,18 +109,41 @@ def cache_dir(*parts: str) -> Path:
         import platformdirs
 
         base = Path(platformdirs.user_cache_dir("nao-fusion", appauthor=False))
-    path = base.joinpath(*parts)
+    return private_dir(base.joinpath(*parts), what="the cache directory", env="NAO_FUSION_CACHE")
+
+
+def private_dir(path: Path, *, what: str, env: str) -> Path:
+    """``path``, created (mode 0700) if missing, once it is checked to be the user's own.
+
+    Parameters
+    ----------
+    path : Path
+        The directory.
+    what : str
+        How error messages name it ("the simulator cache").
+    env : str
+        The environment variable that chooses another directory (named in the messages).
+
+    Raises
+    ------
+    PermissionError
+        The directory belongs to another user, or others may write into it (and so plant
+        files); the message says how to fix it.
+    """
+    import stat
+
+    path = Path(path)
     path.mkdir(mode=0o700, parents=True, exist_ok=True)
     info = path.stat()
     if hasattr(os, "getuid") and info.st_uid != os.getuid():
         raise PermissionError(
-            f"{path}: the cache directory belongs to another user (uid {info.st_uid}); set "
-            "NAO_FUSION_CACHE to a directory of your own"
+            f"{path}: {what} belongs to another user (uid {info.st_uid}); set "
+            f"{env} to a directory of your own"
         )
     if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
         raise PermissionError(
-            f"{path}: the cache directory is writable by other users (mode "
+            f"{path}: {what} is writable by other users (mode "
             f"{stat.S_IMODE(info.st_mode):o}), who could plant files in it; `chmod go-w` it or "
-            "set NAO_FUSION_CACHE to a private directory"
+            f"set {env} to a private directory"
         )
     return path

@@ -28,7 +28,6 @@ import contextlib
 import ctypes
 import hashlib
 import os
-import stat
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from nao_fusion import config
 from nao_fusion.core import colours
 from nao_fusion.sim.cameras import Camera, Rig, apply_depth_sensor, apply_sensor
 from nao_fusion.sim.lighting import Lighting
@@ -336,20 +336,7 @@ def cache_dir() -> Path:
         import platformdirs
 
         path = Path(platformdirs.user_cache_dir("nao-fusion", appauthor=False)) / "sim"
-    path.mkdir(mode=0o700, parents=True, exist_ok=True)
-    info = path.stat()
-    if hasattr(os, "getuid") and info.st_uid != os.getuid():
-        raise PermissionError(
-            f"{path}: the simulator cache belongs to another user (uid {info.st_uid}); set "
-            f"{CACHE_ENV} to a directory of your own"
-        )
-    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        raise PermissionError(
-            f"{path}: the simulator cache is writable by other users (mode "
-            f"{stat.S_IMODE(info.st_mode):o}), who could plant files in it; `chmod go-w` it or "
-            f"set {CACHE_ENV} to a private directory"
-        )
-    return path
+    return config.private_dir(path, what="the simulator cache", env=CACHE_ENV)
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
