@@ -4,19 +4,72 @@ Thesis §3.3–3.4 on a single frame: per camera the Hough ball detection, its m
 Sugeno output and its mass; then Shafer discounting, combination and the max-pignistic
 decision — the same steps :func:`nao_fusion.studies.colour_fusion.fuse` runs on a whole
 observations table, here from the images themselves.
+
+The cameras' steps (Hough, mean colour, Sugeno) are independent of one another, so
+``workers`` > 1 runs them in a thread pool (OpenCV releases the GIL in ``HoughCircles``,
+most of a frame's time); the fusion waits for all of them and sees them in the order of
+``images``, so the result is the sequential one, bit for bit (``tests/test_recognise_frame.py``;
+docs/design.md §4.46).
 """
 
 from __future__ import annotations
+
+import functools
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from nao_fusion.core import belief, colours, masses, rulebases
 from nao_fusion.core.fuzzy import SugenoSystem
+from nao_fusion.studies.colour_constancy import check_method, estimate_white_balance
 from nao_fusion.studies.colour_fusion import combine_sources
 from nao_fusion.studies.colour_observations import check_space
 from nao_fusion.vision import balls as vision_balls
 
-__all__ = ["recognise_frame"]
+__all__ = ["MAX_WORKERS", "camera_output", "recognise_frame"]
+
+
+#: Most worker threads :func:`recognise_frame` accepts (one per camera is all it can use).
+MAX_WORKERS = 16
+
+
+@functools.cache
+def _pool(workers: int) -> ThreadPoolExecutor:
+    """One persistent pool per size (starting threads for every frame would cost more than
+    the colour stages)."""
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="recognise_frame")
+
+
+def _check_workers(workers) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer):
+        raise TypeError(f"workers: expected a whole number of threads, got {workers!r}")
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ValueError(f"workers: expected 1 … {MAX_WORKERS} threads, got {workers}")
+    return int(workers)
+
+
+def camera_output(
+    image,
+    space: str,
+    system: SugenoSystem,
+    near=None,
+    white_balance: str = "none",
+) -> float:
+    """One camera's part of a frame: its ball → mean colour → Sugeno y (NaN: no ball).
+
+    Which detection is "the ball" and the white balance: see :func:`recognise_frame`.
+    """
+    found = vision_balls.find_balls(image)
+    if not len(found):
+        return np.nan
+    centres, radii = found.centres, found.radii
+    if near is not None:
+        k = int(np.argmin(np.sum((centres - np.asarray(near)) ** 2, axis=1)))
+    else:
+        k = int(np.argmax(radii))
+    balance = estimate_white_balance(image, white_balance, found)
+    colour = vision_balls.mean_colour(image, found[k], space, white_balance=balance)
+    return float(system.evaluate(colour)) if np.all(np.isfinite(colour)) else np.nan
 
 
 def recognise_frame(
@@ -28,6 +81,8 @@ def recognise_frame(
     rule: str = "dempster",
     system: SugenoSystem | None = None,
     near: dict | None = None,
+    white_balance: str = "none",
+    workers: int = 1,
 ) -> dict:
     """The whole chapter-3 chain on one frame of every camera: images → one fused colour.
 
@@ -56,31 +111,48 @@ def recognise_frame(
         Default the shipped rule base of ``space``.
     near : dict, optional
         Camera → (x, y) pixel hint.
+    white_balance : {"none", "grey_world", "floor"}
+        Each camera's white balance before the fuzzy system
+        (:func:`nao_fusion.studies.colour_constancy.estimate_white_balance`, estimated on
+        that camera's image, the balls found left out of the floor); detection is not
+        affected. Default none: the colours as the cameras deliver them (docs/design.md
+        §4.45).
+    workers : int
+        Threads for the cameras' steps (1: one after the other, in this thread). The result
+        does not depend on it. With more than one, set ``cv2.setNumThreads(1)`` so that
+        OpenCV's own threads do not compete with the pool's (the benchmark does).
 
     Returns
     -------
     dict
         ``y`` (camera → Sugeno output, NaN if no ball), ``decision`` (colour term or
         ``None``), ``betp`` (ndarray (9,)), ``conflict``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        An unknown space or white balance, a bad number of workers (naming the argument).
     """
     system = system or rulebases.load(check_space(space))
+    check_method(white_balance)
+    workers = _check_workers(workers)
     frame = masses.colour_frame()
-    y, per_camera = {}, []
-    for cam, image in images.items():
-        found = vision_balls.find_balls(image)
-        yc = np.nan
-        if len(found):
-            centres, radii = found.centres, found.radii
-            if near is not None and cam in near:
-                k = int(np.argmin(np.sum((centres - np.asarray(near[cam])) ** 2, axis=1)))
-            else:
-                k = int(np.argmax(radii))
-            colour = vision_balls.mean_colour(image, found[k], space)
-            if np.all(np.isfinite(colour)):
-                yc = float(system.evaluate(colour))
-        y[cam] = yc
-        per_camera.append(masses.from_fuzzy_output(yc, eps, frame))
-    discounted = belief.discount(per_camera, [float(reliability[c]) for c in images])
+    cams = list(images)
+    hints = [None if near is None else near.get(cam) for cam in cams]
+    args = (
+        [images[c] for c in cams],
+        [space] * len(cams),
+        [system] * len(cams),
+        hints,
+        [white_balance] * len(cams),
+    )
+    if workers > 1 and len(cams) > 1:
+        outputs = list(_pool(workers).map(camera_output, *args))
+    else:
+        outputs = list(map(camera_output, *args))
+    y = dict(zip(cams, outputs, strict=True))
+    per_camera = [masses.from_fuzzy_output(y[c], eps, frame) for c in cams]
+    discounted = belief.discount(per_camera, [float(reliability[c]) for c in cams])
     fused = combine_sources(discounted, rule)
     choice = int(belief.decide(fused, "pignistic", ties="reject"))
     return {

@@ -38,6 +38,7 @@ import pandas as pd
 
 from nao_fusion import config
 from nao_fusion.core import colours
+from nao_fusion.vision.white_balance import WhiteBalance
 
 __all__ = [
     "HOUGH_DEFAULTS",
@@ -372,7 +373,15 @@ def _mean_hsv(hsv: np.ndarray) -> np.ndarray:
     return np.array([hue, hsv[:, 1].mean(), hsv[:, 2].mean()])
 
 
-def mean_colour(image, ball, space: str = "hsv", *, order: str = "rgb", **selection) -> np.ndarray:
+def mean_colour(
+    image,
+    ball,
+    space: str = "hsv",
+    *,
+    order: str = "rgb",
+    white_balance: WhiteBalance | None = None,
+    **selection,
+) -> np.ndarray:
     """Mean colour of a ball's pixels in HSV or CIE L*a*b* (thesis §2.2, §2.4).
 
     Parameters
@@ -382,6 +391,11 @@ def mean_colour(image, ball, space: str = "hsv", *, order: str = "rgb", **select
         Circle in pixels (e.g. one element of :func:`find_balls`'s result).
     space : {"hsv", "lab"}
     order : {"rgb", "bgr"}
+    white_balance : WhiteBalance, optional
+        A white balance of this image (:mod:`nao_fusion.vision.white_balance`), applied to
+        the selected pixels before the conversion; the selection itself (clipped pixels,
+        highlights) is made on the pixels as the camera delivered them. Default: none, the
+        colours as they come (docs/design.md §4.45).
     **selection
         ``inner`` (fraction of the radius, default 0.8) and ``highlight_quantile``
         (default 0.1), see :func:`ball_pixels`.
@@ -404,6 +418,13 @@ def mean_colour(image, ball, space: str = "hsv", *, order: str = "rgb", **select
     (True, 1.0)
     """
     px = ball_pixels(image, ball, order=order, **selection)
+    if white_balance is not None:
+        if not isinstance(white_balance, WhiteBalance):
+            raise TypeError(
+                "white_balance: expected a nao_fusion.vision.white_balance.WhiteBalance, "
+                f"got {type(white_balance).__name__}"
+            )
+        px = white_balance.apply(px)
     if space == "hsv":
         return _mean_hsv(colours.to_hsv(px))
     if space == "lab":
@@ -411,9 +432,20 @@ def mean_colour(image, ball, space: str = "hsv", *, order: str = "rgb", **select
     raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
 
 
-def mean_colours(image, balls, space: str = "hsv", *, order: str = "rgb", **selection):
+def mean_colours(
+    image,
+    balls,
+    space: str = "hsv",
+    *,
+    order: str = "rgb",
+    white_balance: WhiteBalance | None = None,
+    **selection,
+):
     """:func:`mean_colour` of every ball of ``balls`` (Detections or (N, 3)); shape (N, 3)."""
-    out = [mean_colour(image, b, space, order=order, **selection) for b in balls]
+    out = [
+        mean_colour(image, b, space, order=order, white_balance=white_balance, **selection)
+        for b in balls
+    ]
     return np.array(out).reshape(-1, 3)
 
 

@@ -1,0 +1,246 @@
+"""Colour constancy, an option: the balls' colours white-balanced per camera and image.
+
+Issue 13, part 3 (docs/design.md §4.45). Thesis: not available (the thesis feeds the
+cameras' colours to the Sugeno system as they come, §2.4). Each camera's image gets its own
+white balance (:mod:`nao_fusion.vision.white_balance`) before the ball's mean colour is
+converted to HSV or Lab; the Hough detection is left as it is, so that a white balance
+changes colours only and every trial keeps its ball (the comparison is paired ball by ball).
+
+Methods (:data:`METHODS`):
+
+* ``"none"`` — the colours as the camera delivers them (every committed table);
+* ``"grey_world"`` — :func:`~nao_fusion.vision.white_balance.grey_world` over the whole
+  image;
+* ``"floor"`` — :func:`~nao_fusion.vision.white_balance.reference_white` on the floor: the
+  bottom :data:`FLOOR_ROWS` of the rows, minus the balls found there, whose mean linear
+  reflectance is the room's ``floor_tint`` (:class:`nao_fusion.sim.scenes.Room`) — a
+  reference of known colour that every simulated scene already holds, so no dataset changes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from nao_fusion.core import threshold
+from nao_fusion.data import registry
+from nao_fusion.evaluation.statistics import paired_difference
+from nao_fusion.studies.colour_observations import (
+    add_fuzzy_outputs,
+    check_space,
+    observations_from_balls,
+)
+from nao_fusion.vision import balls as vision_balls
+from nao_fusion.vision import white_balance as wb
+
+__all__ = [
+    "EFFECT_METRICS",
+    "FLOOR_ROWS",
+    "METHODS",
+    "check_method",
+    "estimate_white_balance",
+    "white_balance_effect",
+    "white_balanced_observations",
+]
+
+#: White balances of the ball pipeline; ``"none"`` is the default everywhere.
+METHODS = ("none", "grey_world", "floor")
+
+#: Share of the image's rows, at the bottom, taken as floor by the ``"floor"`` method. Our
+#: choice: every camera of the rig looks down at balls on the floor (docs/design.md §4.45).
+FLOOR_ROWS = 0.15
+
+#: Metrics of :func:`white_balance_effect` and the sign of a change that helps.
+EFFECT_METRICS: dict[str, int] = {"reliable": +1, "no_decision": -1, "error": -1}
+
+
+def check_method(method: str) -> str:
+    """``method`` if it is one of :data:`METHODS`, else a ValueError naming it."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"white_balance: expected one of {METHODS}, got {method!r}")
+    return method
+
+
+def _floor_albedo() -> tuple[float, float, float]:
+    from nao_fusion.sim.scenes import Room
+
+    return Room().floor_tint
+
+
+def estimate_white_balance(image, method: str, circles=None) -> wb.WhiteBalance | None:
+    """The white balance ``method`` estimates on one camera image (None for ``"none"``).
+
+    Parameters
+    ----------
+    image : ndarray (H, W, 3) uint8
+    method : {"none", "grey_world", "floor"}
+    circles : Detections or array (N, 3), optional
+        The balls found in the image, left out of the floor reference.
+
+    Returns
+    -------
+    WhiteBalance or None
+
+    Raises
+    ------
+    ValueError
+        Unknown method; an image the estimate cannot use (see
+        :mod:`nao_fusion.vision.white_balance`).
+    """
+    if check_method(method) == "none":
+        return None
+    if method == "grey_world":
+        return wb.grey_world(image)
+    mask = wb.bottom_strip(np.shape(image), FLOOR_ROWS, circles)
+    return wb.reference_white(image, mask, _floor_albedo())
+
+
+def white_balanced_observations(
+    name: str, method: str, spaces: Sequence[str] = ("hsv", "lab")
+) -> pd.DataFrame:
+    """The observations of a balls dataset with every ball's colour measured after ``method``.
+
+    Every image is loaded, its balls found again (:func:`~nao_fusion.vision.balls.find_balls`,
+    the same circles as when the dataset was built), its white balance estimated
+    (:func:`estimate_white_balance`, the found circles left out of the floor), and each found
+    ball's mean colour measured inside the dataset's detected circle with the white balance
+    applied. With ``method="none"`` this re-measures the dataset's own colours (equal to
+    ``balls.csv`` at its printed precision, ``tests/test_white_balance.py``).
+
+    Parameters
+    ----------
+    name : str
+        A ``balls`` dataset.
+    method : {"none", "grey_world", "floor"}
+    spaces : sequence of {"hsv", "lab"}
+        Sugeno outputs to add.
+
+    Returns
+    -------
+    DataFrame
+        :func:`nao_fusion.studies.colour_observations.observations_from_balls`'s table with
+        the colour columns re-measured, Sugeno outputs added, and ``white_balance`` = method.
+    """
+    check_method(method)
+    table = registry.load_table(name).copy()
+    columns = ["hsv_h", "hsv_s", "hsv_v", "lab_l", "lab_a", "lab_b"]
+    values = table[columns].to_numpy(dtype=float, copy=True)
+    found = table["found"].astype(bool).to_numpy()
+    positions = {label: i for i, label in enumerate(table.index)}
+    for image_name, rows in table[found].groupby("image", sort=True):
+        image = registry.load_image(name, image_name)
+        detections = vision_balls.find_balls(image, **_hough(name))
+        balance = estimate_white_balance(image, method, detections)
+        for label, row in rows.iterrows():
+            circle = (row["det_x"], row["det_y"], row["det_r"])
+            i = positions[label]
+            values[i, :3] = vision_balls.mean_colour(image, circle, "hsv", white_balance=balance)
+            values[i, 3:] = vision_balls.mean_colour(image, circle, "lab", white_balance=balance)
+    table[columns] = values
+    obs = observations_from_balls(table)
+    return add_fuzzy_outputs(obs, [check_space(s) for s in spaces]).assign(white_balance=method)
+
+
+def _hough(name: str) -> dict:
+    """The Hough parameters the dataset was built with (its manifest's ``parameters.hough``)."""
+    manifest = registry.read_manifest(name)
+    return dict(manifest["parameters"].get("hough", {}))
+
+
+def _indicators(y: np.ndarray, truth, eps: float) -> dict[str, np.ndarray]:
+    out = threshold.outcomes(y, truth, eps)
+    return {
+        "reliable": out["reliable"].to_numpy(),
+        "no_decision": 1.0 - out["coverage"].to_numpy(),
+        "error": out["error"].to_numpy(),
+    }
+
+
+def white_balance_effect(
+    plain: pd.DataFrame,
+    balanced: dict[str, pd.DataFrame],
+    eps: float,
+    *,
+    spaces: Sequence[str] = ("hsv", "lab"),
+    split: str = "test",
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Rates with and without each white balance, per camera × lighting, paired differences.
+
+    Parameters
+    ----------
+    plain : DataFrame
+        Observations without white balance (``white_balanced_observations(name, "none")``).
+    balanced : dict
+        Method → observations of the same trials with that white balance.
+    eps : float
+        The ε of the decision.
+    spaces, split
+        Colour spaces; the split scored (the test split: nothing here is tuned).
+    n_boot, seed
+        Paired bootstrap (:func:`nao_fusion.evaluation.statistics.paired_difference`): the
+        same resample of balls for both arms.
+
+    Returns
+    -------
+    DataFrame
+        One row per method × space × camera × lighting (and lighting ``"all"``) × metric
+        (:data:`EFFECT_METRICS`: ``reliable``; ``no_decision`` = hesitation or no colour,
+        1 − coverage; ``error``): ``n`` balls, ``without``, ``with``, ``difference`` (with −
+        without), ``ci_low``, ``ci_high`` and ``effect`` — ``"helps"`` / ``"hurts"`` when
+        the interval excludes 0 (in the metric's good / bad direction), else
+        ``"inconclusive"``.
+
+    Raises
+    ------
+    ValueError
+        Tables whose trials, cameras or truths differ, a missing ``y_<space>`` column.
+    """
+    key = ["trial", "camera"]
+    base = plain[plain["split"] == split].sort_values(key, kind="stable").reset_index(drop=True)
+    rows = []
+    for method, other in balanced.items():
+        check_method(method)
+        arm = other[other["split"] == split].sort_values(key, kind="stable")
+        arm = arm.reset_index(drop=True)
+        if not base[[*key, "truth"]].equals(arm[[*key, "truth"]]):
+            raise ValueError(f"balanced[{method!r}]: not the same trials as plain")
+        for space in spaces:
+            check_space(space)
+            col = f"y_{space}"
+            if col not in base.columns or col not in arm.columns:
+                raise ValueError(f"plain, balanced: missing column {col!r}")
+            off = _indicators(base[col].to_numpy(float), base["truth"], eps)
+            on = _indicators(arm[col].to_numpy(float), arm["truth"], eps)
+            for camera in sorted(base["camera"].unique()):
+                cam = (base["camera"] == camera).to_numpy()
+                lightings = ["all", *sorted(base.loc[cam, "lighting"].unique())]
+                for light in lightings:
+                    sel = cam if light == "all" else cam & (base["lighting"] == light).to_numpy()
+                    for metric, sign in EFFECT_METRICS.items():
+                        d = paired_difference(
+                            on[metric][sel], off[metric][sel], n_boot=n_boot, seed=seed
+                        )
+                        effect = "inconclusive"
+                        if d.ci_low > 0 or d.ci_high < 0:
+                            effect = "helps" if sign * d.value > 0 else "hurts"
+                        rows.append(
+                            {
+                                "method": method,
+                                "space": space,
+                                "camera": camera,
+                                "lighting": light,
+                                "metric": metric,
+                                "n": d.n,
+                                "without": d.rate_b,
+                                "with": d.rate_a,
+                                "difference": d.value,
+                                "ci_low": d.ci_low,
+                                "ci_high": d.ci_high,
+                                "effect": effect,
+                            }
+                        )
+    return pd.DataFrame(rows)
