@@ -10,6 +10,12 @@ whole chain, per frame: CPU seconds of this process, best of several repeats, on
 them. The Hough transform (OpenCV ``HOUGH_GRADIENT_ALT``) is most of the time; the colour
 stages (mean colour, Sugeno on the ball's mean colour) are about a millisecond together,
 so a per-pixel colour map (even the exact 2 ms one) would only add time here.
+
+The cameras' steps can run in a thread pool (``recognise_frame(..., workers=3)``,
+docs/design.md §4.46): CPU time cannot show that, so the whole frame is also timed by the
+wall clock, the sequential path and the pool alternating within one loop (the same load on
+both), best of the repeats; ``speedup`` is sequential / pooled wall time of this run. On a
+machine shared with other processes, wall times are "under load".
 """
 
 from __future__ import annotations
@@ -53,6 +59,19 @@ def main(quick: bool = False) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _best_wall_ms(fns: dict, repeat: int) -> dict:
+    """Best wall-clock time (ms) of each function, the functions alternating in one loop."""
+    for fn in fns.values():
+        fn()
+    best = dict.fromkeys(fns, np.inf)
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return {name: v * 1e3 for name, v in best.items()}
+
+
 def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     """Stage and whole-chain timings of one colour space on one frame."""
     from nao_fusion.core import belief, masses, rulebases
@@ -82,19 +101,39 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
         ),
     }
     decision = recognise_frame(images, space, 0.25, rel, system=system, near=near)
+    pooled = recognise_frame(images, space, 0.25, rel, system=system, near=near, workers=3)
+    if pooled["decision"] != decision["decision"] or pooled["y"] != decision["y"]:
+        raise AssertionError("the thread pool changed the result")  # tested, checked again
     out = []
+    truth = rows.loc["nao", "colour"]
+
+    def row(name, t, clock, whole, speedup=np.nan):
+        return {
+            "space": space,
+            "stage": name,
+            "clock": clock,
+            "ms_per_frame": round(t, 3),
+            "share_of_target": round(t / TARGET_MS, 3),
+            "meets_15ms": bool(t <= TARGET_MS) if whole else None,
+            "speedup": round(speedup, 3) if np.isfinite(speedup) else np.nan,
+            "decision": decision["decision"] if whole else "",
+            "truth": truth if whole else "",
+        }
+
     for name, fn in stages.items():
-        t = _best_ms(fn, repeat)
-        whole = name.startswith("whole")
-        out.append(
-            {
-                "space": space,
-                "stage": name,
-                "ms_per_frame": round(t, 3),
-                "share_of_target": round(t / TARGET_MS, 3),
-                "meets_15ms": bool(t <= TARGET_MS) if whole else None,
-                "decision": decision["decision"] if whole else "",
-                "truth": rows.loc["nao", "colour"] if whole else "",
-            }
-        )
+        out.append(row(name, _best_ms(fn, repeat), "cpu", name.startswith("whole")))
+    wall = _best_wall_ms(
+        {
+            "sequential": lambda: recognise_frame(
+                images, space, 0.25, rel, system=system, near=near
+            ),
+            "pool": lambda: recognise_frame(
+                images, space, 0.25, rel, system=system, near=near, workers=3
+            ),
+        },
+        repeat,
+    )
+    seq, pool = wall["sequential"], wall["pool"]
+    out.append(row("whole frame, sequential", seq, "wall", True))
+    out.append(row("whole frame, 3 threads (workers=3)", pool, "wall", True, seq / pool))
     return out

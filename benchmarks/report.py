@@ -74,12 +74,21 @@ def render(results: Path = RESULTS) -> str:
     pipe = pd.read_csv(results / "pipeline.csv").set_index(["stage", "space"])
     whole = "whole frame (recognise_frame)"
     hough = "find_balls x3 (Hough)"
+    seq, pool = "whole frame, sequential", "whole frame, 3 threads (workers=3)"
+
+    def ms(stage, space="hsv"):
+        return _ms(pipe.loc[(stage, space), "ms_per_frame"])
+
     lines += [
         "",
         "One three-camera frame end to end (`studies.frame_pipeline.recognise_frame`, three "
-        f"640×480 images): {_ms(pipe.loc[(whole, 'hsv'), 'ms_per_frame'])} (HSV), "
-        f"{_ms(pipe.loc[(whole, 'lab'), 'ms_per_frame'])} (Lab), of which the three Hough "
-        f"transforms take {_ms(pipe.loc[(hough, 'hsv'), 'ms_per_frame'])}; the target is 15 ms.",
+        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab), of which "
+        f"the three Hough transforms take {ms(hough)}; the target is 15 ms. Wall clock, "
+        "under load, the two paths alternating in one run: sequential "
+        f"{ms(seq)} / {ms(seq, 'lab')}, the cameras in a pool of 3 threads "
+        f"{ms(pool)} / {ms(pool, 'lab')} (HSV / Lab; speed-up "
+        f"{pipe.loc[(pool, 'hsv'), 'speedup']:.2f}× / {pipe.loc[(pool, 'lab'), 'speedup']:.2f}×,"
+        " same result).",
     ]
     return "\n".join(lines)
 

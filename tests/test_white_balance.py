@@ -181,7 +181,7 @@ def test_recognise_frame_refuses_bad_workers_and_methods(frame):
 
 @pytest.fixture(scope="module")
 def quick_observations():
-    return {m: cc.white_balanced_observations("balls_quick", m) for m in cc.METHODS}
+    return cc.white_balanced_observations("balls_quick")
 
 
 def test_no_white_balance_re_measures_the_dataset(quick_observations):

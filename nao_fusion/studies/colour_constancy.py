@@ -98,49 +98,57 @@ def estimate_white_balance(image, method: str, circles=None) -> wb.WhiteBalance 
 
 
 def white_balanced_observations(
-    name: str, method: str, spaces: Sequence[str] = ("hsv", "lab")
-) -> pd.DataFrame:
-    """The observations of a balls dataset with every ball's colour measured after ``method``.
+    name: str, methods: Sequence[str] = METHODS, spaces: Sequence[str] = ("hsv", "lab")
+) -> dict[str, pd.DataFrame]:
+    """The observations of a balls dataset with every ball's colour measured after each method.
 
-    Every image is loaded, its balls found again (:func:`~nao_fusion.vision.balls.find_balls`,
-    the same circles as when the dataset was built), its white balance estimated
-    (:func:`estimate_white_balance`, the found circles left out of the floor), and each found
-    ball's mean colour measured inside the dataset's detected circle with the white balance
-    applied. With ``method="none"`` this re-measures the dataset's own colours (equal to
+    Every image is loaded once, its balls found again
+    (:func:`~nao_fusion.vision.balls.find_balls` with the dataset's Hough parameters: the
+    same circles as when the dataset was built), each method's white balance estimated
+    (:func:`estimate_white_balance`, the found circles left out of the floor), and each
+    found ball's mean colour measured inside the dataset's detected circle with that white
+    balance applied. With ``"none"`` this re-measures the dataset's own colours (equal to
     ``balls.csv`` at its printed precision, ``tests/test_white_balance.py``).
 
     Parameters
     ----------
     name : str
         A ``balls`` dataset.
-    method : {"none", "grey_world", "floor"}
+    methods : sequence of {"none", "grey_world", "floor"}
     spaces : sequence of {"hsv", "lab"}
         Sugeno outputs to add.
 
     Returns
     -------
-    DataFrame
-        :func:`nao_fusion.studies.colour_observations.observations_from_balls`'s table with
-        the colour columns re-measured, Sugeno outputs added, and ``white_balance`` = method.
+    dict
+        Method → :func:`nao_fusion.studies.colour_observations.observations_from_balls`'s
+        table with the colour columns re-measured, Sugeno outputs added, and a
+        ``white_balance`` column (the method).
     """
-    check_method(method)
-    table = registry.load_table(name).copy()
+    methods = [check_method(m) for m in methods]
+    spaces = [check_space(s) for s in spaces]
+    table = registry.load_table(name)
     columns = ["hsv_h", "hsv_s", "hsv_v", "lab_l", "lab_a", "lab_b"]
-    values = table[columns].to_numpy(dtype=float, copy=True)
+    values = {m: table[columns].to_numpy(dtype=float, copy=True) for m in methods}
     found = table["found"].astype(bool).to_numpy()
-    positions = {label: i for i, label in enumerate(table.index)}
-    for image_name, rows in table[found].groupby("image", sort=True):
-        image = registry.load_image(name, image_name)
-        detections = vision_balls.find_balls(image, **_hough(name))
-        balance = estimate_white_balance(image, method, detections)
-        for label, row in rows.iterrows():
-            circle = (row["det_x"], row["det_y"], row["det_r"])
-            i = positions[label]
-            values[i, :3] = vision_balls.mean_colour(image, circle, "hsv", white_balance=balance)
-            values[i, 3:] = vision_balls.mean_colour(image, circle, "lab", white_balance=balance)
-    table[columns] = values
-    obs = observations_from_balls(table)
-    return add_fuzzy_outputs(obs, [check_space(s) for s in spaces]).assign(white_balance=method)
+    hough = _hough(name)
+    for _, rows in table[found].groupby("image", sort=True):
+        image = registry.load_image(name, rows["image"].iloc[0])
+        detections = vision_balls.find_balls(image, **hough)
+        where = table.index.get_indexer(rows.index)
+        circles = rows[["det_x", "det_y", "det_r"]].to_numpy(dtype=float)
+        for method in methods:
+            balance = estimate_white_balance(image, method, detections)
+            for i, circle in zip(where, circles, strict=True):
+                for space, part in (("hsv", slice(0, 3)), ("lab", slice(3, 6))):
+                    values[method][i, part] = vision_balls.mean_colour(
+                        image, circle, space, white_balance=balance
+                    )
+    out = {}
+    for method in methods:
+        obs = observations_from_balls(table.assign(**dict(zip(columns, values[method].T))))
+        out[method] = add_fuzzy_outputs(obs, spaces).assign(white_balance=method)
+    return out
 
 
 def _hough(name: str) -> dict:
