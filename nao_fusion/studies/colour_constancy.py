@@ -146,7 +146,9 @@ def white_balanced_observations(
                     )
     out = {}
     for method in methods:
-        obs = observations_from_balls(table.assign(**dict(zip(columns, values[method].T))))
+        obs = observations_from_balls(
+            table.assign(**dict(zip(columns, values[method].T, strict=True)))
+        )
         out[method] = add_fuzzy_outputs(obs, spaces).assign(white_balance=method)
     return out
 
