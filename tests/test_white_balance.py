@@ -227,3 +227,46 @@ def test_effect_table_is_paired_and_labelled(quick_observations):
     with pytest.raises(ValueError, match="same trials"):
         cc.white_balance_effect(plain, {"floor": shuffled}, 0.25, n_boot=10)
     assert isinstance(effect, pd.DataFrame)
+
+
+def test_the_fused_rows_are_the_chapter_3_fusion(quick_observations):
+    """Camera "fused": colour_fusion.fuse of each arm, with that arm's own reliabilities."""
+    from nao_fusion.studies import colour_fusion
+
+    plain, floor = quick_observations["none"], quick_observations["floor"]
+    effect = cc.white_balance_effect(plain, {"floor": floor}, 0.25, spaces=["lab"], n_boot=50)
+    fused = effect[(effect["camera"] == cc.FUSED) & (effect["lighting"] == "all")]
+    fused = fused.set_index("metric")
+    for arm, column in ((plain, "without"), (floor, "with")):
+        trials = colour_fusion.fuse(arm, cc.FUSED_CAMERAS, "lab", 0.25, rules=["dempster"])
+        decided = trials["dempster"].to_numpy()
+        truth = trials["truth"].to_numpy()
+        assert fused.loc["reliable", column] == pytest.approx(np.mean(decided == truth))
+        assert fused.loc["no_decision", column] == pytest.approx(np.mean(decided < 0))
+        assert fused.loc["reliable", "n"] == len(trials)
+    single = effect[effect["camera"] != cc.FUSED]
+    assert set(single["camera"]) == set(cc.FUSED_CAMERAS)
+    none = cc.white_balance_effect(plain, {"floor": floor}, 0.25, fused=None, n_boot=10)
+    assert cc.FUSED not in set(none["camera"])
+
+
+def test_the_effect_figure_has_a_panel_per_space_and_camera(quick_observations):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from nao_fusion.plotting.colour import plot_white_balance_effect
+
+    obs = quick_observations
+    effect = cc.white_balance_effect(
+        obs["none"], {"grey_world": obs["grey_world"], "floor": obs["floor"]}, 0.25, n_boot=20
+    )
+    fig = plot_white_balance_effect(effect, "error")
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == [f"{c} · {s}" for s in ("HSV", "Lab") for c in (*cc.FUSED_CAMERAS, "fused")]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="metric"):
+        plot_white_balance_effect(effect, "gross")
+    with pytest.raises(ValueError, match="effect"):
+        plot_white_balance_effect(effect.drop(columns="ci_low"))

@@ -13,7 +13,7 @@ import pandas as pd
 
 from nao_fusion.core import colours, threshold
 from nao_fusion.core.fuzzy import LinguisticVariable, SugenoSystem
-from nao_fusion.plotting.style import new_axes
+from nao_fusion.plotting.style import new_axes, require_columns
 
 __all__ = [
     "decision_rgb",
@@ -23,6 +23,7 @@ __all__ = [
     "plot_memberships",
     "plot_risk_coverage",
     "plot_system_memberships",
+    "plot_white_balance_effect",
     "scale_legend",
 ]
 
@@ -223,3 +224,87 @@ def plot_risk_coverage(curves: dict[str, pd.DataFrame], ax=None):
     ax.set_ylabel("selective risk = P(wrong | certain)")
     ax.legend()
     return ax
+
+
+#: Marker colours of the white balances (a colourblind-safe pair) in
+#: :func:`plot_white_balance_effect`.
+WHITE_BALANCE_COLOURS = {"grey_world": "#2166ac", "floor": "#e08214"}
+
+
+def plot_white_balance_effect(effect: pd.DataFrame, metric: str = "reliable", *, title=None):
+    """Paired differences of a rate with − without white balance, per camera and lighting.
+
+    One panel per colour space (rows) × camera (columns, the fused cameras last); in each,
+    one line per lighting (``"all"`` on top) and one marker per white balance with its paired
+    bootstrap interval. A filled marker is an interval that excludes 0 (the table's
+    ``effect`` is ``"helps"`` or ``"hurts"``), an open one an inconclusive difference.
+    Issue 13 part 3, docs/design.md §4.45.
+
+    Parameters
+    ----------
+    effect : DataFrame
+        :func:`nao_fusion.studies.colour_constancy.white_balance_effect`.
+    metric : str
+        One of its metrics (``"reliable"``, ``"no_decision"``, ``"error"``).
+    title : str, optional
+
+    Returns
+    -------
+    Figure
+    """
+    need = ["method", "space", "camera", "lighting", "metric", "difference", "ci_low", "ci_high"]
+    require_columns(effect, need, "effect")
+    sub = effect[effect["metric"] == metric]
+    if sub.empty:
+        have = sorted(effect["metric"].unique())
+        raise ValueError(f"metric: expected one of {have}, got {metric!r}")
+    spaces = list(dict.fromkeys(sub["space"]))
+    rig = ("nao", "ip", "webcam")  # the chapter-3 rig's order, other cameras after, fused last
+    cameras = sorted(
+        sub["camera"].unique(), key=lambda c: (c == "fused", rig.index(c) if c in rig else 3, c)
+    )
+    lightings = ["all", *sorted(set(sub["lighting"]) - {"all"})]
+    methods = list(dict.fromkeys(sub["method"]))
+    fig, axes = plt.subplots(
+        len(spaces),
+        len(cameras),
+        figsize=(3.1 * len(cameras) + 1.2, 0.32 * len(lightings) * len(spaces) + 1.6),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
+    )
+    rows = np.arange(len(lightings))[::-1].astype(float)
+    offsets = np.linspace(-0.18, 0.18, len(methods)) if len(methods) > 1 else [0.0]
+    for i, space in enumerate(spaces):
+        for j, camera in enumerate(cameras):
+            ax = axes[i, j]
+            cell = sub[(sub["space"] == space) & (sub["camera"] == camera)]
+            cell = cell.set_index(["method", "lighting"])
+            for method, off in zip(methods, offsets, strict=True):
+                colour = WHITE_BALANCE_COLOURS.get(method, "0.3")
+                part = cell.loc[method].reindex(lightings)
+                lo, hi = part["ci_low"].to_numpy(float), part["ci_high"].to_numpy(float)
+                value = part["difference"].to_numpy(float)
+                sure = (lo > 0) | (hi < 0)
+                y = rows + off
+                ax.hlines(y, lo, hi, color=colour, lw=1.6)
+                ax.plot(value[sure], y[sure], "o", color=colour, ms=5.5)
+                ax.plot(value[~sure], y[~sure], "o", color=colour, mfc="white", ms=5.5)
+            ax.axvline(0, color="0.2", lw=0.8)
+            ax.set_yticks(rows, lightings)
+            ax.grid(axis="y", visible=False)
+            ax.set_title(f"{camera} · {space.upper() if space == 'hsv' else 'Lab'}", fontsize=10)
+            if i == len(spaces) - 1:
+                ax.set_xlabel(f"Δ {metric} rate (with − without)")
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color=WHITE_BALANCE_COLOURS.get(m, "0.3"), marker="o", label=m)
+        for m in methods
+    ]
+    handles.append(Line2D([], [], color="0.4", marker="o", mfc="white", label="interval holds 0"))
+    fig.legend(handles=handles, loc="upper right", title="white balance", frameon=False)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout(rect=(0, 0, 0.9, 1))
+    return fig

@@ -27,6 +27,7 @@ import pandas as pd
 from nao_fusion.core import threshold
 from nao_fusion.data import registry
 from nao_fusion.evaluation.statistics import paired_difference
+from nao_fusion.studies import colour_fusion
 from nao_fusion.studies.colour_observations import (
     add_fuzzy_outputs,
     check_space,
@@ -38,6 +39,8 @@ from nao_fusion.vision import white_balance as wb
 __all__ = [
     "EFFECT_METRICS",
     "FLOOR_ROWS",
+    "FUSED",
+    "FUSED_CAMERAS",
     "METHODS",
     "check_method",
     "estimate_white_balance",
@@ -168,6 +171,73 @@ def _indicators(y: np.ndarray, truth, eps: float) -> dict[str, np.ndarray]:
     }
 
 
+def _decision_indicators(decision: np.ndarray, truth: np.ndarray) -> dict[str, np.ndarray]:
+    """Indicators of colour decisions (indices, −1 = none) against true colour indices."""
+    decided = decision >= 0
+    return {
+        "reliable": (decision == truth).astype(float),
+        "no_decision": (~decided).astype(float),
+        "error": (decided & (decision != truth)).astype(float),
+    }
+
+
+#: The camera set fused by :func:`white_balance_effect` (the chapter-3 rig) and its label.
+FUSED_CAMERAS = ("nao", "ip", "webcam")
+FUSED = "fused"
+
+
+def _arms(
+    plain: pd.DataFrame,
+    other: pd.DataFrame,
+    method: str,
+    space: str,
+    eps: float,
+    split: str,
+    fused: Sequence[str] | None,
+    rule: str,
+):
+    """(camera, lighting per row, indicators without, indicators with), each camera and fusion.
+
+    Single cameras: the ε decision of chapter 2 on ``y_<space>``, ball by ball. Fusion: the
+    chapter-3 decision (:func:`nao_fusion.studies.colour_fusion.fuse`: masses, discounting by
+    reliabilities estimated on each arm's own calibration split, ``rule``, maximum
+    pignistic probability), trial by trial.
+    """
+    key = ["trial", "camera"]
+    col = f"y_{space}"
+    base = plain[plain["split"] == split].sort_values(key, kind="stable").reset_index(drop=True)
+    arm = other[other["split"] == split].sort_values(key, kind="stable").reset_index(drop=True)
+    if not base[[*key, "truth"]].equals(arm[[*key, "truth"]]):
+        raise ValueError(f"balanced[{method!r}]: not the same trials as plain")
+    if col not in base.columns or col not in arm.columns:
+        raise ValueError(f"plain, balanced: missing column {col!r}")
+    off = _indicators(base[col].to_numpy(float), base["truth"], eps)
+    on = _indicators(arm[col].to_numpy(float), arm["truth"], eps)
+    for camera in sorted(base["camera"].unique()):
+        cam = (base["camera"] == camera).to_numpy()
+        yield (
+            camera,
+            base.loc[cam, "lighting"].to_numpy(),
+            {m: v[cam] for m, v in off.items()},
+            {m: v[cam] for m, v in on.items()},
+        )
+    if fused:
+        runs = []
+        for table in (plain, other):
+            trials = colour_fusion.fuse(table, fused, space, eps, rules=[rule], split=split)
+            runs.append(trials.sort_values("trial", kind="stable").reset_index(drop=True))
+        a, b = runs
+        if not a[["trial", "truth"]].equals(b[["trial", "truth"]]):
+            raise ValueError(f"balanced[{method!r}]: not the same fused trials as plain")
+        truth = a["truth"].to_numpy()
+        yield (
+            FUSED,
+            a["lighting"].to_numpy(),
+            _decision_indicators(a[rule].to_numpy(), truth),
+            _decision_indicators(b[rule].to_numpy(), truth),
+        )
+
+
 def white_balance_effect(
     plain: pd.DataFrame,
     balanced: dict[str, pd.DataFrame],
@@ -175,6 +245,8 @@ def white_balance_effect(
     *,
     spaces: Sequence[str] = ("hsv", "lab"),
     split: str = "test",
+    fused: Sequence[str] | None = FUSED_CAMERAS,
+    rule: str = "dempster",
     n_boot: int = 2000,
     seed: int = 0,
 ) -> pd.DataFrame:
@@ -183,13 +255,20 @@ def white_balance_effect(
     Parameters
     ----------
     plain : DataFrame
-        Observations without white balance (``white_balanced_observations(name, "none")``).
+        Observations without white balance (``white_balanced_observations(name)["none"]``).
     balanced : dict
         Method → observations of the same trials with that white balance.
     eps : float
         The ε of the decision.
     spaces, split
         Colour spaces; the split scored (the test split: nothing here is tuned).
+    fused : sequence of str or None
+        Cameras fused into the extra camera ``"fused"`` (default :data:`FUSED_CAMERAS`; None:
+        single cameras only). The discount reliabilities of each arm are estimated on that
+        arm's own calibration split — the white balance is part of the pipeline whose
+        reliability is measured (docs/design.md §4.45).
+    rule : str
+        Combination rule of the fusion (:func:`nao_fusion.studies.colour_fusion.fuse`).
     n_boot, seed
         Paired bootstrap (:func:`nao_fusion.evaluation.statistics.paired_difference`): the
         same resample of balls for both arms.
@@ -197,39 +276,29 @@ def white_balance_effect(
     Returns
     -------
     DataFrame
-        One row per method × space × camera × lighting (and lighting ``"all"``) × metric
-        (:data:`EFFECT_METRICS`: ``reliable``; ``no_decision`` = hesitation or no colour,
-        1 − coverage; ``error``): ``n`` balls, ``without``, ``with``, ``difference`` (with −
-        without), ``ci_low``, ``ci_high`` and ``effect`` — ``"helps"`` / ``"hurts"`` when
-        the interval excludes 0 (in the metric's good / bad direction), else
-        ``"inconclusive"``.
+        One row per method × space × camera (single cameras: the chapter-2 ε decision of each
+        ball; ``"fused"``: the chapter-3 fused decision of each trial) × lighting (and
+        lighting ``"all"``) × metric (:data:`EFFECT_METRICS`: ``reliable``; ``no_decision``
+        = hesitation, tie or no colour; ``error``): ``n``, ``without``, ``with``,
+        ``difference`` (with − without), ``ci_low``, ``ci_high`` and ``effect`` —
+        ``"helps"`` / ``"hurts"`` when the interval excludes 0 (in the metric's good / bad
+        direction), else ``"inconclusive"``.
 
     Raises
     ------
     ValueError
         Tables whose trials, cameras or truths differ, a missing ``y_<space>`` column.
     """
-    key = ["trial", "camera"]
-    base = plain[plain["split"] == split].sort_values(key, kind="stable").reset_index(drop=True)
+    spaces = [check_space(s) for s in spaces]
     rows = []
     for method, other in balanced.items():
         check_method(method)
-        arm = other[other["split"] == split].sort_values(key, kind="stable")
-        arm = arm.reset_index(drop=True)
-        if not base[[*key, "truth"]].equals(arm[[*key, "truth"]]):
-            raise ValueError(f"balanced[{method!r}]: not the same trials as plain")
         for space in spaces:
-            check_space(space)
-            col = f"y_{space}"
-            if col not in base.columns or col not in arm.columns:
-                raise ValueError(f"plain, balanced: missing column {col!r}")
-            off = _indicators(base[col].to_numpy(float), base["truth"], eps)
-            on = _indicators(arm[col].to_numpy(float), arm["truth"], eps)
-            for camera in sorted(base["camera"].unique()):
-                cam = (base["camera"] == camera).to_numpy()
-                lightings = ["all", *sorted(base.loc[cam, "lighting"].unique())]
-                for light in lightings:
-                    sel = cam if light == "all" else cam & (base["lighting"] == light).to_numpy()
+            for camera, lighting, off, on in _arms(
+                plain, other, method, space, eps, split, fused, rule
+            ):
+                for light in ["all", *sorted(set(lighting))]:
+                    sel = np.ones(len(lighting), bool) if light == "all" else lighting == light
                     for metric, sign in EFFECT_METRICS.items():
                         d = paired_difference(
                             on[metric][sel], off[metric][sel], n_boot=n_boot, seed=seed
