@@ -7,12 +7,17 @@ the ball is the one nearest to where the first ball of the scene truly is in eac
 (:func:`nao_fusion.studies.frame_pipeline.recognise_frame`). Rows: each stage alone and the
 whole chain, per frame: CPU seconds of this process, best of several repeats, one thread
 (OpenCV's thread pool set to 1), so that other processes on a shared machine do not inflate
-them. The Hough transform (OpenCV ``HOUGH_GRADIENT_ALT``) is most of the time; the colour
-stages (mean colour, Sugeno on the ball's mean colour) are about a millisecond together,
-so a per-pixel colour map (even the exact 2 ms one) would only add time here.
+them. The Hough transform (OpenCV ``HOUGH_GRADIENT_ALT``) is most of the time: with a hint
+the pipeline runs it in a window around the hint
+(:func:`nao_fusion.vision.hough_window.find_ball_near`, the whole image's circle,
+docs/design.md §4.47; ``window_share``: the windows' mean share of the image), and the
+whole-image transform is timed beside it. The colour stages (mean colour, Sugeno on the
+balls' mean colours) are about a millisecond together, so a per-pixel colour map (even the
+exact 2 ms one) would only add time here; Sugeno and the masses are evaluated for the three
+cameras in one call each (the same numbers as one call per camera).
 
 The cameras' steps can run in a thread pool (``recognise_frame(..., workers=3)``,
-docs/design.md §4.46): CPU time cannot show that, so the whole frame is also timed by the
+docs/design.md §4.47): CPU time cannot show that, so the whole frame is also timed by the
 wall clock, the sequential path and the pool alternating within one loop (the same load on
 both), best of the repeats; ``speedup`` is sequential / pooled wall time of this run. On a
 machine shared with other processes, wall times are "under load".
@@ -78,19 +83,24 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     from nao_fusion.studies.colour_observations import discount_reliability
     from nao_fusion.studies.frame_pipeline import recognise_frame
     from nao_fusion.vision import balls as vb
+    from nao_fusion.vision.hough_window import find_ball_near
 
     system = rulebases.load(space)
     rel = discount_reliability(obs, space, 0.25).to_dict()
+    frame = masses.colour_frame()
     found = {c: vb.find_balls(images[c]) for c in cams}
     ball = {c: found[c][0] for c in cams}
-    colour = {c: vb.mean_colour(images[c], ball[c], space) for c in cams}
-    ys = np.array([float(system.evaluate(colour[c])) for c in cams])
-    ms = [masses.from_fuzzy_output(y, 0.25) for y in ys]
+    colour = np.array([vb.mean_colour(images[c], ball[c], space) for c in cams])
+    ys = system.evaluate(colour)
+    ms = [masses.from_fuzzy_output(y, 0.25, frame) for y in ys]
     stages = {
-        "find_balls x3 (Hough)": lambda: [vb.find_balls(images[c]) for c in cams],
+        "find_balls x3 (Hough, whole image)": lambda: [vb.find_balls(images[c]) for c in cams],
+        "find_ball_near x3 (Hough in a window)": lambda: [
+            find_ball_near(images[c], near[c]) for c in cams
+        ],
         "mean_colour x3": lambda: [vb.mean_colour(images[c], ball[c], space) for c in cams],
-        "Sugeno x3": lambda: [system.evaluate(colour[c]) for c in cams],
-        "masses x3": lambda: [masses.from_fuzzy_output(y, 0.25) for y in ys],
+        "Sugeno (3 cameras, one call)": lambda: system.evaluate(colour),
+        "masses (3 cameras, one call)": lambda: masses.from_fuzzy_output(ys, 0.25, frame),
         "discount + Dempster + BetP": lambda: belief.decide(
             belief.combine(belief.discount(ms, [rel[c] for c in cams]), rule="dempster"),
             "pignistic",
@@ -100,6 +110,10 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
             images, space, 0.25, rel, system=system, near=near
         ),
     }
+    windows = [find_ball_near(images[c], near[c]).window for c in cams]
+    if any(w is None for w in windows):
+        raise AssertionError(f"the benchmark frame's Hough fell back to the whole image: {windows}")
+    share = float(np.mean([(w[2] - w[0]) * (w[3] - w[1]) for w in windows])) / (640 * 480)
     decision = recognise_frame(images, space, 0.25, rel, system=system, near=near)
     pooled = recognise_frame(images, space, 0.25, rel, system=system, near=near, workers=3)
     if pooled["decision"] != decision["decision"] or pooled["y"] != decision["y"]:
@@ -116,6 +130,7 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
             "share_of_target": round(t / TARGET_MS, 3),
             "meets_15ms": bool(t <= TARGET_MS) if whole else None,
             "speedup": round(speedup, 3) if np.isfinite(speedup) else np.nan,
+            "window_share": round(share, 3) if name.startswith("find_ball_near") else np.nan,
             "decision": decision["decision"] if whole else "",
             "truth": truth if whole else "",
         }

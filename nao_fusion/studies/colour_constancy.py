@@ -1,6 +1,6 @@
 """Colour constancy, an option: the balls' colours white-balanced per camera and image.
 
-Issue 13, part 3 (docs/design.md §4.45). Thesis: not available (the thesis feeds the
+Issue 13, part 3 (docs/design.md §4.45, the protocol §4.46). Thesis: not available (the thesis feeds the
 cameras' colours to the Sugeno system as they come, §2.4). Each camera's image gets its own
 white balance (:mod:`nao_fusion.vision.white_balance`) before the ball's mean colour is
 converted to HSV or Lab; the Hough detection is left as it is, so that a white balance
@@ -37,6 +37,8 @@ from nao_fusion.vision import balls as vision_balls
 from nao_fusion.vision import white_balance as wb
 
 __all__ = [
+    "CHANCE_EXCLUSIONS",
+    "EACH_LIGHT",
     "EFFECT_METRICS",
     "FLOOR_ROWS",
     "FUSED",
@@ -45,6 +47,7 @@ __all__ = [
     "check_method",
     "estimate_white_balance",
     "white_balance_effect",
+    "white_balance_verdicts",
     "white_balanced_observations",
 ]
 
@@ -266,7 +269,7 @@ def white_balance_effect(
         Cameras fused into the extra camera ``"fused"`` (default :data:`FUSED_CAMERAS`; None:
         single cameras only). The discount reliabilities of each arm are estimated on that
         arm's own calibration split — the white balance is part of the pipeline whose
-        reliability is measured (docs/design.md §4.45).
+        reliability is measured (docs/design.md §4.46).
     rule : str
         Combination rule of the fusion (:func:`nao_fusion.studies.colour_fusion.fuse`).
     n_boot, seed
@@ -323,3 +326,62 @@ def white_balance_effect(
                             }
                         )
     return pd.DataFrame(rows)
+
+
+#: Share of 95 % intervals expected to exclude 0 by chance alone in cells where a white
+#: balance changes nothing.
+CHANCE_EXCLUSIONS = 0.05
+
+#: The lighting label of :func:`white_balance_verdicts`' rows that count every single light.
+EACH_LIGHT = "each light"
+
+
+def white_balance_verdicts(effect: pd.DataFrame) -> pd.DataFrame:
+    """How many cells a white balance helps, hurts or leaves inconclusive, per light.
+
+    Parameters
+    ----------
+    effect : DataFrame
+        :func:`white_balance_effect`.
+
+    Returns
+    -------
+    DataFrame
+        One row per method × metric × lighting — each light, ``"all"`` (the lights pooled)
+        and :data:`EACH_LIGHT` (the sum over the single lights) — with the number of
+        camera × space cells (the fused cameras count as a camera) where the paired interval
+        lies on the good side of 0 (``helps``), on the bad side (``hurts``) or holds 0
+        (``inconclusive``), ``cells``, and ``chance`` = :data:`CHANCE_EXCLUSIONS` × cells:
+        about how many intervals would exclude 0 (either way) if the white balance changed
+        nothing (cells are not independent: a guide, not a test).
+
+    Raises
+    ------
+    ValueError
+        ``effect`` lacks a column of :func:`white_balance_effect`'s.
+    """
+    need = {"method", "metric", "lighting", "effect"}
+    if not isinstance(effect, pd.DataFrame) or not need <= set(effect.columns):
+        raise ValueError(f"effect: expected white_balance_effect's table with columns {need}")
+    single = effect[effect["lighting"] != "all"].assign(lighting=EACH_LIGHT)
+    rows = pd.concat([effect, single], ignore_index=True)
+    lights = [*sorted(set(effect["lighting"]) - {"all"}), "all", EACH_LIGHT]
+    counts = (
+        rows.groupby(["method", "metric", "lighting"], sort=False)["effect"]
+        .value_counts()
+        .unstack(fill_value=0)
+        .reindex(columns=["helps", "hurts", "inconclusive"], fill_value=0)
+        .reset_index()
+    )
+    counts["cells"] = counts[["helps", "hurts", "inconclusive"]].sum(axis=1)
+    counts["chance"] = CHANCE_EXCLUSIONS * counts["cells"]
+    order = {
+        "method": {m: i for i, m in enumerate(dict.fromkeys(effect["method"]))},
+        "metric": {m: i for i, m in enumerate(EFFECT_METRICS)},
+        "lighting": {m: i for i, m in enumerate(lights)},
+    }
+    counts = counts.sort_values(
+        ["method", "metric", "lighting"], key=lambda col: col.map(order[col.name]), kind="stable"
+    )
+    counts.columns.name = None
+    return counts.reset_index(drop=True)

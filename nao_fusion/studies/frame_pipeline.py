@@ -5,11 +5,12 @@ Sugeno output and its mass; then Shafer discounting, combination and the max-pig
 decision — the same steps :func:`nao_fusion.studies.colour_fusion.fuse` runs on a whole
 observations table, here from the images themselves.
 
-The cameras' steps (Hough, mean colour, Sugeno) are independent of one another, so
-``workers`` > 1 runs them in a thread pool (OpenCV releases the GIL in ``HoughCircles``,
-most of a frame's time); the fusion waits for all of them and sees them in the order of
-``images``, so the result is the sequential one, bit for bit (``tests/test_recognise_frame.py``;
-docs/design.md §4.46).
+The cameras' steps (Hough, mean colour: :func:`camera_colour`) are independent of one
+another, so ``workers`` > 1 runs them in a thread pool (OpenCV releases the GIL in
+``HoughCircles``, most of a frame's time); the rest (Sugeno and masses, one call for every
+camera; discounting, combination, decision) waits for all of them and sees them in the order
+of ``images``, so the result is the sequential one, bit for bit
+(``tests/test_white_balance.py``; docs/design.md §4.47).
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from nao_fusion.studies.colour_constancy import check_method, estimate_white_bal
 from nao_fusion.studies.colour_fusion import combine_sources
 from nao_fusion.studies.colour_observations import check_space
 from nao_fusion.vision import balls as vision_balls
+from nao_fusion.vision.hough_window import find_ball_near
 
-__all__ = ["MAX_WORKERS", "camera_output", "recognise_frame"]
+__all__ = ["MAX_WORKERS", "camera_colour", "recognise_frame"]
 
 
 #: Most worker threads :func:`recognise_frame` accepts (one per camera is all it can use).
@@ -48,28 +50,45 @@ def _check_workers(workers) -> int:
     return int(workers)
 
 
-def camera_output(
-    image,
-    space: str,
-    system: SugenoSystem,
-    near=None,
-    white_balance: str = "none",
-) -> float:
-    """One camera's part of a frame: its ball → mean colour → Sugeno y (NaN: no ball).
+def camera_colour(image, space: str, near=None, white_balance: str = "none") -> np.ndarray:
+    """One camera's part of a frame before the fuzzy system: its ball's mean colour.
 
-    Which detection is "the ball" and the white balance: see :func:`recognise_frame`.
+    The ball: the circle of :func:`nao_fusion.vision.balls.find_balls` nearest to ``near``
+    (found in a window around it by :func:`nao_fusion.vision.hough_window.find_ball_near`,
+    the same circle), else the largest circle. The ``"floor"`` white balance needs every
+    circle (they are left out of the floor), so it searches the whole image.
+
+    Returns
+    -------
+    ndarray (3,)
+        The mean colour in ``space`` (:func:`nao_fusion.vision.balls.mean_colour`); NaN where
+        no ball is found.
     """
-    found = vision_balls.find_balls(image)
-    if not len(found):
-        return np.nan
-    centres, radii = found.centres, found.radii
-    if near is not None:
-        k = int(np.argmin(np.sum((centres - np.asarray(near)) ** 2, axis=1)))
+    found = None
+    if near is not None and white_balance != "floor":
+        ball = find_ball_near(image, near).ball
     else:
-        k = int(np.argmax(radii))
+        found = vision_balls.find_balls(image)
+        ball = None
+        if len(found):
+            centres, radii = found.centres, found.radii
+            if near is not None:
+                k = int(np.argmin(np.sum((centres - np.asarray(near)) ** 2, axis=1)))
+            else:
+                k = int(np.argmax(radii))
+            ball = found[k]
+    if ball is None:
+        return np.full(3, np.nan)
     balance = estimate_white_balance(image, white_balance, found)
-    colour = vision_balls.mean_colour(image, found[k], space, white_balance=balance)
-    return float(system.evaluate(colour)) if np.all(np.isfinite(colour)) else np.nan
+    return vision_balls.mean_colour(image, ball, space, white_balance=balance)
+
+
+def _unstack(m: belief.MassFunction) -> list[belief.MassFunction]:
+    """The mass functions of a batch of shape (n,), one source each."""
+    return [
+        belief.MassFunction(m.frame, m.focal[i], m.mass[i], validate=False)
+        for i in range(m.batch_shape[0])
+    ]
 
 
 def recognise_frame(
@@ -87,12 +106,14 @@ def recognise_frame(
     """The whole chapter-3 chain on one frame of every camera: images → one fused colour.
 
     Per camera: :func:`nao_fusion.vision.balls.find_balls` → the ball → mean colour
-    (:func:`~nao_fusion.vision.balls.mean_colour`) → Sugeno y → mass
+    (:func:`~nao_fusion.vision.balls.mean_colour`, :func:`camera_colour`) → Sugeno y → mass
     (:func:`nao_fusion.core.masses.from_fuzzy_output`); then Shafer discounting by
     ``reliability``, combination by ``rule`` and the max-pignistic decision.
 
     Which detection is "the ball": the one nearest to ``near[camera]`` (a pixel position,
-    e.g. where the robot is looking), else the largest circle. Thesis: the scenes of chapter 3
+    e.g. where the ball was in the previous frame), else the largest circle. With a hint the
+    Hough transform runs in a window around it when that provably gives the same circle
+    (:mod:`nao_fusion.vision.hough_window`, docs/design.md §4.47). Thesis: the scenes of chapter 3
     hold the ball the robot was asked for; how detections are associated across cameras is
     not available; our choice for a single frame: one ball per camera, chosen as above. A
     camera that finds no ball contributes the vacuous mass.
@@ -139,19 +160,20 @@ def recognise_frame(
     frame = masses.colour_frame()
     cams = list(images)
     hints = [None if near is None else near.get(cam) for cam in cams]
-    args = (
-        [images[c] for c in cams],
-        [space] * len(cams),
-        [system] * len(cams),
-        hints,
-        [white_balance] * len(cams),
-    )
+    args = ([images[c] for c in cams], [space] * len(cams), hints, [white_balance] * len(cams))
     if workers > 1 and len(cams) > 1:
-        outputs = list(_pool(workers).map(camera_output, *args))
+        measured = list(_pool(workers).map(camera_colour, *args))
     else:
-        outputs = list(map(camera_output, *args))
-    y = dict(zip(cams, outputs, strict=True))
-    per_camera = [masses.from_fuzzy_output(y[c], eps, frame) for c in cams]
+        measured = list(map(camera_colour, *args))
+    # one Sugeno evaluation and one batch of masses for every camera: the same numbers as
+    # one camera at a time (both are elementwise; SugenoSystem.evaluate whatever the batch)
+    mean = np.array(measured, dtype=np.float64).reshape(len(cams), 3)
+    seen = np.isfinite(mean).all(axis=1)
+    outputs = np.full(len(cams), np.nan)
+    if seen.any():
+        outputs[seen] = system.evaluate(mean[seen])
+    y = {c: float(v) for c, v in zip(cams, outputs, strict=True)}
+    per_camera = _unstack(masses.from_fuzzy_output(outputs, eps, frame))
     discounted = belief.discount(per_camera, [float(reliability[c]) for c in cams])
     fused = combine_sources(discounted, rule)
     choice = int(belief.decide(fused, "pignistic", ties="reject"))

@@ -49,6 +49,8 @@ __all__ = [
     "detection_channel",
     "detection_rates",
     "find_balls",
+    "hough_circles",
+    "hough_input",
     "match_detections",
     "mean_colour",
     "mean_colours",
@@ -292,23 +294,40 @@ def find_balls(image, *, order: str = "rgb", **params) -> Detections:
     (1, [80, 60, 20])
     """
     p = check_hough_params(params)
-    chan = detection_channel(image, p["channel"], order=order)
-    if p["blur"] > 0:
-        chan = cv2.GaussianBlur(chan, (0, 0), float(p["blur"]))
+    return hough_circles(hough_input(image, p, order=order), p)
+
+
+def hough_input(image, params: Mapping, *, order: str = "rgb") -> np.ndarray:
+    """The image :func:`find_balls` gives the Hough transform: the detection channel, blurred.
+
+    ``params`` are checked parameters (:func:`check_hough_params`). Returns (H, W) uint8.
+    """
+    chan = detection_channel(image, params["channel"], order=order)
+    if params["blur"] > 0:
+        chan = cv2.GaussianBlur(chan, (0, 0), float(params["blur"]))
+    return chan
+
+
+def hough_circles(chan: np.ndarray, params: Mapping, offset=(0, 0)) -> Detections:
+    """OpenCV's ``HOUGH_GRADIENT_ALT`` on a prepared channel (:func:`hough_input`).
+
+    ``params`` are checked parameters; ``offset`` (x, y) in pixels is added to the centres
+    (where ``chan`` is a window of a larger image).
+    """
     circles = cv2.HoughCircles(
         chan,
         cv2.HOUGH_GRADIENT_ALT,
-        dp=float(p["dp"]),
-        minDist=float(p["min_dist"]),
-        param1=float(p["param1"]),
-        param2=float(p["param2"]),
-        minRadius=int(p["min_radius"]),
-        maxRadius=int(p["max_radius"]),
+        dp=float(params["dp"]),
+        minDist=float(params["min_dist"]),
+        param1=float(params["param1"]),
+        param2=float(params["param2"]),
+        minRadius=int(params["min_radius"]),
+        maxRadius=int(params["max_radius"]),
     )
     if circles is None:
         return Detections(np.zeros((0, 2)), np.zeros(0))
     c = circles[0].astype(np.float64)
-    return Detections(c[:, :2].copy(), c[:, 2].copy())
+    return Detections(c[:, :2] + np.asarray(offset, dtype=np.float64), c[:, 2].copy())
 
 
 def _as_ball(ball) -> Ball:
@@ -345,8 +364,10 @@ def ball_pixels(
     y0, y1 = max(int(np.floor(b.y - rad)), 0), min(int(np.ceil(b.y + rad)) + 1, h)
     if x0 >= x1 or y0 >= y1:
         raise ValueError(f"ball: {tuple(b)} lies outside the {w}×{h} image")
-    yy, xx = np.mgrid[y0:y1, x0:x1]
-    disc = (xx - b.x) ** 2 + (yy - b.y) ** 2 <= max(rad, 0.5) ** 2
+    # squared distances by broadcasting a row and a column (the same numbers as a full grid)
+    dy2 = (np.arange(y0, y1)[:, None] - b.y) ** 2
+    dx2 = (np.arange(x0, x1)[None, :] - b.x) ** 2
+    disc = dx2 + dy2 <= max(rad, 0.5) ** 2
     px = img[y0:y1, x0:x1][disc]
     if order == "bgr":
         px = px[:, ::-1]
@@ -354,9 +375,10 @@ def ball_pixels(
         raise ValueError(f"order: expected 'rgb' or 'bgr', got {order!r}")
     if px.shape[0] == 0:
         raise ValueError(f"ball: {tuple(b)} covers no pixel centre of the image")
-    keep = px.max(axis=1) < 255
+    brightest = px.max(axis=1)
+    keep = brightest < 255
     if highlight_quantile > 0 and px.shape[0] >= 10:
-        v = px.max(axis=1).astype(np.float32)
+        v = brightest.astype(np.float32)
         s = (v - px.min(axis=1)) / np.maximum(v, 1)
         keep &= ~((v >= np.quantile(v, 1 - highlight_quantile)) & (s < np.median(s)))
     return px[keep] if keep.sum() >= max(3, 0.25 * px.shape[0]) else px
