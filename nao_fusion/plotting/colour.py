@@ -238,7 +238,7 @@ def plot_white_balance_effect(effect: pd.DataFrame, metric: str = "reliable", *,
     one line per lighting (``"all"`` on top) and one marker per white balance with its paired
     bootstrap interval. A filled marker is an interval that excludes 0 (the table's
     ``effect`` is ``"helps"`` or ``"hurts"``), an open one an inconclusive difference.
-    Issue 13 part 3, docs/design.md §4.46.
+    docs/design.md §4.46.
 
     Parameters
     ----------

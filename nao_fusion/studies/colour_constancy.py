@@ -1,7 +1,7 @@
 """Colour constancy, an option: the balls' colours white-balanced per camera and image.
 
-Issue 13, part 3 (docs/design.md §4.45, the protocol §4.46). Thesis: not available (the thesis feeds the
-cameras' colours to the Sugeno system as they come, §2.4). Each camera's image gets its own
+The white balance: docs/design.md §4.45; the protocol: §4.46. Thesis: not available (the
+thesis feeds the cameras' colours to the Sugeno system as they come, §2.4). Each camera's image gets its own
 white balance (:mod:`nao_fusion.vision.white_balance`) before the ball's mean colour is
 converted to HSV or Lab; the Hough detection is left as it is, so that a white balance
 changes colours only and every trial keeps its ball (the comparison is paired ball by ball).
