@@ -73,18 +73,22 @@ def render(results: Path = RESULTS) -> str:
             )
     pipe = pd.read_csv(results / "pipeline.csv").set_index(["stage", "space"])
     whole = "whole frame (recognise_frame)"
-    hough = "find_balls x3 (Hough)"
+    window = "find_ball_near x3 (Hough in a window)"
+    hough = "find_balls x3 (Hough, whole image)"
     seq, pool = "whole frame, sequential", "whole frame, 3 threads (workers=3)"
 
     def ms(stage, space="hsv"):
         return _ms(pipe.loc[(stage, space), "ms_per_frame"])
 
+    share = pipe.loc[(window, "hsv"), "window_share"]
     lines += [
         "",
         "One three-camera frame end to end (`studies.frame_pipeline.recognise_frame`, three "
-        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab), of which "
-        f"the three Hough transforms take {ms(hough)}; the target is 15 ms. Wall clock, "
-        "under load, the two paths alternating in one run: sequential "
+        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab); the target "
+        f"is 15 ms. The three Hough transforms take {ms(window)} in windows around the hints "
+        f"({100 * share:.0f} % of the image on average; the whole image's circle, "
+        f"`vision.hough_window`), {ms(hough)} on the whole images. Wall clock, under load, "
+        "the two paths alternating in one run: sequential "
         f"{ms(seq)} / {ms(seq, 'lab')}, the cameras in a pool of 3 threads "
         f"{ms(pool)} / {ms(pool, 'lab')} (HSV / Lab; speed-up "
         f"{pipe.loc[(pool, 'hsv'), 'speedup']:.2f}× / {pipe.loc[(pool, 'lab'), 'speedup']:.2f}×,"
