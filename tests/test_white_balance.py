@@ -270,3 +270,27 @@ def test_the_effect_figure_has_a_panel_per_space_and_camera(quick_observations):
         plot_white_balance_effect(effect, "gross")
     with pytest.raises(ValueError, match="effect"):
         plot_white_balance_effect(effect.drop(columns="ci_low"))
+
+
+def test_verdict_counts_add_up_to_the_effect_table(quick_observations):
+    obs = quick_observations
+    effect = cc.white_balance_effect(
+        obs["none"], {"grey_world": obs["grey_world"], "floor": obs["floor"]}, 0.25, n_boot=50
+    )
+    verdicts = cc.white_balance_verdicts(effect)
+    lights = sorted(set(effect["lighting"]) - {"all"})
+    assert list(verdicts["lighting"].unique()) == [*lights, "all", cc.EACH_LIGHT]
+    for (method, metric, light), row in verdicts.set_index(
+        ["method", "metric", "lighting"]
+    ).iterrows():
+        sel = (effect["method"] == method) & (effect["metric"] == metric)
+        sel &= (
+            effect["lighting"] != "all" if light == cc.EACH_LIGHT else effect["lighting"] == light
+        )
+        counts = effect.loc[sel, "effect"].value_counts()
+        for verdict in ("helps", "hurts", "inconclusive"):
+            assert row[verdict] == counts.get(verdict, 0)
+        assert row["cells"] == sel.sum()
+        assert row["chance"] == pytest.approx(cc.CHANCE_EXCLUSIONS * sel.sum())
+    with pytest.raises(ValueError, match="effect"):
+        cc.white_balance_verdicts(effect.drop(columns="effect"))
