@@ -2,8 +2,8 @@
 
 A tracker knows roughly where the ball was: :func:`find_ball_near` returns **the circle of**
 :func:`nao_fusion.vision.balls.find_balls` **nearest to the hint** — the same circle, bit for
-bit — while running OpenCV's ``HOUGH_GRADIENT_ALT`` on a window of the frame only (about a
-third of a 640×480 frame), which is most of the cost of a frame (docs/design.md §4.47).
+bit — while running OpenCV's ``HOUGH_GRADIENT_ALT``, most of the cost of a frame, on a window of
+the frame only (about a third of a 640×480 frame; docs/design.md §4.47).
 Thesis: not available (the thesis runs the Hough transform on the whole image, §2.1.2).
 
 Why the window gives the whole frame's circle
@@ -18,32 +18,40 @@ gradients and the image size; a circle with centre c depends only on
   + 3 px around c);
 * the edge pixels within ``max_radius`` of c, in the order of their connected components
   (each traversed depth first from its first pixel in raster order);
-* the final merge of circles whose centres lie within 0.1·(r₁ + r₂) ≤ 0.2·``max_radius``
-  of each other, counted here for chains of up to :data:`MERGE_HOPS` such merges.
+* the final merge of circles of similar area whose centres lie within 0.1·(r₁ + r₂) of
+  each other — counted here for chains of up to :data:`MERGE_HOPS` merges from a circle of
+  radius :data:`WINDOW_RADIUS_PX` (or the circle's own, if larger). This bound is assumed,
+  not proved; the comparisons below back it.
 
-Hence :func:`influence_radius` D. The frame's edges are computed first (the blur and the
-Canny of the whole frame, about a fifth of the Hough's time); the window is the square of
+Hence :func:`influence_radius` D. The frame's blurred channel and Canny edges are computed
+first (their cost is paid once; the Hough transform is the rest); the window is the square of
 half-side ρ = D + :data:`MAX_OFFSET_PX` around the hint, grown to hold whole every edge
-component that reaches into that square, plus a margin. The Hough transform runs on the
-window cut out of the frame's blurred channel (the same values); the result is used only if
+component of the frame whose bounding box meets that square, plus a margin of 4 px. The Hough
+transform runs on the window cut out of the frame's blurred channel (the same values); its
+answer is used only if
 
-* the window's own Canny edges equal the frame's, except in the two outer rows and columns
-  of a cut side (where Scharr sees the cut): the Hough transform inside then saw the frame's
-  edges, gradients and components within ρ of the hint;
-* the nearest circle lies within :data:`MAX_OFFSET_PX` of the hint (so every circle of the
-  frame nearer to the hint was computed exactly, and is in the window's list) and no other
-  circle is exactly as near (OpenCV's order of equal circles is not kept);
+* the window's own Canny edges equal the frame's on those components, on the pixels around
+  them and in the square (a cut side changes Scharr's gradients in its outer row and the
+  hysteresis of components it cuts, away from all three): the transform inside then saw the
+  frame's edges, gradients and whole components within ρ of the hint;
+* the nearest circle lies within :data:`MAX_OFFSET_PX` of the hint, its own reach fits in ρ
+  (so every circle of the frame as near to the hint was computed exactly and is in the
+  window's list) and no other circle is exactly as near (OpenCV's order of equal circles is
+  not kept);
 * ``dp`` is 1, and the window is at least 2·``max_radius`` wide and high (OpenCV caps the
   radius at half the image's smaller side);
 
 and otherwise the whole frame's Hough transform runs (on the blurred channel already
-computed). ``tests/test_hough_window.py`` compares the two on every image of the balls sets.
+computed). ``tests/test_hough_window.py`` compares the two on every ball of ``balls_quick``
+and on random scenes, ``tools/check_hough_window.py`` on every ball of ``balls``
+(docs/design.md §4.47).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -136,21 +144,15 @@ def influence_radius(params: Mapping, radius: float | None = None) -> float:
     return _merge_reach(r, max_r) + (max_r + 3.0) + (steps * math.sqrt(2.0) + 3.0)
 
 
-class WindowResult(tuple):
-    """(ball, window): the circle (or None) and the window used, (x0, y0, x1, y1) or None."""
+class WindowResult(NamedTuple):
+    """What :func:`find_ball_near` found."""
 
-    __slots__ = ()
-
-    def __new__(cls, ball: Ball | None, window: tuple[int, int, int, int] | None):
-        return super().__new__(cls, (ball, window))
-
-    @property
-    def ball(self) -> Ball | None:
-        return self[0]
-
-    @property
-    def window(self) -> tuple[int, int, int, int] | None:
-        return self[1]
+    #: The circle of the whole image's :func:`~nao_fusion.vision.balls.find_balls` nearest
+    #: to the hint, or None if it finds none.
+    ball: Ball | None
+    #: The window (x0, y0, x1, y1) whose Hough transform gave it, or None where the whole
+    #: image was searched.
+    window: tuple[int, int, int, int] | None
 
 
 def _nearest(detections, hint: np.ndarray) -> tuple[int | None, float, bool]:
@@ -280,6 +282,14 @@ def find_ball_near(image, near, *, order: str = "rgb", **params) -> WindowResult
     ------
     ValueError, TypeError
         A bad image, hint or Hough parameter (naming the argument).
+
+    Examples
+    --------
+    >>> img = np.full((480, 640, 3), 128, np.uint8)
+    >>> _ = cv2.circle(img, (320, 240), 20, (200, 30, 30), -1)
+    >>> found = find_ball_near(img, (322, 238))
+    >>> [round(v) for v in found.ball], found.window is not None
+    ([320, 240, 20], True)
     """
     img = _check_image(image)
     hint = _check_hint(near)
