@@ -14,7 +14,11 @@ docs/design.md §4.47; ``window_share``: the windows' mean share of the image), 
 whole-image transform is timed beside it. The colour stages (mean colour, Sugeno on the
 balls' mean colours) are about a millisecond together, so a per-pixel colour map (even the
 exact 2 ms one) would only add time here; Sugeno and the masses are evaluated for the three
-cameras in one call each (the same numbers as one call per camera).
+cameras in one call each (the same numbers as one call per camera). Two rows for reference:
+the whole frame with the Hough transform on the whole images (``window=False``, the pipeline
+before the window), and the exact colour map of one image — ``bench_colour``'s exact row,
+timed again here, so that runs on a faster or slower moment of a shared machine can be
+compared.
 
 The cameras' steps can run in a thread pool (``recognise_frame(..., workers=3)``,
 docs/design.md §4.47): CPU time cannot show that, so the whole frame is also timed by the
@@ -80,6 +84,7 @@ def _best_wall_ms(fns: dict, repeat: int) -> dict:
 def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
     """Stage and whole-chain timings of one colour space on one frame."""
     from nao_fusion.core import belief, masses, rulebases
+    from nao_fusion.core.fuzzy import colour_map
     from nao_fusion.studies.colour_observations import discount_reliability
     from nao_fusion.studies.frame_pipeline import recognise_frame
     from nao_fusion.vision import balls as vb
@@ -109,6 +114,11 @@ def _time_space(space, images, near, rows, cams, obs, repeat) -> list[dict]:
         "whole frame (recognise_frame)": lambda: recognise_frame(
             images, space, 0.25, rel, system=system, near=near
         ),
+        "whole frame, Hough on the whole images (window=False)": lambda: recognise_frame(
+            images, space, 0.25, rel, system=system, near=near, window=False
+        ),
+        # the machine's speed in this run: the same measurement as bench_colour's exact row
+        "reference: colour_map exact of one image": lambda: colour_map(images["nao"], system),
     }
     windows = [find_ball_near(images[c], near[c]).window for c in cams]
     if any(w is None for w in windows):

@@ -75,6 +75,8 @@ def render(results: Path = RESULTS) -> str:
     whole = "whole frame (recognise_frame)"
     window = "find_ball_near x3 (Hough in a window)"
     hough = "find_balls x3 (Hough, whole image)"
+    before = "whole frame, Hough on the whole images (window=False)"
+    reference = "reference: colour_map exact of one image"
     seq, pool = "whole frame, sequential", "whole frame, 3 threads (workers=3)"
 
     def ms(stage, space="hsv"):
@@ -87,7 +89,11 @@ def render(results: Path = RESULTS) -> str:
         f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab); the target "
         f"is 15 ms. The three Hough transforms take {ms(window)} in windows around the hints "
         f"({100 * share:.0f} % of the image on average; the whole image's circle, "
-        f"`vision.hough_window`), {ms(hough)} on the whole images. Wall clock, under load, "
+        f"`vision.hough_window`), {ms(hough)} on the whole images; the whole frame with the "
+        f"Hough transform on the whole images takes {ms(before)} / {ms(before, 'lab')}. The "
+        f"exact colour map of one image took {ms(reference)} in this run (HSV) and "
+        f"{_ms(by.loc[('colour_map exact (24-bit table)', 'hsv'), 'ms_per_frame'])} in the "
+        "colour run above: the machine's speed of each run. Wall clock, under load, "
         "the two paths alternating in one run: sequential "
         f"{ms(seq)} / {ms(seq, 'lab')}, the cameras in a pool of 3 threads "
         f"{ms(pool)} / {ms(pool, 'lab')} (HSV / Lab; speed-up "

@@ -37,3 +37,16 @@ def test_blind_cameras_give_no_decision(frame):
     blank = {c: np.zeros_like(im) for c, im in images.items()}
     out = recognise_frame(blank, "lab", 0.25, dict.fromkeys(blank, 0.8))
     assert out["decision"] is None and all(np.isnan(v) for v in out["y"].values())
+
+
+@pytest.mark.parametrize("space", ["hsv", "lab"])
+def test_the_window_gives_the_whole_image_s_result(frame, space):
+    images, near, _ = frame
+    rel = {"nao": 0.7, "ip": 0.8, "webcam": 0.6}
+    fast = recognise_frame(images, space, 0.25, rel, near=near)
+    slow = recognise_frame(images, space, 0.25, rel, near=near, window=False)
+    assert fast["y"] == slow["y"] and fast["decision"] == slow["decision"]
+    np.testing.assert_array_equal(fast["betp"], slow["betp"])
+    assert fast["conflict"] == slow["conflict"]
+    with pytest.raises(TypeError, match="window"):
+        recognise_frame(images, space, 0.25, rel, near=near, window="yes")

@@ -50,7 +50,9 @@ def _check_workers(workers) -> int:
     return int(workers)
 
 
-def camera_colour(image, space: str, near=None, white_balance: str = "none") -> np.ndarray:
+def camera_colour(
+    image, space: str, near=None, white_balance: str = "none", window: bool = True
+) -> np.ndarray:
     """One camera's part of a frame before the fuzzy system: its ball's mean colour.
 
     The ball: the circle of :func:`nao_fusion.vision.balls.find_balls` nearest to ``near``
@@ -65,7 +67,7 @@ def camera_colour(image, space: str, near=None, white_balance: str = "none") -> 
         no ball is found.
     """
     found = None
-    if near is not None and white_balance != "floor":
+    if near is not None and white_balance != "floor" and window:
         ball = find_ball_near(image, near).ball
     else:
         found = vision_balls.find_balls(image)
@@ -102,6 +104,7 @@ def recognise_frame(
     near: dict | None = None,
     white_balance: str = "none",
     workers: int = 1,
+    window: bool = True,
 ) -> dict:
     """The whole chapter-3 chain on one frame of every camera: images → one fused colour.
 
@@ -142,6 +145,9 @@ def recognise_frame(
         Threads for the cameras' steps (1: one after the other, in this thread). The result
         does not depend on it. With more than one, set ``cv2.setNumThreads(1)`` so that
         OpenCV's own threads do not compete with the pool's (the benchmark does).
+    window : bool
+        With a hint, run the Hough transform in a window around it (default; the same circle
+        as the whole image's) or on the whole image (False: slower, for comparison).
 
     Returns
     -------
@@ -160,7 +166,10 @@ def recognise_frame(
     frame = masses.colour_frame()
     cams = list(images)
     hints = [None if near is None else near.get(cam) for cam in cams]
-    args = ([images[c] for c in cams], [space] * len(cams), hints, [white_balance] * len(cams))
+    if not isinstance(window, bool):
+        raise TypeError(f"window: expected True or False, got {window!r}")
+    n = len(cams)
+    args = ([images[c] for c in cams], [space] * n, hints, [white_balance] * n, [window] * n)
     if workers > 1 and len(cams) > 1:
         measured = list(_pool(workers).map(camera_colour, *args))
     else:
