@@ -26,7 +26,7 @@ gradients and the image size; a circle with centre c depends only on
 Hence :func:`influence_radius` D. The frame's blurred channel and Canny edges are computed
 first (their cost is paid once; the Hough transform is the rest); the window is the square of
 half-side ρ = D + :data:`MAX_OFFSET_PX` around the hint, grown to hold whole every edge
-component of the frame whose bounding box meets that square, plus a margin of 4 px. The Hough
+component of the frame with a pixel in that square, plus a margin of 4 px. The Hough
 transform runs on the window cut out of the frame's blurred channel (the same values); its
 answer is used only if
 
@@ -206,7 +206,7 @@ def _components(edges: np.ndarray):
 
 
 def _near_components(edges: np.ndarray, square):
-    """The frame's edge components whose bounding box meets ``square``.
+    """The frame's edge components with a pixel in ``square`` (whole).
 
     Returns
     -------
@@ -214,22 +214,14 @@ def _near_components(edges: np.ndarray, square):
     none.
     """
     ys, xs, labels, count = _components(edges)
-    if count == 0:
-        return ys, xs, None
-    x0 = np.full(count, np.iinfo(np.int64).max)
-    y0 = x0.copy()
-    x1 = np.full(count, -1)
-    y1 = x1.copy()
-    np.minimum.at(x0, labels, xs)
-    np.minimum.at(y0, labels, ys)
-    np.maximum.at(x1, labels, xs + 1)
-    np.maximum.at(y1, labels, ys + 1)
-    near = (x0 < square[2]) & (x1 > square[0]) & (y0 < square[3]) & (y1 > square[1])
-    if not near.any():
+    inside = (xs >= square[0]) & (xs < square[2]) & (ys >= square[1]) & (ys < square[3])
+    if not inside.any():
         return ys[:0], xs[:0], None
+    near = np.zeros(count, bool)
+    near[labels[inside]] = True
     pick = near[labels]
-    box = (int(x0[near].min()), int(y0[near].min()), int(x1[near].max()), int(y1[near].max()))
-    return ys[pick], xs[pick], box
+    ys, xs = ys[pick], xs[pick]
+    return ys, xs, (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1)
 
 
 def _window(square, extent, shape) -> tuple[int, int, int, int]:
