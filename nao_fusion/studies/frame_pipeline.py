@@ -57,8 +57,9 @@ def camera_colour(
 
     The ball: the circle of :func:`nao_fusion.vision.balls.find_balls` nearest to ``near``
     (found in a window around it by :func:`nao_fusion.vision.hough_window.find_ball_near`,
-    the same circle), else the largest circle. The ``"floor"`` white balance needs every
-    circle (they are left out of the floor), so it searches the whole image.
+    the same circle; ``window=False`` searches the whole image instead), else the largest
+    circle. The ``"floor"`` white balance needs every circle (they are left out of the
+    floor), so it searches the whole image.
 
     Returns
     -------
