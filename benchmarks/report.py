@@ -83,18 +83,26 @@ def render(results: Path = RESULTS) -> str:
         return _ms(pipe.loc[(stage, space), "ms_per_frame"])
 
     share = pipe.loc[(window, "hsv"), "window_share"]
+    t = {k: pipe.loc[(k, "hsv"), "ms_per_frame"] for k in (whole, before, reference)}
+    exact = by.loc[("colour_map exact (24-bit table)", "hsv"), "ms_per_frame"]
+    target = 15.0  # bench_pipeline.TARGET_MS
+    slowest = max(
+        pipe.loc[(whole, "hsv"), "ms_per_frame"], pipe.loc[(whole, "lab"), "ms_per_frame"]
+    )
+    verdict = "within" if slowest <= target else "above"
     lines += [
         "",
         "One three-camera frame end to end (`studies.frame_pipeline.recognise_frame`, three "
-        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab); the target "
-        f"is 15 ms. The three Hough transforms take {ms(window)} in windows around the hints "
-        f"({100 * share:.0f} % of the image on average; the whole image's circle, "
-        f"`vision.hough_window`), {ms(hough)} on the whole images; the whole frame with the "
-        f"Hough transform on the whole images takes {ms(before)} / {ms(before, 'lab')}. The "
-        f"exact colour map of one image took {ms(reference)} in this run (HSV) and "
-        f"{_ms(by.loc[('colour_map exact (24-bit table)', 'hsv'), 'ms_per_frame'])} in the "
-        "colour run above: the machine's speed of each run. Wall clock, under load, "
-        "the two paths alternating in one run: sequential "
+        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab), {verdict} "
+        f"the 15 ms target in this run. The three Hough transforms take {ms(window)} in "
+        f"windows around the hints ({100 * share:.0f} % of the image on average; the whole "
+        f"image's circle, `vision.hough_window`), {ms(hough)} on the whole images; the whole "
+        f"frame with the Hough transform on the whole images takes {ms(before)} / "
+        f"{ms(before, 'lab')} in the same run, so the window saves "
+        f"{100 * (1 - t[whole] / t[before]):.0f} % (HSV). The exact colour map of one image "
+        f"took {_ms(t[reference])} in this run and {_ms(exact)} in the colour run above: this "
+        f"run's machine was {t[reference] / exact:.1f}× as slow. Wall clock, the two paths "
+        "alternating in one run (other processes may share the machine): sequential "
         f"{ms(seq)} / {ms(seq, 'lab')}, the cameras in a pool of 3 threads "
         f"{ms(pool)} / {ms(pool, 'lab')} (HSV / Lab; speed-up "
         f"{pipe.loc[(pool, 'hsv'), 'speedup']:.2f}× / {pipe.loc[(pool, 'lab'), 'speedup']:.2f}×,"
