@@ -139,6 +139,41 @@ def test_number_detection_skips_references_and_code():
     assert is_in_tables("82%", values) and is_in_tables("0.965", values)
 
 
+#: Notebooks whose *rendered* Markdown (``display(Markdown(...))`` outputs of code cells) is
+#: checked too: every number they print must also be a value of the notebook's tables. The
+#: others still render some numbers computed in memory and not saved.
+RENDERED_CHECKED: tuple[str, ...] = ("03_threshold_tradeoff.ipynb",)
+
+
+def stray_rendered_numbers(notebook: Path) -> list[str]:
+    """The numbers of a notebook's rendered Markdown outputs that no table of it holds."""
+    nb = json.loads(notebook.read_text())
+    values = np.concatenate([_notebook_values(notebook), np.array(_parameters(nb))])
+    stray = []
+    for index, cell in enumerate(nb["cells"]):
+        for output in cell.get("outputs", []):
+            text = output.get("data", {}).get("text/markdown")
+            if text is None:
+                continue
+            for number in numbers_in("".join(text)):
+                if not is_in_tables(number, values):
+                    stray.append(f"{notebook.name} cell {index} (output): {number}")
+    return stray
+
+
+def _notebook_values(notebook: Path) -> np.ndarray:
+    prefix = notebook.name[:2]
+    extra = [p for pattern in EXTRA_TABLES.get(prefix, ()) for p in sorted(FIGURES.glob(pattern))]
+    tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), *extra, FIGURES / "claims.csv")
+    return _table_values(tables)
+
+
+@pytest.mark.parametrize("name", RENDERED_CHECKED)
+def test_notebook_rendered_numbers_are_in_its_tables(name):
+    stray = stray_rendered_numbers(ROOT / "notebooks" / name)
+    assert not stray, "numbers rendered that no table holds:\n" + "\n".join(stray)
+
+
 @pytest.mark.parametrize("name", CHECKED)
 def test_notebook_markdown_numbers_are_in_its_tables(name):
     stray = stray_numbers(ROOT / "notebooks" / name)
@@ -153,3 +188,15 @@ def test_readme_results_block_numbers_are_in_the_tables():
     values = _table_values(tuple(sorted(FIGURES.glob("*.csv"))))
     stray = [n for n in numbers_in(block) if not is_in_tables(n, values)]
     assert not stray, "README results block: numbers no table holds: " + ", ".join(stray)
+
+
+def test_a_rendered_number_no_table_holds_is_caught(tmp_path):
+    nb = json.loads((ROOT / "notebooks" / RENDERED_CHECKED[0]).read_text())
+    cell = {"cell_type": "code", "metadata": {}, "source": [], "execution_count": 1}
+    cell["outputs"] = [{"output_type": "display_data", "data": {"text/markdown": ["0.123456"]}}]
+    nb["cells"].append(cell)
+    path = tmp_path / RENDERED_CHECKED[0]
+    path.write_text(json.dumps(nb))
+    assert stray_rendered_numbers(path) == [
+        f"{path.name} cell {len(nb['cells']) - 1} (output): 0.123456"
+    ]
