@@ -73,13 +73,40 @@ def render(results: Path = RESULTS) -> str:
             )
     pipe = pd.read_csv(results / "pipeline.csv").set_index(["stage", "space"])
     whole = "whole frame (recognise_frame)"
-    hough = "find_balls x3 (Hough)"
+    window = "find_ball_near x3 (Hough in a window)"
+    hough = "find_balls x3 (Hough, whole image)"
+    before = "whole frame, Hough on the whole images (window=False)"
+    reference = "reference: colour_map exact of one image"
+    seq, pool = "whole frame, sequential", "whole frame, 3 threads (workers=3)"
+
+    def ms(stage, space="hsv"):
+        return _ms(pipe.loc[(stage, space), "ms_per_frame"])
+
+    share = pipe.loc[(window, "hsv"), "window_share"]
+    t = {k: pipe.loc[(k, "hsv"), "ms_per_frame"] for k in (whole, before, reference)}
+    exact = by.loc[("colour_map exact (24-bit table)", "hsv"), "ms_per_frame"]
+    target = 15.0  # bench_pipeline.TARGET_MS
+    slowest = max(
+        pipe.loc[(whole, "hsv"), "ms_per_frame"], pipe.loc[(whole, "lab"), "ms_per_frame"]
+    )
+    verdict = "within" if slowest <= target else "above"
     lines += [
         "",
         "One three-camera frame end to end (`studies.frame_pipeline.recognise_frame`, three "
-        f"640×480 images): {_ms(pipe.loc[(whole, 'hsv'), 'ms_per_frame'])} (HSV), "
-        f"{_ms(pipe.loc[(whole, 'lab'), 'ms_per_frame'])} (Lab), of which the three Hough "
-        f"transforms take {_ms(pipe.loc[(hough, 'hsv'), 'ms_per_frame'])}; the target is 15 ms.",
+        f"640×480 images), CPU time: {ms(whole)} (HSV), {ms(whole, 'lab')} (Lab), {verdict} "
+        f"the 15 ms target in this run. The three Hough transforms take {ms(window)} in "
+        f"windows around the hints ({100 * share:.0f} % of the image on average; the whole "
+        f"image's circle, `vision.hough_window`), {ms(hough)} on the whole images; the whole "
+        f"frame with the Hough transform on the whole images takes {ms(before)} / "
+        f"{ms(before, 'lab')} in the same run, so the window saves "
+        f"{100 * (1 - t[whole] / t[before]):.0f} % (HSV). The exact colour map of one image "
+        f"took {_ms(t[reference])} in this run and {_ms(exact)} in the colour run above: this "
+        f"run's machine was {t[reference] / exact:.1f}× as slow. Wall clock, the two paths "
+        "alternating in one run (other processes may share the machine): sequential "
+        f"{ms(seq)} / {ms(seq, 'lab')}, the cameras in a pool of 3 threads "
+        f"{ms(pool)} / {ms(pool, 'lab')} (HSV / Lab; speed-up "
+        f"{pipe.loc[(pool, 'hsv'), 'speedup']:.2f}× / {pipe.loc[(pool, 'lab'), 'speedup']:.2f}×,"
+        " same result).",
     ]
     if (results / "explore.csv").exists():
         lines += ["", *_explore_lines(pd.read_csv(results / "explore.csv"))]
