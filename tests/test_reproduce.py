@@ -355,15 +355,25 @@ def test_every_committed_table_has_a_caption():
 
 
 def test_every_notebook_is_in_the_readme_map_and_the_overview():
-    """README's table and notebook 00's map list the same notebooks as notebooks/."""
+    """README's table and notebook 00's map list the notebooks of notebooks/, in the same words."""
     names = sorted(p.stem for p in (config.REPO_ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
     readme = (config.REPO_ROOT / "README.md").read_text(encoding="utf-8")
     overview = json.loads(
         (config.REPO_ROOT / "notebooks" / "00_overview.ipynb").read_text(encoding="utf-8")
     )
     overview_text = "".join("".join(c["source"]) for c in overview["cells"])
+
+    def rows(text: str) -> dict[str, str]:
+        return {
+            line.split("|")[1].strip(" `"): line
+            for line in text.splitlines()
+            if line.startswith("| `") and line[3:5].isdigit()
+        }
+
+    in_readme, in_overview = rows(readme), rows(overview_text)
     for name in names:
+        assert name in in_readme, f"README's notebook table misses {name}"
         if name == "00_overview":
             continue
-        assert f"| `{name}` |" in readme, f"README's notebook table misses {name}"
-        assert f"| `{name}` |" in overview_text, f"notebook 00's map misses {name}"
+        assert name in in_overview, f"notebook 00's map misses {name}"
+        assert in_overview[name] == in_readme[name], f"{name}: notebook 00 and README differ"
