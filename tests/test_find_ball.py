@@ -175,3 +175,73 @@ def test_summary_rates_come_from_the_episode_rows():
     assert summary[("nao/dempster", "success")] == 0.5  # right ball, right "not found"
     assert summary[("nao/dempster", "wrong_ball")] == 0.25
     assert summary[("nao/dempster", "false_find_when_absent")] == 0.5
+
+
+def _rows(outcomes, rules=("dempster", "cautious"), cams=("nao", "nao+ip")):
+    """Episode rows from ``outcomes[rule] = [(present, found, correct), ...]`` (every camera set)."""
+    rows = []
+    for rule in rules:
+        for seed, (present, found, correct) in enumerate(outcomes[rule]):
+            for cam in cams:
+                rows.append(
+                    {
+                        "episode": seed,
+                        "method": f"{cam}/{rule}",
+                        "cameras": cam,
+                        "rule": rule,
+                        "tau": 0.7,
+                        "requested": "red",
+                        "present": present,
+                        "n_balls": 3,
+                        "lighting": "daylight",
+                        "found": found,
+                        "correct": correct,
+                        "wrong_ball": found and not correct,
+                        "success": correct if present else not found,
+                        "views": 3,
+                        "time_s": 1.0,
+                        "position_error_m": np.nan,
+                        "betp_requested": np.nan,
+                    }
+                )
+    return fb.episodes_table(rows)
+
+
+def test_rule_comparison_is_paired_and_says_inconclusive_when_the_interval_holds_zero():
+    good, miss = (True, True, True), (True, False, False)
+    # Dempster right in every episode, the cautious rule never: a clear difference
+    clear = _rows({"dempster": [good] * 30, "cautious": [miss] * 30})
+    table = fb.rule_comparison(clear, n_boot=200).set_index(["cameras", "metric"])
+    assert table.loc[("nao", "success"), "value"] == -1.0
+    assert table.loc[("nao", "success"), "verdict"] == "dempster better"
+    assert table.loc[("nao", "success"), "n_differ"] == 30
+    assert table.loc[("nao", "wrong_ball"), "verdict"] == "inconclusive"  # both 0: [0, 0]
+    # one episode in thirty differs: the interval holds 0
+    close = _rows({"dempster": [good] * 30, "cautious": [miss] + [good] * 29})
+    row = fb.rule_comparison(close, n_boot=200).set_index(["cameras", "metric"])
+    assert row.loc[("nao+ip", "success"), "ci_low"] < 0 <= row.loc[("nao+ip", "success"), "ci_high"]
+    assert row.loc[("nao+ip", "success"), "verdict"] == "inconclusive"
+    with pytest.raises(ValueError, match="against"):
+        fb.rule_comparison(clear, against="pcr6")
+
+
+def test_cautious_is_a_method_and_refuses_dogmatic_reliabilities():
+    assert "cautious" in fb.RULES
+    assert fb.Method(("nao", "ip"), "cautious") in fb.methods()
+    setup = fb.episode_setup(2, "red")
+    with pytest.raises(ValueError, match="reliability"):
+        fb.decide(setup, [], fb.Method(("nao",), "cautious"), reliability={"nao": 1.0, "ip": 0.5})
+
+
+def test_one_replay_for_every_tau_gives_the_traces_of_each_tau_alone():
+    setup = fb.episode_setup(2, "red")
+    views = fb.observe(setup, fb.quick_search_pattern())
+    for method in (fb.Method(("nao", "ip"), "dempster"), fb.Method(("nao", "ip"), "cautious")):
+        together = fb.decide_taus(setup, views, method, taus=fb.TAUS)
+        for tau in fb.TAUS:
+            alone = fb.decide(setup, views, method, tau=tau)
+            got = together[tau]
+            assert (got.stop_view, got.chosen) == (alone.stop_view, alone.chosen)
+            assert len(got.betp) == len(alone.betp)
+            for x, y in zip(got.betp, alone.betp, strict=True):
+                np.testing.assert_array_equal(x, y)

@@ -42,6 +42,7 @@ from nao_fusion.vision import balls as vision_balls
 
 __all__ = [
     "CAMERA_SETS",
+    "CAUTIOUS_RULES",
     "DISCOUNT_RELIABILITY",
     "IP_WATCHER",
     "RULES",
@@ -53,6 +54,7 @@ __all__ = [
     "answer_text",
     "centre_on",
     "decide",
+    "decide_taus",
     "episode_record",
     "episode_setup",
     "episodes_table",
@@ -60,6 +62,7 @@ __all__ = [
     "methods",
     "observe",
     "quick_search_pattern",
+    "rule_comparison",
     "run_episode",
     "run_episodes",
     "summary_table",
@@ -78,6 +81,9 @@ DISCOUNT_RELIABILITY: dict[str, float] = {"nao": 0.4481, "ip": 0.5259}
 #: table also holds the sweep :data:`TAUS`).
 TAU = 0.7
 
+#: The thresholds τ of the sweep around :data:`TAU` (the table ``08_tau_sweep``).
+TAUS: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9)
+
 #: Each view older than the current one multiplies a detection's reliability by λ (our
 #: choice: a view from five steps ago counts about a third as much).
 FORGETTING = 0.8
@@ -88,8 +94,15 @@ GATE_M = 0.3
 #: Radius of the balls (m), known to the robot.
 BALL_RADIUS_M = 0.05
 
-#: The rules compared (thesis §3.3.2; docs/design.md §4.8).
-RULES: tuple[str, ...] = ("dempster", "yager", "florea")
+#: The rules compared (thesis §3.3.2; docs/design.md §4.8), and Denœux's cautious rule for
+#: sources that need not be distinct (docs/design.md §4.28, §4.40): successive views of one
+#: ball by one camera are anything but distinct sources.
+RULES: tuple[str, ...] = ("dempster", "yager", "florea", "cautious")
+
+#: The rules for non-distinct sources (they need masses with m(Ω) > 0). ``normalized_cautious``
+#: has the same BetP as ``cautious`` (BetP divides by 1 − m(∅)), hence the same decisions, and
+#: is not a separate method here.
+CAUTIOUS_RULES: tuple[str, ...] = ("cautious", "normalized_cautious")
 
 #: Camera sets compared: NAO alone against NAO + IP.
 CAMERA_SETS: dict[str, tuple[str, ...]] = {"nao": ("nao",), "nao+ip": ("nao", "ip")}
@@ -327,12 +340,17 @@ class _Tracker:
         self.forgetting = forgetting
         self.gate_m = gate_m
         self.tracks: list[list[Detection]] = []
+        self.masses: list[list[belief.MassFunction]] = []  # per track: its detections' masses
 
     def add(self, detections: list[Detection]) -> None:
         used: set[tuple[str, int]] = set()  # a track takes one detection per camera and view
-        for det in detections:
-            if det.camera not in self.method.cameras:
-                continue
+        mine = [d for d in detections if d.camera in self.method.cameras]
+        if not mine:
+            return
+        # every detection's mass once, when it arrives (it does not depend on the view)
+        m = masses.from_fuzzy_output(np.array([d.y_sugeno for d in mine]), EPSILON, _FRAME)
+        for j, det in enumerate(mine):
+            mass_j = belief.MassFunction(_FRAME, m.focal[j], m.mass[j], validate=False)
             best, best_d = None, self.gate_m
             for i in range(len(self.tracks)):
                 if (det.camera, i) in used:
@@ -342,9 +360,11 @@ class _Tracker:
                     best, best_d = i, d
             if best is None:
                 self.tracks.append([det])
+                self.masses.append([mass_j])
                 best = len(self.tracks) - 1
             else:
                 self.tracks[best].append(det)
+                self.masses[best].append(mass_j)
             used.add((det.camera, best))
 
     def position(self, i: int) -> np.ndarray:
@@ -355,16 +375,10 @@ class _Tracker:
         """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
         out = np.zeros((len(self.tracks), len(colours.COLOURS)))
         for i, track in enumerate(self.tracks):
-            ys = np.array([d.y_sugeno for d in track])
             r = np.array(
                 [self.reliability[d.camera] * self.forgetting ** (now - d.view) for d in track]
             )
-            m = masses.from_fuzzy_output(ys, EPSILON, _FRAME)  # batch (n_detections,)
-            sources = [
-                belief.MassFunction(_FRAME, m.focal[j], m.mass[j], validate=False)
-                for j in range(len(track))
-            ]
-            sources = belief.discount(sources, list(r))
+            sources = belief.discount(self.masses[i], list(r))
             fused = sources[0] if len(sources) == 1 else _combine(sources, self.method.rule)
             out[i] = fused.pignistic()
         return out
@@ -490,29 +504,82 @@ def decide(
     reliability : dict
         Camera → discount reliability (default :data:`DISCOUNT_RELIABILITY`).
     """
-    if not 0 < tau <= 1:
-        raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
+    traces = decide_taus(
+        setup, views, method, taus=(tau,), forgetting=forgetting, reliability=reliability
+    )
+    return traces[float(tau)]
+
+
+def decide_taus(
+    setup: EpisodeSetup,
+    views: list[View],
+    method: Method,
+    *,
+    taus: tuple[float, ...] = TAUS,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+) -> dict[float, MethodTrace]:
+    """:func:`decide` at every threshold of ``taus`` from one replay of the views.
+
+    The fused BetP after each view does not depend on τ, only where the search stops does:
+    the views are replayed once, until the largest τ is reached or the pattern ends, and
+    each τ's trace is the prefix up to its own first view at or above τ (the same traces as
+    :func:`decide` at each τ separately, docs/design.md §4.43).
+
+    Returns
+    -------
+    dict
+        τ (float) → :class:`MethodTrace`.
+    """
+    taus = tuple(float(t) for t in taus)
+    if not taus:
+        raise ValueError("taus: expected at least one BetP threshold")
+    for tau in taus:
+        if not 0 < tau <= 1:
+            raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
     if not 0 < forgetting <= 1:
         raise ValueError(f"forgetting: expected λ in (0, 1], got {forgetting!r}")
     if not isinstance(method, Method):
         raise TypeError(f"method: expected Method, got {type(method).__name__}")
     reliability = dict(DISCOUNT_RELIABILITY if reliability is None else reliability)
+    if method.rule in CAUTIOUS_RULES:
+        dogmatic = {c: r for c, r in reliability.items() if c in method.cameras and r >= 1}
+        if dogmatic:
+            raise ValueError(
+                f"reliability: the {method.rule} rule needs masses with m(Ω) > 0, which a "
+                f"reliability of 1 does not guarantee (got {dogmatic}); docs/design.md §4.40"
+            )
     target = colours.colour_index(setup.requested)
     tracker = _Tracker(method, reliability, forgetting, GATE_M)
-    trace = MethodTrace(method)
+    betps: list[np.ndarray] = []
+    positions: list[np.ndarray] = []
+    stops: dict[float, int] = {}
     for view in views:
         tracker.add(view.detections)
         betp = tracker.betp(view.index)
-        trace.betp.append(betp)
-        trace.positions.append(
+        betps.append(betp)
+        positions.append(
             np.array([tracker.position(i) for i in range(len(tracker.tracks))]).reshape(-1, 2)
         )
-        if betp.shape[0] and betp[:, target].max() >= tau:
-            trace.stop_view = view.index
-            trace.chosen = int(np.argmax(betp[:, target]))
-            return trace
-    trace.stop_view = len(views) - 1
-    return trace
+        best = betp[:, target].max() if betp.shape[0] else -np.inf
+        for tau in taus:
+            if tau not in stops and best >= tau:
+                stops[tau] = len(betps) - 1
+        if len(stops) == len(set(taus)):
+            break
+    out = {}
+    for tau in taus:
+        trace = MethodTrace(method)
+        k = stops.get(tau, len(views) - 1)
+        trace.betp = betps[: k + 1]
+        trace.positions = positions[: k + 1]
+        if tau in stops:
+            trace.stop_view = views[k].index
+            trace.chosen = int(np.argmax(betps[k][:, target]))
+        else:
+            trace.stop_view = len(views) - 1
+        out[tau] = trace
+    return out
 
 
 def run_episode(
@@ -685,17 +752,14 @@ def episode_rows(result: EpisodeResult) -> list[dict]:
     return rows
 
 
-#: The thresholds τ of the episode table: the main one and a sweep around it.
-TAUS: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9)
-
-
 def _episode_rows_of_seed(item: tuple[int, tuple[float, ...]]) -> list[dict]:
     seed, taus = item
     setup = episode_setup(seed)
     views = observe(setup)
+    per_method = {m.label: decide_taus(setup, views, m, taus=taus) for m in methods()}
     rows = []
     for tau in taus:
-        traces = {m.label: decide(setup, views, m, tau=tau) for m in methods()}
+        traces = {label: by_tau[tau] for label, by_tau in per_method.items()}
         result = EpisodeResult(setup, default_search_pattern(), views, traces, tau)
         rows += episode_rows(result)
     return rows
@@ -774,6 +838,59 @@ def summary_table(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) 
     return pd.DataFrame(rows)
 
 
+#: The metrics of the paired comparisons, and the direction that is better.
+_PAIRED_METRICS: dict[str, int] = {"success": +1, "wrong_ball": -1}
+
+
+def _paired_comparison(
+    episodes: pd.DataFrame,
+    *,
+    column: str,
+    a: str,
+    b: str,
+    within: tuple[str, ...],
+    judge,
+    n_boot: int,
+    seed: int,
+) -> pd.DataFrame:
+    """``a`` against ``b`` (values of ``column``) on the same episodes, per group of ``within``.
+
+    For each metric of :data:`_PAIRED_METRICS`, the paired bootstrap of the difference of
+    rates a − b over the episodes both were run on
+    (:func:`nao_fusion.evaluation.statistics.paired_difference`, the same resample for both);
+    ``n_differ`` counts the episodes where the two differ; ``judge(metric, difference)`` gives
+    the verdict.
+    """
+    rows = []
+    for key in sorted(set(zip(*(episodes[c] for c in within), strict=True))):
+        mask = np.logical_and.reduce(
+            [(episodes[c] == k).to_numpy() for c, k in zip(within, key, strict=True)]
+        )
+        here = episodes[mask]
+        side_a = here[here[column] == a]
+        side_b = here[here[column] == b]
+        if side_a.empty or side_b.empty:
+            continue
+        side_a = side_a.set_index("episode")
+        side_b = side_b.set_index("episode").loc[side_a.index]
+        for metric in _PAIRED_METRICS:
+            va, vb = side_a[metric].to_numpy(float), side_b[metric].to_numpy(float)
+            d = statistics.paired_difference(va, vb, n_boot=n_boot, seed=seed)
+            rows.append(
+                {
+                    **dict(zip(within, key, strict=True)),
+                    "metric": metric,
+                    "value": d.value,
+                    "ci_low": d.ci_low,
+                    "ci_high": d.ci_high,
+                    "n": d.n,
+                    "n_differ": int(np.sum(va != vb)),
+                    "verdict": judge(metric, d),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
     """NAO + IP against NAO alone, per rule: paired bootstrap of the success difference.
 
@@ -781,38 +898,75 @@ def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) ->
     -------
     DataFrame
         ``tau``, ``rule``, ``metric`` (``success``, ``wrong_ball``), ``value`` (fused − NAO alone),
-        ``ci_low``, ``ci_high``, ``n``, ``verdict``
-        (:func:`nao_fusion.evaluation.statistics.verdict`).
+        ``ci_low``, ``ci_high``, ``n``, ``n_differ`` (episodes where the two differ),
+        ``verdict`` on "fusion is better" (:func:`nao_fusion.evaluation.statistics.verdict`).
     """
-    rows = []
-    for tau, rule in sorted(
-        {(t, r) for t, r in zip(episodes["tau"], episodes["rule"], strict=True)}
-    ):
-        here = episodes[(episodes["tau"] == tau) & (episodes["rule"] == rule)]
-        a = here[here["cameras"] == "nao+ip"]
-        b = here[here["cameras"] == "nao"]
-        if a.empty or b.empty:
-            continue
-        a = a.set_index("episode")
-        b = b.set_index("episode").loc[a.index]
-        for metric in ("success", "wrong_ball"):
-            d = statistics.paired_difference(
-                a[metric].to_numpy(float), b[metric].to_numpy(float), n_boot=n_boot, seed=seed
+
+    def judge(metric: str, d) -> str:
+        better = (d.ci_low, d.ci_high) if _PAIRED_METRICS[metric] > 0 else (-d.ci_high, -d.ci_low)
+        return statistics.verdict(*better)
+
+    return _paired_comparison(
+        episodes,
+        column="cameras",
+        a="nao+ip",
+        b="nao",
+        within=("tau", "rule"),
+        judge=judge,
+        n_boot=n_boot,
+        seed=seed,
+    )
+
+
+def rule_comparison(
+    episodes: pd.DataFrame,
+    rule: str = "cautious",
+    against: str = "dempster",
+    *,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """``rule`` against ``against`` on the same episodes (same rooms, same views), per camera set.
+
+    The same paired bootstrap as :func:`fusion_gain` (docs/design.md §4.40). The verdict is
+    two-sided: ``"<rule> better"`` or ``"<against> better"`` when the interval of the
+    difference excludes 0 (better: a higher success rate, a lower wrong-ball rate), else
+    ``"inconclusive"`` — an interval that holds 0 cannot tell the rules apart at this n.
+
+    Returns
+    -------
+    DataFrame
+        ``tau``, ``cameras``, ``metric`` (``success``, ``wrong_ball``), ``value``
+        (``rule`` − ``against``), ``ci_low``, ``ci_high``, ``n``, ``n_differ``, ``verdict``.
+
+    Raises
+    ------
+    ValueError
+        ``rule`` or ``against`` is not a rule of the episodes.
+    """
+    present = set(episodes["rule"])
+    for name, value in (("rule", rule), ("against", against)):
+        if value not in present:
+            raise ValueError(
+                f"{name}: expected a rule of the episodes {sorted(present)}, got {value!r}"
             )
-            better = (d.ci_low, d.ci_high) if metric == "success" else (-d.ci_high, -d.ci_low)
-            rows.append(
-                {
-                    "tau": tau,
-                    "rule": rule,
-                    "metric": metric,
-                    "value": d.value,
-                    "ci_low": d.ci_low,
-                    "ci_high": d.ci_high,
-                    "n": d.n,
-                    "verdict": statistics.verdict(*better),
-                }
-            )
-    return pd.DataFrame(rows)
+
+    def judge(metric: str, d) -> str:
+        if d.ci_low <= 0 <= d.ci_high:
+            return "inconclusive"
+        higher = d.ci_low > 0
+        return f"{rule if higher == (_PAIRED_METRICS[metric] > 0) else against} better"
+
+    return _paired_comparison(
+        episodes,
+        column="rule",
+        a=rule,
+        b=against,
+        within=("tau", "cameras"),
+        judge=judge,
+        n_boot=n_boot,
+        seed=seed,
+    )
 
 
 def _r(value, digits: int = 4):
