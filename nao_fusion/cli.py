@@ -3,7 +3,7 @@
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
 ``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [--save] [NAME ...]`` ·
 ``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] --out DIR`` ·
-``nao-fusion demo find-ball [--colour C | --speech WAV] [--seed N] [--quick] --out DIR``
+``nao-fusion demo find-ball [--colour C | --speech WAV [--speech WAV …]] [--seed N] [--quick] --out DIR``
 """
 
 from __future__ import annotations
@@ -166,7 +166,7 @@ def _find_ball(args: argparse.Namespace) -> int:
 
     from nao_fusion.core import colours
     from nao_fusion.plotting import find_ball as plot
-    from nao_fusion.speech import audio, recognition, synthesis
+    from nao_fusion.speech import audio, synthesis
     from nao_fusion.studies import find_ball as fb
 
     if args.seed < 0:
@@ -176,24 +176,30 @@ def _find_ball(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     recognised = None
+    attempts = None
     requested = args.colour
-    if args.speech is not None:
-        heard = recognition.Recogniser().recognise_wav(args.speech)
+    if args.speech:
+        heard, attempts = fb.listen(args.speech)
         recognised = heard.as_dict()
+        for attempt in attempts[:-1]:  # the robot asked again after each of these
+            _write_answer(
+                out, attempt["reply"], synthesis, audio, f"ask_again_{attempt['attempt']}"
+            )
         if not heard.accepted:
-            text = "Sorry, I did not understand. Please say it again."
+            text = fb.GIVE_UP
             record = {
                 "seed": args.seed,
                 "requested": None,
                 "recognised": recognised,
+                "attempts": attempts,
                 "found": False,
                 "views": 0,
                 "position_m": None,
                 "answer": text,
             }
-            _write_answer(out, text, synthesis, audio)
-            frame = _message_frame(text, heard)
-            plot.save_gif([frame], out / "episode.gif")
+            wav = _write_answer(out, text, synthesis, audio)
+            record["answer_wav"] = None if wav is None else wav.name
+            plot.save_gif([_message_frame(a) for a in attempts], out / "episode.gif")
             (out / "episode.json").write_text(json.dumps(record, indent=2) + "\n")
             print(text)
             return 0
@@ -215,7 +221,7 @@ def _find_ball(args: argparse.Namespace) -> int:
     )
     plot.save_gif(frames, out / "episode.gif")
     record = fb.episode_record(
-        result, method.label, answer=answer, text=text, recognised=recognised
+        result, method.label, answer=answer, text=text, recognised=recognised, attempts=attempts
     )
     record["answer_wav"] = None if wav is None else wav.name
     (out / "episode.json").write_text(json.dumps(record, indent=2) + "\n")
@@ -223,16 +229,17 @@ def _find_ball(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_answer(out: Path, text: str, synthesis, audio):
-    """Speak ``text`` into ``out/answer.wav``; None (with a warning) without espeak-ng."""
+def _write_answer(out: Path, text: str, synthesis, audio, name: str = "answer"):
+    """Speak ``text`` into ``out/<name>.wav``; None (with a warning) without espeak-ng."""
     if not synthesis.espeak_available():
-        print("warning: espeak-ng is not installed; answer.wav not written", file=sys.stderr)
+        print(f"warning: espeak-ng is not installed; {name}.wav not written", file=sys.stderr)
         return None
     rate, samples = synthesis.synthesise(text)
-    return audio.write_wav(out / "answer.wav", rate, samples)
+    return audio.write_wav(out / f"{name}.wav", rate, samples)
 
 
-def _message_frame(text: str, heard):
+def _message_frame(attempt: dict):
+    """One GIF frame of a spoken attempt: what was heard, and what the robot replied."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -240,9 +247,15 @@ def _message_frame(text: str, heard):
     import numpy as np
 
     fig = plt.figure(figsize=(6.0, 2.0), dpi=80)
-    heard_text = heard.text or "nothing"
-    fig.text(0.5, 0.62, f"heard: {heard_text} (confidence {heard.confidence:.2f})", ha="center")
-    fig.text(0.5, 0.32, text, ha="center")
+    heard_text = attempt["text"] or "nothing"
+    fig.text(
+        0.5,
+        0.62,
+        f"attempt {attempt['attempt']}: heard {heard_text} "
+        f"(confidence {attempt['confidence']:.2f})",
+        ha="center",
+    )
+    fig.text(0.5, 0.32, attempt["reply"] or "", ha="center")
     fig.canvas.draw()
     frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
@@ -358,7 +371,13 @@ def build_parser() -> argparse.ArgumentParser:
     source = find.add_mutually_exclusive_group()
     source.add_argument("--colour", default=None, help="the colour asked for (one of the nine)")
     source.add_argument(
-        "--speech", type=Path, default=None, help="a WAV file of the spoken command"
+        "--speech",
+        type=Path,
+        action="append",
+        default=None,
+        metavar="WAV",
+        help="a WAV file of the spoken command; repeat for successive attempts (the robot "
+        "asks again while the command is below the confidence threshold)",
     )
     find.add_argument("--seed", type=int, default=0, help="the room (default 0)")
     find.add_argument("--quick", action="store_true", help="the far row of the search only")

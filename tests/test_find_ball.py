@@ -245,3 +245,44 @@ def test_one_replay_for_every_tau_gives_the_traces_of_each_tau_alone():
             assert len(got.betp) == len(alone.betp)
             for x, y in zip(got.betp, alone.betp, strict=True):
                 np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.skipif(
+    not synthesis.espeak_available(), reason="espeak-ng is not installed (Debian package espeak-ng)"
+)
+def test_demo_asks_again_after_an_unintelligible_command_then_gives_up(tmp_path):
+    # attempt 1: a seeded hiss (real PocketSphinx finds no registered phrase in it);
+    # attempt 2: a good command
+    noise = 0.05 * np.random.default_rng(0).standard_normal(int(1.5 * 16000))
+    hiss = audio.write_wav(tmp_path / "hiss.wav", 16000, noise)
+    rate, samples = synthesis.synthesise("find the red ball", "en-us", 175)
+    good = audio.write_wav(tmp_path / "good.wav", rate, samples)
+    out = tmp_path / "out"
+    argv = ["demo", "find-ball", "--speech", str(hiss), "--speech", str(good)]
+    assert cli.main([*argv, "--seed", "2", "--quick", "--out", str(out)]) == 0
+    record = json.loads((out / "episode.json").read_text())
+    first, second = record["attempts"]
+    assert first["source"] == "hiss.wav" and not first["accepted"]
+    assert first["reply"] == fb.ASK_AGAIN and first["confidence"] < 0.8
+    assert second["source"] == "good.wav" and second["accepted"] and second["reply"] is None
+    assert second["text"] == "find the red ball" and second["confidence"] >= 0.8
+    assert record["recognised"] == {
+        k: second[k] for k in ("text", "colour", "confidence", "accepted")
+    }
+    assert record["requested"] == "red" and record["found"]
+    assert (out / "ask_again_1.wav").exists()
+    # only hiss: asked again once, then "I did not understand", no search
+    gave_up = tmp_path / "gave_up"
+    argv = ["demo", "find-ball", "--speech", str(hiss), "--speech", str(hiss)]
+    assert cli.main([*argv, "--out", str(gave_up)]) == 0
+    record = json.loads((gave_up / "episode.json").read_text())
+    assert [a["reply"] for a in record["attempts"]] == [fb.ASK_AGAIN, fb.GIVE_UP]
+    assert record["answer"] == fb.GIVE_UP and record["requested"] is None
+    assert not record["found"] and record["views"] == 0
+    rate, spoken = audio.read_wav(gave_up / "answer.wav")
+    assert spoken.size > 0.3 * rate
+
+
+def test_listen_needs_an_utterance():
+    with pytest.raises(ValueError, match="utterances"):
+        fb.listen([])

@@ -29,6 +29,7 @@ feeds each to every method still searching, until all have stopped.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -37,13 +38,16 @@ from nao_fusion.core import belief, colours, masses, rulebases
 from nao_fusion.evaluation import statistics
 from nao_fusion.sim import cameras, lighting, scenes
 from nao_fusion.sim.robot import NaoHead, SearchPattern, default_search_pattern
+from nao_fusion.speech import recognition
 from nao_fusion.studies.colour_fusion import combine_sources
 from nao_fusion.vision import balls as vision_balls
 
 __all__ = [
+    "ASK_AGAIN",
     "CAMERA_SETS",
     "CAUTIOUS_RULES",
     "DISCOUNT_RELIABILITY",
+    "GIVE_UP",
     "IP_WATCHER",
     "RULES",
     "Detection",
@@ -59,6 +63,7 @@ __all__ = [
     "episode_setup",
     "episodes_table",
     "fusion_gain",
+    "listen",
     "methods",
     "observe",
     "quick_search_pattern",
@@ -678,6 +683,65 @@ def answer_text(colour: str, position_xy=None) -> str:
     return f"I found the {colour} ball, {where}."
 
 
+#: What the robot says when a command is below the confidence threshold and it may ask again.
+ASK_AGAIN = "Sorry, I did not understand. Please say it again."
+
+#: What the robot says after the last attempt was below the threshold too.
+GIVE_UP = "I did not understand."
+
+
+def listen(utterances, recogniser=None) -> tuple[recognition.Recognition, list[dict]]:
+    """Hear the command, asking again while it is below the confidence threshold.
+
+    Thesis §2.1.2 and Appendix B.1: the command of highest confidence is kept; our reading
+    of "below a confidence threshold, ask again rather than guess" (docs/design.md §4.41):
+    every utterance is one attempt, in order; an attempt whose recognition is not accepted
+    (:attr:`nao_fusion.speech.recognition.Recognition.accepted`) is answered with
+    :data:`ASK_AGAIN` while utterances remain, and the last one with :data:`GIVE_UP`. The
+    first accepted attempt ends the dialogue (later utterances are not heard).
+
+    Parameters
+    ----------
+    utterances : sequence
+        The successive attempts: WAV paths, or ``(rate, samples)`` pairs.
+    recogniser : Recogniser, optional
+        Default :class:`nao_fusion.speech.recognition.Recogniser` (its own seed: the same
+        audio gives the same attempts).
+
+    Returns
+    -------
+    recognition : Recognition
+        The accepted one, else the last attempt's.
+    attempts : list of dict
+        Per attempt: ``attempt`` (1-based), ``source`` (the WAV's file name, or null),
+        ``text``, ``colour``, ``confidence``, ``accepted``, ``reply`` (what the robot said
+        then: :data:`ASK_AGAIN`, :data:`GIVE_UP`, or null when it went searching).
+
+    Raises
+    ------
+    ValueError
+        No utterance.
+    """
+    utterances = list(utterances)
+    if not utterances:
+        raise ValueError("utterances: expected at least one attempt (a WAV or (rate, samples))")
+    recogniser = recognition.Recogniser() if recogniser is None else recogniser
+    attempts: list[dict] = []
+    heard = None
+    for k, utterance in enumerate(utterances, start=1):
+        if isinstance(utterance, tuple):
+            rate, samples = utterance
+            heard, source = recogniser.recognise(samples, rate), None
+        else:
+            heard, source = recogniser.recognise_wav(utterance), Path(utterance).name
+        last = k == len(utterances)
+        reply = None if heard.accepted else (GIVE_UP if last else ASK_AGAIN)
+        attempts.append({"attempt": k, "source": source, **heard.as_dict(), "reply": reply})
+        if heard.accepted:
+            break
+    return heard, attempts
+
+
 # --------------------------------------------------------------------------------------------
 # Many episodes
 # --------------------------------------------------------------------------------------------
@@ -986,11 +1050,12 @@ def episode_record(
     answer: dict | None,
     text: str,
     recognised: dict | None = None,
+    attempts: list[dict] | None = None,
 ) -> dict:
     """The JSON record of a demonstrated episode (``episode.json``).
 
     Keys: ``seed``, ``requested``, ``recognised`` (``{text, colour, confidence, accepted}``
-    or null), ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``,
+    or null), ``attempts`` (every spoken attempt, :func:`listen`; null without speech), ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``,
     ``position_m`` ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text
     spoken), ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
     angles, time, detections, best BetP of the requested colour). Floats rounded to 4 digits.
@@ -1031,6 +1096,7 @@ def episode_record(
         "seed": setup.seed,
         "requested": setup.requested,
         "recognised": recognised,
+        "attempts": attempts,
         "method": method_label,
         "tau": result.tau,
         "found": trace.found,
