@@ -107,3 +107,12 @@ def test_synthesis_is_deterministic_and_checks_its_arguments():
         synthesis.synthesise("find the red ball", speed_wpm=10)
     with pytest.raises(ValueError, match="text"):
         synthesis.synthesise("  ")
+
+
+@needs_espeak
+def test_an_utterance_whose_lattice_has_unreadable_paths_is_still_recognised():
+    # "hello there" makes PocketSphinx's N-best iterator yield None among its paths
+    rate, samples = synthesis.synthesise("hello there", "en-us", 175)
+    heard = recognition.Recogniser().recognise(samples, rate)
+    assert isinstance(heard, recognition.Recognition)
+    assert 0.0 <= heard.confidence <= 1.0

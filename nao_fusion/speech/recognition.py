@@ -296,6 +296,8 @@ class Recogniser:
         if decoder.hyp() is None:
             return scores
         for hyp in itertools.islice(decoder.nbest(), N_BEST):
+            if hyp is None:  # the N-best iterator yields None for a path it cannot read
+                continue
             i = index.get(hyp.hypstr)
             if i is not None and hyp.score > 0:
                 scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)

@@ -1055,9 +1055,10 @@ def episode_record(
     """The JSON record of a demonstrated episode (``episode.json``).
 
     Keys: ``seed``, ``requested``, ``recognised`` (``{text, colour, confidence, accepted}``
-    or null), ``attempts`` (every spoken attempt, :func:`listen`; null without speech), ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``,
-    ``position_m`` ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text
-    spoken), ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
+    or null), ``attempts`` (every spoken attempt, :func:`listen`; null without speech),
+    ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``, ``position_m``
+    ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text spoken),
+    ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
     angles, time, detections, best BetP of the requested colour). Floats rounded to 4 digits.
     """
     setup = result.setup
