@@ -211,7 +211,9 @@ def test_rule_comparison_is_paired_and_says_inconclusive_when_the_interval_holds
     good, miss = (True, True, True), (True, False, False)
     # Dempster right in every episode, the cautious rule never: a clear difference
     clear = _rows({"dempster": [good] * 30, "cautious": [miss] * 30})
-    table = fb.rule_comparison(clear, n_boot=200).set_index(["cameras", "metric"])
+    table = fb.rule_comparison(clear, n_boot=200)
+    assert set(table["rule"]) == {"cautious"} and set(table["against"]) == {"dempster"}
+    table = table.set_index(["cameras", "metric"])
     assert table.loc[("nao", "success"), "value"] == -1.0
     assert table.loc[("nao", "success"), "verdict"] == "dempster better"
     assert table.loc[("nao", "success"), "n_differ"] == 30
@@ -286,3 +288,61 @@ def test_demo_asks_again_after_an_unintelligible_command_then_gives_up(tmp_path)
 def test_listen_needs_an_utterance():
     with pytest.raises(ValueError, match="utterances"):
         fb.listen([])
+
+
+def test_at_tau_keeps_one_threshold_and_names_a_missing_one():
+    one = _rows({"dempster": [(True, True, True)] * 3, "cautious": [(True, False, False)] * 3})
+    two = fb.episodes_table([*one.to_dict("records"), *one.assign(tau=0.9).to_dict("records")])
+    kept = fb.at_tau(two, 0.7)
+    assert len(kept) == len(one) and np.allclose(kept["tau"], 0.7)
+    assert len(fb.at_tau(two, 0.9)) == len(one)
+    with pytest.raises(ValueError, match="tau"):
+        fb.at_tau(two, 0.8)
+
+
+def test_sweep_and_paired_figures_draw_every_interval():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from nao_fusion.plotting import find_ball as pfb
+
+    good, miss = (True, True, True), (True, False, False)
+    rows = _rows({"dempster": [good] * 20, "cautious": [miss] * 10 + [good] * 10})
+    both = fb.episodes_table([*rows.to_dict("records"), *rows.assign(tau=0.9).to_dict("records")])
+    summary = fb.summary_table(both, n_boot=50)
+    fig = pfb.tau_sweep_figure(summary)
+    # one error bar container per method and panel
+    assert sum(len(ax.containers) for ax in fig.axes) == 2 * both["method"].nunique()
+    plt.close(fig)
+    gain = fb.fusion_gain(both, n_boot=50)
+    rules = fb.rule_comparison(both, n_boot=50)
+    fig = pfb.paired_figure(gain, rules, 0.7)
+    labels = [t.get_text() for t in fig.axes[1].get_yticklabels()]
+    assert labels == ["cautious − dempster, nao", "cautious − dempster, nao+ip"]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="rules"):
+        pfb.paired_figure(gain, rules.drop(columns="against"), 0.7)
+
+
+def test_the_cautious_rule_does_not_accumulate_repeated_views_and_dempster_does():
+    # the same ball, seen alike by NAO in five successive views: Denœux's cautious rule is
+    # idempotent, so the fused BetP is that of the least discounted (newest) view, whatever
+    # the number of views; Dempster's rule counts every view as new evidence
+    setup = fb.episode_setup(2, "red")
+    y_red = 1.0 + fb.colours.colour_index("red")  # the Sugeno constant of red
+    views = [
+        fb.View(
+            k, 0.0, 0.0, float(k), detections=[fb.Detection("nao", k, 0, 0, 5, 1.0, 0.0, y_red)]
+        )
+        for k in range(5)
+    ]
+    k = fb.colours.colour_index("red")
+    cautious = fb.decide(setup, views, fb.Method(("nao",), "cautious"), tau=1.0)
+    dempster = fb.decide(setup, views, fb.Method(("nao",), "dempster"), tau=1.0)
+    first = cautious.betp[0][0, k]
+    r = fb.DISCOUNT_RELIABILITY["nao"]
+    assert first == pytest.approx(r + (1 - r) / 9)  # one discounted certain detection
+    assert [b[0, k] for b in cautious.betp] == pytest.approx([first] * 5)
+    assert np.all(np.diff([b[0, k] for b in dempster.betp]) > 0)

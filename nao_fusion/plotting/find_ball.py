@@ -24,6 +24,7 @@ from nao_fusion.plotting.style import require_columns
 __all__ = [
     "episode_frames",
     "metrics_figure",
+    "paired_figure",
     "recognition_figure",
     "save_gif",
     "tau_sweep_figure",
@@ -253,27 +254,107 @@ def metrics_figure(summary: pd.DataFrame, tau: float) -> plt.Figure:
 
 
 def tau_sweep_figure(summary: pd.DataFrame) -> plt.Figure:
-    """Success against wrong-ball rate as τ varies, one line per method."""
-    require_columns(summary, ["tau", "method", "metric", "value"], "summary")
-    fig, ax = plt.subplots(figsize=(5.2, 3.8))
-    wide = summary.pivot_table(index=["method", "tau"], columns="metric", values="value")
-    for method, group in wide.groupby(level=0, sort=False):
-        g = group.droplevel(0).sort_index()
-        style = "-" if method.startswith("nao+ip") else "--"
-        ax.plot(g["wrong_ball"], g["success"], style, marker="o", label=method)
-        for tau, row in g.iterrows():
-            ax.annotate(
-                f"{tau:g}",
-                (row["wrong_ball"], row["success"]),
-                fontsize=6,
-                xytext=(3, 2),
-                textcoords="offset points",
+    """Success and wrong-ball rates against the stopping threshold τ, one line per method.
+
+    ``summary`` is :func:`nao_fusion.studies.find_ball.summary_table` over every τ; every
+    point carries its 95 % bootstrap interval over episodes. Methods are shifted slightly
+    along τ so that equal rates (Dempster, Yager and Florea often agree) stay visible.
+    """
+    require_columns(summary, ["tau", "method", "metric", "value", "ci_low", "ci_high"], "summary")
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 3.8), sharex=True)
+    methods = list(dict.fromkeys(summary["method"]))
+    taus = np.sort(summary["tau"].unique())
+    step = 0.6 * (np.min(np.diff(taus)) if taus.size > 1 else 0.1) / max(len(methods), 1)
+    for ax, (metric, label) in zip(
+        axes, (("success", "success rate"), ("wrong_ball", "wrong-ball rate")), strict=True
+    ):
+        for i, method in enumerate(methods):
+            sub = summary[(summary["method"] == method) & (summary["metric"] == metric)]
+            sub = sub.sort_values("tau")
+            x = sub["tau"].to_numpy(float) + (i - (len(methods) - 1) / 2) * step
+            y = sub["value"].to_numpy(float)
+            err = np.vstack([y - sub["ci_low"], sub["ci_high"] - y])
+            style = "-" if method.startswith("nao+ip") else "--"
+            ax.errorbar(
+                x,
+                y,
+                yerr=np.nan_to_num(err),
+                fmt=style,
+                marker="o",
+                ms=3,
+                lw=1,
+                capsize=2,
+                label=method,
             )
-    ax.set_xlabel("wrong-ball rate")
-    ax.set_ylabel("success rate")
-    ax.set_ylim(0, 1)
-    ax.legend(fontsize=7)
-    ax.set_title("the threshold τ trades success for wrong balls", fontsize=9)
+        ax.set_xticks(taus)
+        ax.set_xlabel("stopping threshold τ (fused BetP of the requested colour)")
+        ax.set_ylabel(label)
+        ax.set_ylim(0, 1 if metric == "success" else None)
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.suptitle(
+        "the threshold τ trades success for wrong balls (95 % bootstrap intervals over episodes)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def paired_figure(gain: pd.DataFrame, rules: pd.DataFrame, tau: float) -> plt.Figure:
+    """The paired differences at ``tau``, with their intervals and verdicts.
+
+    Left: NAO + IP − NAO alone per rule (:func:`nao_fusion.studies.find_ball.fusion_gain`);
+    right: each rule − its reference per camera set
+    (:func:`nao_fusion.studies.find_ball.rule_comparison`, several rules concatenated). One
+    row per comparison, success and wrong-ball differences side by side; an interval that
+    crosses 0 is drawn hollow (inconclusive).
+    """
+    require_columns(
+        gain, ["tau", "rule", "metric", "value", "ci_low", "ci_high", "verdict"], "gain"
+    )
+    require_columns(
+        rules,
+        ["rule", "against", "tau", "cameras", "metric", "value", "ci_low", "ci_high", "verdict"],
+        "rules",
+    )
+    g = gain[np.isclose(gain["tau"], tau)].assign(label=lambda d: "fused − NAO, " + d["rule"])
+    r = rules[np.isclose(rules["tau"], tau)].assign(
+        label=lambda d: d["rule"] + " − " + d["against"] + ", " + d["cameras"]
+    )
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 0.45 * max(len(g), len(r)) / 2 + 2.2))
+    for ax, table, title in zip(
+        axes, (g, r), ("camera sets (paired)", "rules (paired)"), strict=True
+    ):
+        labels = list(dict.fromkeys(table["label"]))
+        y = np.arange(len(labels))
+        for offset, (metric, colour) in zip(
+            (-0.15, 0.15), (("success", "tab:green"), ("wrong_ball", "tab:red")), strict=True
+        ):
+            sub = table[table["metric"] == metric].set_index("label").reindex(labels)
+            crosses = (sub["ci_low"] <= 0) & (sub["ci_high"] >= 0)
+            err = np.vstack([sub["value"] - sub["ci_low"], sub["ci_high"] - sub["value"]])
+            ax.errorbar(
+                sub["value"], y + offset, xerr=np.nan_to_num(err), fmt="none", ecolor=colour, lw=1
+            )
+            ax.scatter(
+                sub["value"],
+                y + offset,
+                s=22,
+                label=metric.replace("_", " "),
+                facecolors=np.where(crosses, "white", colour),
+                edgecolors=colour,
+                zorder=3,
+            )
+        ax.axvline(0, color="black", lw=0.6)
+        ax.set_yticks(y)
+        ax.set_yticklabels(labels, fontsize=7)
+        ax.invert_yaxis()
+        ax.set_xlabel("paired difference of rates")
+        ax.set_title(title, fontsize=9)
+    axes[0].legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        f"find the ball, τ = {tau:g}: paired bootstrap differences (hollow: interval holds 0)",
+        fontsize=9,
+    )
     fig.tight_layout()
     return fig
 

@@ -56,6 +56,7 @@ __all__ = [
     "Method",
     "View",
     "answer_text",
+    "at_tau",
     "centre_on",
     "decide",
     "decide_taus",
@@ -848,6 +849,27 @@ def run_episodes(
     return episodes_table([r for group in rows for r in group])
 
 
+def at_tau(episodes: pd.DataFrame, tau: float = TAU) -> pd.DataFrame:
+    """The rows of ``episodes`` at the threshold ``tau`` (one per episode × method).
+
+    :func:`run_episodes` gives every τ of a sweep; the main table
+    (``08_find_ball_episodes``) holds :data:`TAU` only, the sweep is summarised on its own
+    (:func:`summary_table` over all τ, the table ``08_tau_sweep``).
+
+    Raises
+    ------
+    ValueError
+        ``tau`` is not one of the thresholds of ``episodes``.
+    """
+    taus = np.unique(episodes["tau"].to_numpy(float))
+    match = np.isclose(episodes["tau"].to_numpy(float), float(tau))
+    if not match.any():
+        raise ValueError(
+            f"tau: expected one of the episodes' thresholds {taus.tolist()}, got {tau!r}"
+        )
+    return episodes[match].reset_index(drop=True)
+
+
 def episodes_table(rows: list[dict]) -> pd.DataFrame:
     """The episode rows as a DataFrame with the columns of :data:`EPISODE_COLUMNS`, rounded."""
     table = pd.DataFrame(rows, columns=list(EPISODE_COLUMNS))
@@ -1000,8 +1022,9 @@ def rule_comparison(
     Returns
     -------
     DataFrame
-        ``tau``, ``cameras``, ``metric`` (``success``, ``wrong_ball``), ``value``
-        (``rule`` − ``against``), ``ci_low``, ``ci_high``, ``n``, ``n_differ``, ``verdict``.
+        ``rule``, ``against``, ``tau``, ``cameras``, ``metric`` (``success``, ``wrong_ball``),
+        ``value`` (``rule`` − ``against``), ``ci_low``, ``ci_high``, ``n``, ``n_differ``,
+        ``verdict``.
 
     Raises
     ------
@@ -1021,7 +1044,7 @@ def rule_comparison(
         higher = d.ci_low > 0
         return f"{rule if higher == (_PAIRED_METRICS[metric] > 0) else against} better"
 
-    return _paired_comparison(
+    table = _paired_comparison(
         episodes,
         column="rule",
         a=rule,
@@ -1031,6 +1054,9 @@ def rule_comparison(
         n_boot=n_boot,
         seed=seed,
     )
+    table.insert(0, "against", against)
+    table.insert(0, "rule", rule)
+    return table
 
 
 def _r(value, digits: int = 4):
