@@ -194,3 +194,20 @@ def test_poisson_draws_have_poisson_moments(lam):
     assert draws.mean() == pytest.approx(lam, rel=0.01)
     assert draws.var() == pytest.approx(lam, rel=0.03)
     assert draws.min() >= 0
+
+
+def test_exposure_once_then_noise_is_apply_sensor_byte_for_byte():
+    from nao_fusion.sim.cameras import IP_CAMERA, WEBCAM, apply_sensor_noise, expose
+
+    rng = np.random.default_rng(11)
+    radiance = rng.uniform(0.0, 0.6, (48, 64, 3)).astype(np.float32)
+    for sensor in (NAO_TOP.sensor, IP_CAMERA.sensor, WEBCAM.sensor):
+        exposure = expose(radiance, sensor)  # once, for every frame of a still camera
+        for seed in (0, 1):
+            whole = apply_sensor(radiance, sensor, np.random.default_rng(seed))
+            split = apply_sensor_noise(exposure, sensor, np.random.default_rng(seed))
+            assert whole.dtype == split.dtype and np.array_equal(whole, split)
+    with pytest.raises(TypeError, match="exposure"):
+        apply_sensor_noise(radiance, NAO_TOP.sensor, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="radiance"):
+        expose(radiance[..., 0], NAO_TOP.sensor)

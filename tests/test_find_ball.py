@@ -346,3 +346,22 @@ def test_the_cautious_rule_does_not_accumulate_repeated_views_and_dempster_does(
     assert first == pytest.approx(r + (1 - r) / 9)  # one discounted certain detection
     assert [b[0, k] for b in cautious.betp] == pytest.approx([first] * 5)
     assert np.all(np.diff([b[0, k] for b in dempster.betp]) > 0)
+
+
+def test_one_tracker_for_every_rule_gives_each_method_its_own_traces():
+    setup = fb.episode_setup(4)
+    views = fb.observe(setup, fb.quick_search_pattern())
+    for cams in fb.CAMERA_SETS.values():
+        shared = fb.decide_rules(setup, views, cams, fb.RULES)
+        for rule in fb.RULES:
+            alone = fb.decide_taus(setup, views, fb.Method(cams, rule))
+            for tau in fb.TAUS:
+                got, want = shared[rule][tau], alone[tau]
+                assert (got.stop_view, got.chosen) == (want.stop_view, want.chosen)
+                assert len(got.betp) == len(want.betp)
+                for x, y in zip(got.betp, want.betp, strict=True):
+                    np.testing.assert_array_equal(x, y)
+    with pytest.raises(ValueError, match="cameras_used"):
+        fb.decide_rules(setup, views, ("ip",), fb.RULES)
+    with pytest.raises(ValueError, match="rules"):
+        fb.decide_rules(setup, views, ("nao",), ())

@@ -61,13 +61,16 @@ __all__ = [
     "XTION",
     "Camera",
     "DepthSensor",
+    "Exposure",
     "Intrinsics",
     "Pose",
     "Rig",
     "Sensor",
     "apply_depth_sensor",
     "apply_sensor",
+    "apply_sensor_noise",
     "depth_noise_sigma",
+    "expose",
     "rig_chapter3",
     "rig_chapter4",
 ]
@@ -323,6 +326,51 @@ def _mix(x: np.ndarray, m: np.ndarray) -> np.ndarray:
     return sum(x[..., j : j + 1] * m[:, j] for j in range(m.shape[1]))
 
 
+@dataclass(frozen=True)
+class Exposure:
+    """The noise-free first half of :func:`apply_sensor`: optics, colour response, exposure.
+
+    Attributes
+    ----------
+    electrons_mean : ndarray (H, W, 3) float32
+        Mean photo-electrons per pixel and channel (the Poisson means, capped at 1e7).
+    gain : float
+        Analogue gain chosen by auto exposure.
+
+    A fixed camera looking at a still scene has the same exposure at every frame; only the
+    noise differs (:func:`expose`, :func:`apply_sensor_noise`).
+    """
+
+    electrons_mean: np.ndarray
+    gain: float
+
+
+def expose(radiance: np.ndarray, sensor: Sensor) -> Exposure:
+    """Steps 1–3 of :func:`apply_sensor` (optics blur, colour matrix, auto exposure).
+
+    Deterministic: ``apply_sensor(radiance, sensor, rng)`` is
+    ``apply_sensor_noise(expose(radiance, sensor), sensor, rng)``, byte for byte.
+    """
+    if not isinstance(sensor, Sensor):
+        raise TypeError(f"sensor: expected Sensor, got {type(sensor).__name__}")
+    x = np.asarray(radiance, dtype=np.float32)
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise ValueError(f"radiance: expected shape (H, W, 3), got {x.shape}")
+    if not np.all(np.isfinite(x)) or x.min() < 0:
+        raise ValueError("radiance: expected finite non-negative values")
+    # 1. optics
+    if sensor.blur_sigma > 0:
+        x = cv2.GaussianBlur(x, (0, 0), sensor.blur_sigma)
+    # 2. colour response
+    x = np.maximum(_mix(x, np.asarray(sensor.colour_matrix, dtype=np.float32)), 0)
+    # 3. auto exposure
+    mean_lum = float(_mix(x, _LUMA[None, :])[..., 0].mean(dtype=np.float64))
+    m = sensor.ae_target / max(mean_lum, 1e-6)
+    t = min(m, sensor.max_exposure)
+    gain = float(np.clip(m / t, 1.0, sensor.max_gain))
+    return Exposure(np.minimum(x * t * sensor.full_well, 1e7), gain)
+
+
 def apply_sensor(radiance: np.ndarray, sensor: Sensor, rng: np.random.Generator) -> np.ndarray:
     """Turn linear scene radiance into the image a camera would deliver.
 
@@ -343,23 +391,21 @@ def apply_sensor(radiance: np.ndarray, sensor: Sensor, rng: np.random.Generator)
         raise TypeError(f"sensor: expected Sensor, got {type(sensor).__name__}")
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
-    x = np.asarray(radiance, dtype=np.float32)
-    if x.ndim != 3 or x.shape[2] != 3:
-        raise ValueError(f"radiance: expected shape (H, W, 3), got {x.shape}")
-    if not np.all(np.isfinite(x)) or x.min() < 0:
-        raise ValueError("radiance: expected finite non-negative values")
-    # 1. optics
-    if sensor.blur_sigma > 0:
-        x = cv2.GaussianBlur(x, (0, 0), sensor.blur_sigma)
-    # 2. colour response
-    x = np.maximum(_mix(x, np.asarray(sensor.colour_matrix, dtype=np.float32)), 0)
-    # 3. auto exposure
-    mean_lum = float(_mix(x, _LUMA[None, :])[..., 0].mean(dtype=np.float64))
-    m = sensor.ae_target / max(mean_lum, 1e-6)
-    t = min(m, sensor.max_exposure)
-    gain = float(np.clip(m / t, 1.0, sensor.max_gain))
+    return apply_sensor_noise(expose(radiance, sensor), sensor, rng)
+
+
+def apply_sensor_noise(exposure: Exposure, sensor: Sensor, rng: np.random.Generator) -> np.ndarray:
+    """Steps 4–8 of :func:`apply_sensor` on an :func:`expose` result: noise, ADC, white
+    balance, output transfer, chroma subsampling, JPEG. Returns an (H, W, 3) uint8 image."""
+    if not isinstance(exposure, Exposure):
+        raise TypeError(f"exposure: expected Exposure, got {type(exposure).__name__}")
+    if not isinstance(sensor, Sensor):
+        raise TypeError(f"sensor: expected Sensor, got {type(sensor).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
+    gain = exposure.gain
     # 4. Poisson–Gaussian noise, full-well clipping, 10-bit ADC
-    electrons = _poisson(np.minimum(x * t * sensor.full_well, 1e7), rng)
+    electrons = _poisson(exposure.electrons_mean, rng)
     electrons += sensor.read_noise * rng.standard_normal(electrons.shape, dtype=np.float32)
     raw = np.clip(np.minimum(electrons, sensor.full_well) / sensor.full_well * gain, 0, 1)
     raw = np.round(raw * 1023) / 1023

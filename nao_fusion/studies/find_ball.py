@@ -59,6 +59,7 @@ __all__ = [
     "at_tau",
     "centre_on",
     "decide",
+    "decide_rules",
     "decide_taus",
     "episode_record",
     "episode_setup",
@@ -338,25 +339,32 @@ def _nao_search_camera(head: NaoHead, yaw: float, pitch: float) -> cameras.Camer
 
 
 class _Tracker:
-    """Associates one camera set's detections by floor position; fuses each track's masses."""
+    """Associates one camera set's detections by floor position; discounts each track's masses.
 
-    def __init__(self, method: Method, reliability: dict, forgetting: float, gate_m: float):
-        self.method = method
+    The tracks and the discounted sources do not depend on the combination rule: one tracker
+    serves every rule of a camera set (:func:`decide_rules`).
+    """
+
+    def __init__(
+        self, cameras: tuple[str, ...], reliability: dict, forgetting: float, gate_m: float
+    ):
+        self.cameras = tuple(cameras)
         self.reliability = reliability
         self.forgetting = forgetting
         self.gate_m = gate_m
         self.tracks: list[list[Detection]] = []
-        self.masses: list[list[belief.MassFunction]] = []  # per track: its detections' masses
+        # per track: its detections' masses, focal sets and masses stacked (n_detections, 2)
+        self.focal: list[list[np.ndarray]] = []
+        self.mass: list[list[np.ndarray]] = []
 
     def add(self, detections: list[Detection]) -> None:
         used: set[tuple[str, int]] = set()  # a track takes one detection per camera and view
-        mine = [d for d in detections if d.camera in self.method.cameras]
+        mine = [d for d in detections if d.camera in self.cameras]
         if not mine:
             return
         # every detection's mass once, when it arrives (it does not depend on the view)
         m = masses.from_fuzzy_output(np.array([d.y_sugeno for d in mine]), EPSILON, _FRAME)
         for j, det in enumerate(mine):
-            mass_j = belief.MassFunction(_FRAME, m.focal[j], m.mass[j], validate=False)
             best, best_d = None, self.gate_m
             for i in range(len(self.tracks)):
                 if (det.camera, i) in used:
@@ -366,28 +374,45 @@ class _Tracker:
                     best, best_d = i, d
             if best is None:
                 self.tracks.append([det])
-                self.masses.append([mass_j])
+                self.focal.append([m.focal[j]])
+                self.mass.append([m.mass[j]])
                 best = len(self.tracks) - 1
             else:
                 self.tracks[best].append(det)
-                self.masses[best].append(mass_j)
+                self.focal[best].append(m.focal[j])
+                self.mass[best].append(m.mass[j])
             used.add((det.camera, best))
 
     def position(self, i: int) -> np.ndarray:
         """Floor position of track ``i``: the mean of its detections (m)."""
         return np.mean([(d.x, d.y) for d in self.tracks[i]], axis=0)
 
-    def betp(self, now: int) -> np.ndarray:
-        """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
-        out = np.zeros((len(self.tracks), len(colours.COLOURS)))
+    def sources(self, now: int) -> list[list[belief.MassFunction]]:
+        """Per track, its detections' masses discounted by camera and age at view ``now``.
+
+        One discounting of the track's stacked masses (the same element-wise arithmetic as
+        discounting each alone), split into one source per detection.
+        """
+        out = []
         for i, track in enumerate(self.tracks):
             r = np.array(
                 [self.reliability[d.camera] * self.forgetting ** (now - d.view) for d in track]
             )
-            sources = belief.discount(self.masses[i], list(r))
-            fused = sources[0] if len(sources) == 1 else _combine(sources, self.method.rule)
-            out[i] = fused.pignistic()
+            stacked = belief.MassFunction(
+                _FRAME, np.stack(self.focal[i]), np.stack(self.mass[i]), validate=False
+            )
+            discounted = belief.discount(stacked, r)
+            out.append([discounted[j] for j in range(len(track))])
         return out
+
+
+def _fused_betp(sources: list[list[belief.MassFunction]], rule: str) -> np.ndarray:
+    """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
+    out = np.zeros((len(sources), len(colours.COLOURS)))
+    for i, track in enumerate(sources):
+        fused = track[0] if len(track) == 1 else _combine(track, rule)
+        out[i] = fused.pignistic()
+    return out
 
 
 def _combine(sources, rule: str):
@@ -458,7 +483,11 @@ def observe(
     head = NaoHead()
     scene = setup.scene
     ip_cam = _resized(IP_WATCHER, IP_SEARCH_RESOLUTION)
-    ip_raster = scenes.raster(scene, ip_cam) if "ip" in cameras_used else None
+    # the IP camera is still and so is the room: one raster and one exposure per episode,
+    # fresh sensor noise at every view (the same images as apply_sensor on the raster)
+    ip_exposure = None
+    if "ip" in cameras_used:
+        ip_exposure = cameras.expose(scenes.raster(scene, ip_cam).radiance, ip_cam.sensor)
     times = pattern.times_s()
     views = []
     try:
@@ -471,9 +500,9 @@ def observe(
             )
             if keep_images:
                 view.images["nao"] = frame.image
-            if ip_raster is not None:
+            if ip_exposure is not None:
                 rng = np.random.default_rng(_seeds(setup.seed, 2, k))
-                ip_image = cameras.apply_sensor(ip_raster.radiance, ip_cam.sensor, rng)
+                ip_image = cameras.apply_sensor_noise(ip_exposure, ip_cam.sensor, rng)
                 view.detections += _detect(
                     ip_image, ip_cam, k, system, hough_for(ip_cam.intrinsics.width)
                 )
@@ -537,6 +566,42 @@ def decide_taus(
     dict
         τ (float) → :class:`MethodTrace`.
     """
+    if not isinstance(method, Method):
+        raise TypeError(f"method: expected Method, got {type(method).__name__}")
+    traces = decide_rules(
+        setup,
+        views,
+        method.cameras,
+        (method.rule,),
+        taus=taus,
+        forgetting=forgetting,
+        reliability=reliability,
+    )
+    return traces[method.rule]
+
+
+def decide_rules(
+    setup: EpisodeSetup,
+    views: list[View],
+    cameras_used: tuple[str, ...],
+    rules: tuple[str, ...] = RULES,
+    *,
+    taus: tuple[float, ...] = TAUS,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+) -> dict[str, dict[float, MethodTrace]]:
+    """:func:`decide_taus` for every rule of ``rules`` on one camera set, from one replay.
+
+    The association of detections into tracks and their discounting do not depend on the
+    rule: they are done once per view for all rules, and only the combination is done per
+    rule (while that rule still searches). The traces are those of :func:`decide_taus` for
+    each method ``Method(cameras_used, rule)`` alone (docs/design.md §4.42).
+
+    Returns
+    -------
+    dict
+        rule → τ (float) → :class:`MethodTrace`.
+    """
     taus = tuple(float(t) for t in taus)
     if not taus:
         raise ValueError("taus: expected at least one BetP threshold")
@@ -545,46 +610,59 @@ def decide_taus(
             raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
     if not 0 < forgetting <= 1:
         raise ValueError(f"forgetting: expected λ in (0, 1], got {forgetting!r}")
-    if not isinstance(method, Method):
-        raise TypeError(f"method: expected Method, got {type(method).__name__}")
+    cameras_used = tuple(cameras_used)
+    if cameras_used not in CAMERA_SETS.values():
+        raise ValueError(
+            f"cameras_used: expected one of {tuple(CAMERA_SETS.values())}, got {cameras_used!r}"
+        )
+    rules = tuple(rules)
+    if not rules:
+        raise ValueError("rules: expected at least one combination rule")
     reliability = dict(DISCOUNT_RELIABILITY if reliability is None else reliability)
-    if method.rule in CAUTIOUS_RULES:
-        dogmatic = {c: r for c, r in reliability.items() if c in method.cameras and r >= 1}
-        if dogmatic:
-            raise ValueError(
-                f"reliability: the {method.rule} rule needs masses with m(Ω) > 0, which a "
-                f"reliability of 1 does not guarantee (got {dogmatic}); docs/design.md §4.40"
-            )
+    for rule in rules:
+        if rule in CAUTIOUS_RULES:
+            dogmatic = {c: r for c, r in reliability.items() if c in cameras_used and r >= 1}
+            if dogmatic:
+                raise ValueError(
+                    f"reliability: the {rule} rule needs masses with m(Ω) > 0, which a "
+                    f"reliability of 1 does not guarantee (got {dogmatic}); docs/design.md §4.40"
+                )
     target = colours.colour_index(setup.requested)
-    tracker = _Tracker(method, reliability, forgetting, GATE_M)
-    betps: list[np.ndarray] = []
+    tracker = _Tracker(cameras_used, reliability, forgetting, GATE_M)
+    betps: dict[str, list[np.ndarray]] = {rule: [] for rule in rules}
     positions: list[np.ndarray] = []
-    stops: dict[float, int] = {}
+    stops: dict[str, dict[float, int]] = {rule: {} for rule in rules}
+    searching = list(dict.fromkeys(rules))
     for view in views:
+        if not searching:
+            break
         tracker.add(view.detections)
-        betp = tracker.betp(view.index)
-        betps.append(betp)
+        sources = tracker.sources(view.index)
         positions.append(
             np.array([tracker.position(i) for i in range(len(tracker.tracks))]).reshape(-1, 2)
         )
-        best = betp[:, target].max() if betp.shape[0] else -np.inf
+        for rule in searching:
+            betp = _fused_betp(sources, rule)
+            betps[rule].append(betp)
+            best = betp[:, target].max() if betp.shape[0] else -np.inf
+            for tau in taus:
+                if tau not in stops[rule] and best >= tau:
+                    stops[rule][tau] = len(betps[rule]) - 1
+        searching = [rule for rule in searching if len(stops[rule]) < len(set(taus))]
+    out: dict[str, dict[float, MethodTrace]] = {}
+    for rule in rules:
+        out[rule] = {}
         for tau in taus:
-            if tau not in stops and best >= tau:
-                stops[tau] = len(betps) - 1
-        if len(stops) == len(set(taus)):
-            break
-    out = {}
-    for tau in taus:
-        trace = MethodTrace(method)
-        k = stops.get(tau, len(views) - 1)
-        trace.betp = betps[: k + 1]
-        trace.positions = positions[: k + 1]
-        if tau in stops:
-            trace.stop_view = views[k].index
-            trace.chosen = int(np.argmax(betps[k][:, target]))
-        else:
-            trace.stop_view = len(views) - 1
-        out[tau] = trace
+            trace = MethodTrace(Method(cameras_used, rule))
+            k = stops[rule].get(tau, len(views) - 1)
+            trace.betp = betps[rule][: k + 1]
+            trace.positions = positions[: k + 1]
+            if tau in stops[rule]:
+                trace.stop_view = views[k].index
+                trace.chosen = int(np.argmax(betps[rule][k][:, target]))
+            else:
+                trace.stop_view = len(views) - 1
+            out[rule][tau] = trace
     return out
 
 
@@ -821,7 +899,10 @@ def _episode_rows_of_seed(item: tuple[int, tuple[float, ...]]) -> list[dict]:
     seed, taus = item
     setup = episode_setup(seed)
     views = observe(setup)
-    per_method = {m.label: decide_taus(setup, views, m, taus=taus) for m in methods()}
+    per_method = {}
+    for cams in CAMERA_SETS.values():
+        for rule, by_tau in decide_rules(setup, views, cams, RULES, taus=taus).items():
+            per_method[Method(cams, rule).label] = by_tau
     rows = []
     for tau in taus:
         traces = {label: by_tau[tau] for label, by_tau in per_method.items()}
