@@ -116,3 +116,36 @@ def test_an_utterance_whose_lattice_has_unreadable_paths_is_still_recognised():
     heard = recognition.Recogniser().recognise(samples, rate)
     assert isinstance(heard, recognition.Recognition)
     assert 0.0 <= heard.confidence <= 1.0
+
+
+@needs_espeak
+def test_recognition_does_not_depend_on_what_was_heard_before():
+    # PocketSphinx carries its cepstral-mean estimate across utterances; the recogniser
+    # must not: the same audio scores the same after any other utterance
+    rec = recognition.Recogniser()
+    pink = synthesis.synthesise("nao find the pink ball", "en-us+f3", 175)
+    red = synthesis.synthesise("find the red ball", "en-gb", 140)
+
+    def scores(rate, samples):
+        from nao_fusion.speech import audio as a
+
+        y = a.resample_to(np.asarray(samples, float), rate, recognition.MODEL_RATE_HZ)
+        return rec.phrase_scores(a.to_int16(y + a.noise_floor(y.size, -60.0, 0)).tobytes())
+
+    first = scores(*pink)
+    scores(*red)
+    again = scores(*pink)
+    assert np.isfinite(first).any()
+    np.testing.assert_array_equal(first, again)
+
+
+@needs_espeak
+def test_trials_do_not_depend_on_the_number_of_workers():
+    from nao_fusion.studies import speech_commands as sc
+
+    grid = dict(voices=("en-us", "en-gb"), speeds=(175,), terms=("red", "purple"))
+    grid["carriers"] = recognition.CARRIERS[:1]
+    one = sc.recognition_trials(**grid, jobs=1)
+    two = sc.recognition_trials(**grid, jobs=2)
+    assert len(one) == 2 * 2 * len(sc.SETTINGS)
+    assert one.equals(two)

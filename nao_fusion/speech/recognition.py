@@ -186,6 +186,24 @@ def _decoder(wide: bool):
     return decoder
 
 
+def _decode(decoder, pcm: bytes) -> None:
+    """Decode the whole utterance ``pcm`` (16 kHz int16 bytes) so that the result depends on
+    it alone.
+
+    PocketSphinx carries its cepstral-mean estimate from one utterance to the next: the
+    same audio decoded after another utterance scores differently (seen with the 5.1
+    wheel whatever ``cmn`` says), so a command's recognition would depend on what was heard
+    before it and on the order of a batch. After one pass over an utterance the estimate
+    is a function of that utterance only; the second pass, the one kept, is therefore a
+    pure function of the audio — the utterance's own cepstral mean, as batch CMN intends
+    (docs/design.md §4.44).
+    """
+    for _ in range(2):
+        decoder.start_utt()
+        decoder.process_raw(pcm, full_utt=True)
+        decoder.end_utt()
+
+
 def _search(decoder, grammar: str) -> None:
     """Activate the grammar search of ``grammar`` in ``decoder`` (added once per decoder)."""
     name = "commands_" + hashlib.sha256(grammar.encode()).hexdigest()[:12]
@@ -267,9 +285,7 @@ class Recogniser:
     def _grammar(self, pcm: bytes) -> Recognition:
         decoder = _decoder(False)
         _search(decoder, self.grammar)
-        decoder.start_utt()
-        decoder.process_raw(pcm, full_utt=True)
-        decoder.end_utt()
+        _decode(decoder, pcm)
         hyp = decoder.hyp()
         if hyp is None or not hyp.hypstr:
             return Recognition(None, None, 0.0, False, "grammar")
@@ -287,9 +303,7 @@ class Recogniser:
         """
         decoder = _decoder(True)
         _search(decoder, self.grammar)
-        decoder.start_utt()
-        decoder.process_raw(pcm, full_utt=True)
-        decoder.end_utt()
+        _decode(decoder, pcm)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
         scores = np.full(len(self._phrases), -np.inf)

@@ -47,26 +47,12 @@ SETTINGS: dict[str, dict] = {
 }
 
 
-def recognition_trials(
-    voices=VOICES,
-    speeds=SPEEDS,
-    carriers=recognition.CARRIERS,
-    settings: dict | None = None,
-    terms=colours.COLOURS,
-) -> pd.DataFrame:
-    """Synthesise every command and recognise it with every setting.
-
-    Returns
-    -------
-    DataFrame
-        One row per (setting, voice, speed, carrier, colour): ``setting``, ``voice``,
-        ``speed_wpm``, ``carrier``, ``colour``, ``heard`` (recognised colour or None),
-        ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``.
-    """
-    settings = SETTINGS if settings is None else settings
+def _trials_of(item: tuple) -> list[dict]:
+    """The rows of one (voice, speed): every carrier × term, recognised by every setting."""
+    voice, speed, carriers, terms, settings = item
     recognisers = {name: recognition.Recogniser(**kw) for name, kw in settings.items()}
     rows = []
-    for voice, speed, carrier, term in itertools.product(voices, speeds, carriers, terms):
+    for carrier, term in itertools.product(carriers, terms):
         rate, samples = synthesis.synthesise(carrier.format(colour=term), voice, int(speed))
         for name, rec in recognisers.items():
             heard = rec.recognise(samples, rate)
@@ -84,7 +70,56 @@ def recognition_trials(
                     "accepted_wrong": bool(heard.accepted and heard.colour != term),
                 }
             )
-    return pd.DataFrame(rows)
+    return rows
+
+
+def recognition_trials(
+    voices=VOICES,
+    speeds=SPEEDS,
+    carriers=recognition.CARRIERS,
+    settings: dict | None = None,
+    terms=colours.COLOURS,
+    *,
+    jobs: int | None = 1,
+) -> pd.DataFrame:
+    """Synthesise every command and recognise it with every setting.
+
+    A recognition is a function of its utterance alone (PocketSphinx's state is not carried
+    from one utterance to the next, :mod:`nao_fusion.speech.recognition`), so the trials
+    can be spread over ``jobs`` worker processes (one task per voice and speed) and the
+    table does not depend on ``jobs``.
+
+    Returns
+    -------
+    DataFrame
+        One row per (setting, voice, speed, carrier, colour): ``setting``, ``voice``,
+        ``speed_wpm``, ``carrier``, ``colour``, ``heard`` (recognised colour or None),
+        ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``;
+        in the order voice, speed, carrier, colour, setting.
+    """
+    from nao_fusion.data.registry import run_jobs
+
+    settings = dict(SETTINGS if settings is None else settings)
+    for kw in settings.values():
+        recognition.Recogniser(**kw)  # a bad setting fails here, named, before any work
+    items = [
+        (voice, int(speed), tuple(carriers), tuple(terms), settings)
+        for voice, speed in itertools.product(voices, speeds)
+    ]
+    groups = run_jobs(_trials_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
+    columns = [
+        "setting",
+        "voice",
+        "speed_wpm",
+        "carrier",
+        "colour",
+        "heard",
+        "confidence",
+        "accepted",
+        "correct",
+        "accepted_wrong",
+    ]
+    return pd.DataFrame([r for g in groups for r in g], columns=columns)
 
 
 def proportion_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
