@@ -186,9 +186,14 @@ def _decoder(wide: bool):
     return decoder
 
 
-def _decode(decoder, pcm: bytes) -> None:
-    """Decode the whole utterance ``pcm`` (16 kHz int16 bytes) so that the result depends on
-    it alone.
+#: The grammar of the first, priming pass of :func:`_decode` (one word: a cheap search; the
+#: estimate it leaves does not depend on the search).
+_PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar priming;\npublic <priming> = ball;"
+
+
+def _decode(decoder, pcm: bytes, grammar: str) -> None:
+    """Decode the whole utterance ``pcm`` (16 kHz int16 bytes) with the grammar search of
+    ``grammar`` so that the result depends on the utterance alone.
 
     PocketSphinx carries its cepstral-mean estimate from one utterance to the next: the
     same audio decoded after another utterance scores differently (seen with the 5.1
@@ -196,12 +201,20 @@ def _decode(decoder, pcm: bytes) -> None:
     before it and on the order of a batch. After one pass over an utterance the estimate
     is a function of that utterance only; the second pass, the one kept, is therefore a
     pure function of the audio — the utterance's own cepstral mean, as batch CMN intends
-    (docs/design.md §4.44).
+    (docs/design.md §4.44). The first pass runs a one-word grammar: the estimate is the
+    acoustic front end's, whatever the search (the kept pass is the same, byte for byte, as
+    after a first pass with the full grammar), and the small search costs less.
     """
-    for _ in range(2):
-        decoder.start_utt()
-        decoder.process_raw(pcm, full_utt=True)
-        decoder.end_utt()
+    if decoder.get_fsg("priming") is None:
+        decoder.add_jsgf_string("priming", _PRIMING_GRAMMAR)
+    decoder.activate_search("priming")
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
+    _search(decoder, grammar)
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
 
 
 def _search(decoder, grammar: str) -> None:
@@ -284,8 +297,7 @@ class Recogniser:
 
     def _grammar(self, pcm: bytes) -> Recognition:
         decoder = _decoder(False)
-        _search(decoder, self.grammar)
-        _decode(decoder, pcm)
+        _decode(decoder, pcm, self.grammar)
         hyp = decoder.hyp()
         if hyp is None or not hyp.hypstr:
             return Recognition(None, None, 0.0, False, "grammar")
@@ -302,8 +314,7 @@ class Recogniser:
         score is that of its best path. A phrase on no listed path scores −inf.
         """
         decoder = _decoder(True)
-        _search(decoder, self.grammar)
-        _decode(decoder, pcm)
+        _decode(decoder, pcm, self.grammar)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
         scores = np.full(len(self._phrases), -np.inf)
