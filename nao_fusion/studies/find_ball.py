@@ -595,7 +595,7 @@ def decide_rules(
     The association of detections into tracks and their discounting do not depend on the
     rule: they are done once per view for all rules, and only the combination is done per
     rule (while that rule still searches). The traces are those of :func:`decide_taus` for
-    each method ``Method(cameras_used, rule)`` alone (docs/design.md §4.42).
+    each method ``Method(cameras_used, rule)`` alone (docs/design.md §4.43).
 
     Returns
     -------
