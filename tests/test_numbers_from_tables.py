@@ -54,7 +54,8 @@ EXTRA_TABLES: dict[str, tuple[str, ...]] = {
     "00": ("claims.csv",),
 }
 
-_NUMBER = re.compile(r"(?<![\w.§])(-?\d+\.\d+|\d+(?:\.\d+)?\s?%)(?![\w.]*\d)")
+# a percentage first, so that "41.5%" is read as a percentage, not as 41.5
+_NUMBER = re.compile(r"(?<![\w.§])(\d+(?:\.\d+)?\s?%|-?\d+\.\d+)(?![\w.]*\d)")
 _NOT_RESULTS = [
     re.compile(r"\]\([^)]*\)"),  # link targets
     re.compile(r"`[^`]*`"),  # inline code
@@ -114,13 +115,18 @@ def _parameters(nb: dict) -> list[float]:
     return out
 
 
-def stray_numbers(notebook: Path) -> list[str]:
-    """The numbers of a notebook's markdown that no table of that notebook holds."""
-    nb = json.loads(notebook.read_text())
+def _notebook_values(notebook: Path, nb: dict) -> np.ndarray:
+    """Every value of a notebook's own tables, the extra tables, claims.csv and its parameters."""
     prefix = notebook.name[:2]
     extra = [p for pattern in EXTRA_TABLES.get(prefix, ()) for p in sorted(FIGURES.glob(pattern))]
     tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), *extra, FIGURES / "claims.csv")
-    values = np.concatenate([_table_values(tables), np.array(_parameters(nb))])
+    return np.concatenate([_table_values(tables), np.array(_parameters(nb))])
+
+
+def stray_numbers(notebook: Path) -> list[str]:
+    """The numbers of a notebook's markdown that no table of that notebook holds."""
+    nb = json.loads(notebook.read_text())
+    values = _notebook_values(notebook, nb)
     stray = []
     for index, cell in enumerate(nb["cells"]):
         if cell["cell_type"] != "markdown":
@@ -131,9 +137,42 @@ def stray_numbers(notebook: Path) -> list[str]:
     return stray
 
 
+#: Notebooks whose *rendered* prose — the Markdown that code cells display, tables excluded —
+#: is checked as well: its numbers are formatted from the computed tables at run time, and
+#: must be values of the tables committed with it (a sentence from a stale run fails).
+RENDERED_CHECKED: tuple[str, ...] = ("08_find_the_ball.ipynb",)
+
+
+def rendered_prose(cell: dict) -> str:
+    """The Markdown a code cell displayed, without its table rows (lines starting with "|")."""
+    parts = []
+    for output in cell.get("outputs", []):
+        text = output.get("data", {}).get("text/markdown")
+        if text is None:
+            continue
+        text = "".join(text) if isinstance(text, list) else text
+        parts += [line for line in text.splitlines() if not line.lstrip().startswith("|")]
+    return "\n".join(parts)
+
+
+def rendered_stray_numbers(notebook: Path) -> list[str]:
+    """The numbers of a notebook's rendered prose that no table of that notebook holds."""
+    nb = json.loads(notebook.read_text())
+    values = _notebook_values(notebook, nb)
+    stray = []
+    for index, cell in enumerate(nb["cells"]):
+        if cell["cell_type"] != "code":
+            continue
+        for number in numbers_in(rendered_prose(cell)):
+            if not is_in_tables(number, values):
+                stray.append(f"{notebook.name} cell {index} (output): {number}")
+    return stray
+
+
 def test_number_detection_skips_references_and_code():
     text = "§2.5.1, Table 3.11, Figs 2.16–2.19: 0.97 (82 %), 95 % intervals, `-p EPSILON 0.3`, v1.2"
     assert numbers_in(text) == ["0.97", "82%"]
+    assert numbers_in("41.5% of 0.25") == ["41.5%", "0.25"]
     values = np.array([0.9648, 0.8213])
     assert is_in_tables("0.96", values) and not is_in_tables("0.97", values)
     assert is_in_tables("82%", values) and is_in_tables("0.965", values)
@@ -143,6 +182,27 @@ def test_number_detection_skips_references_and_code():
 def test_notebook_markdown_numbers_are_in_its_tables(name):
     stray = stray_numbers(ROOT / "notebooks" / name)
     assert not stray, "numbers typed in markdown that no table holds:\n" + "\n".join(stray)
+
+
+@pytest.mark.parametrize("name", RENDERED_CHECKED)
+def test_notebook_rendered_prose_numbers_are_in_its_tables(name):
+    notebook = ROOT / "notebooks" / name
+    assert any(rendered_prose(c) for c in json.loads(notebook.read_text())["cells"]), name
+    stray = rendered_stray_numbers(notebook)
+    assert not stray, "numbers in rendered prose that no table holds:\n" + "\n".join(stray)
+
+
+def test_rendered_prose_skips_tables_and_catches_a_stale_number():
+    cell = {
+        "outputs": [
+            {"data": {"text/markdown": "| a | b |\n|---|---|\n| 0.123 | 4 |"}},
+            {"data": {"text/markdown": ["Success in ", "41.5% [30.0%, 50.0%] of the episodes."]}},
+        ]
+    }
+    prose = rendered_prose(cell)
+    assert "0.123" not in prose and numbers_in(prose) == ["41.5%", "30.0%", "50.0%"]
+    values = np.array([0.415, 0.30])
+    assert [n for n in numbers_in(prose) if not is_in_tables(n, values)] == ["50.0%"]
 
 
 def test_readme_results_block_numbers_are_in_the_tables():
