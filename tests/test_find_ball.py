@@ -175,3 +175,193 @@ def test_summary_rates_come_from_the_episode_rows():
     assert summary[("nao/dempster", "success")] == 0.5  # right ball, right "not found"
     assert summary[("nao/dempster", "wrong_ball")] == 0.25
     assert summary[("nao/dempster", "false_find_when_absent")] == 0.5
+
+
+def _rows(outcomes, rules=("dempster", "cautious"), cams=("nao", "nao+ip")):
+    """Episode rows from ``outcomes[rule] = [(present, found, correct), ...]`` (every camera set)."""
+    rows = []
+    for rule in rules:
+        for seed, (present, found, correct) in enumerate(outcomes[rule]):
+            for cam in cams:
+                rows.append(
+                    {
+                        "episode": seed,
+                        "method": f"{cam}/{rule}",
+                        "cameras": cam,
+                        "rule": rule,
+                        "tau": 0.7,
+                        "requested": "red",
+                        "present": present,
+                        "n_balls": 3,
+                        "lighting": "daylight",
+                        "found": found,
+                        "correct": correct,
+                        "wrong_ball": found and not correct,
+                        "success": correct if present else not found,
+                        "views": 3,
+                        "time_s": 1.0,
+                        "position_error_m": np.nan,
+                        "betp_requested": np.nan,
+                    }
+                )
+    return fb.episodes_table(rows)
+
+
+def test_rule_comparison_is_paired_and_says_inconclusive_when_the_interval_holds_zero():
+    good, miss = (True, True, True), (True, False, False)
+    # Dempster right in every episode, the cautious rule never: a clear difference
+    clear = _rows({"dempster": [good] * 30, "cautious": [miss] * 30})
+    table = fb.rule_comparison(clear, n_boot=200)
+    assert set(table["rule"]) == {"cautious"} and set(table["against"]) == {"dempster"}
+    table = table.set_index(["cameras", "metric"])
+    assert table.loc[("nao", "success"), "value"] == -1.0
+    assert table.loc[("nao", "success"), "verdict"] == "dempster better"
+    assert table.loc[("nao", "success"), "n_differ"] == 30
+    assert table.loc[("nao", "wrong_ball"), "verdict"] == "inconclusive"  # both 0: [0, 0]
+    # one episode in thirty differs: the interval holds 0
+    close = _rows({"dempster": [good] * 30, "cautious": [miss] + [good] * 29})
+    row = fb.rule_comparison(close, n_boot=200).set_index(["cameras", "metric"])
+    assert row.loc[("nao+ip", "success"), "ci_low"] < 0 <= row.loc[("nao+ip", "success"), "ci_high"]
+    assert row.loc[("nao+ip", "success"), "verdict"] == "inconclusive"
+    with pytest.raises(ValueError, match="against"):
+        fb.rule_comparison(clear, against="pcr6")
+
+
+def test_cautious_is_a_method_and_refuses_dogmatic_reliabilities():
+    assert "cautious" in fb.RULES
+    assert fb.Method(("nao", "ip"), "cautious") in fb.methods()
+    setup = fb.episode_setup(2, "red")
+    with pytest.raises(ValueError, match="reliability"):
+        fb.decide(setup, [], fb.Method(("nao",), "cautious"), reliability={"nao": 1.0, "ip": 0.5})
+
+
+def test_one_replay_for_every_tau_gives_the_traces_of_each_tau_alone():
+    setup = fb.episode_setup(2, "red")
+    views = fb.observe(setup, fb.quick_search_pattern())
+    for method in (fb.Method(("nao", "ip"), "dempster"), fb.Method(("nao", "ip"), "cautious")):
+        together = fb.decide_taus(setup, views, method, taus=fb.TAUS)
+        for tau in fb.TAUS:
+            alone = fb.decide(setup, views, method, tau=tau)
+            got = together[tau]
+            assert (got.stop_view, got.chosen) == (alone.stop_view, alone.chosen)
+            assert len(got.betp) == len(alone.betp)
+            for x, y in zip(got.betp, alone.betp, strict=True):
+                np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.skipif(
+    not synthesis.espeak_available(), reason="espeak-ng is not installed (Debian package espeak-ng)"
+)
+def test_demo_asks_again_after_an_unintelligible_command_then_gives_up(tmp_path):
+    # attempt 1: a seeded hiss (real PocketSphinx finds no registered phrase in it);
+    # attempt 2: a good command
+    noise = 0.05 * np.random.default_rng(0).standard_normal(int(1.5 * 16000))
+    hiss = audio.write_wav(tmp_path / "hiss.wav", 16000, noise)
+    rate, samples = synthesis.synthesise("find the red ball", "en-us", 175)
+    good = audio.write_wav(tmp_path / "good.wav", rate, samples)
+    out = tmp_path / "out"
+    argv = ["demo", "find-ball", "--speech", str(hiss), "--speech", str(good)]
+    assert cli.main([*argv, "--seed", "2", "--quick", "--out", str(out)]) == 0
+    record = json.loads((out / "episode.json").read_text())
+    first, second = record["attempts"]
+    assert first["source"] == "hiss.wav" and not first["accepted"]
+    assert first["reply"] == fb.ASK_AGAIN and first["confidence"] < 0.8
+    assert second["source"] == "good.wav" and second["accepted"] and second["reply"] is None
+    assert second["text"] == "find the red ball" and second["confidence"] >= 0.8
+    assert record["recognised"] == {
+        k: second[k] for k in ("text", "colour", "confidence", "accepted")
+    }
+    assert record["requested"] == "red" and record["found"]
+    assert (out / "ask_again_1.wav").exists()
+    # only hiss: asked again once, then "I did not understand", no search
+    gave_up = tmp_path / "gave_up"
+    argv = ["demo", "find-ball", "--speech", str(hiss), "--speech", str(hiss)]
+    assert cli.main([*argv, "--out", str(gave_up)]) == 0
+    record = json.loads((gave_up / "episode.json").read_text())
+    assert [a["reply"] for a in record["attempts"]] == [fb.ASK_AGAIN, fb.GIVE_UP]
+    assert record["answer"] == fb.GIVE_UP and record["requested"] is None
+    assert not record["found"] and record["views"] == 0
+    rate, spoken = audio.read_wav(gave_up / "answer.wav")
+    assert spoken.size > 0.3 * rate
+
+
+def test_listen_needs_an_utterance():
+    with pytest.raises(ValueError, match="utterances"):
+        fb.listen([])
+
+
+def test_at_tau_keeps_one_threshold_and_names_a_missing_one():
+    one = _rows({"dempster": [(True, True, True)] * 3, "cautious": [(True, False, False)] * 3})
+    two = fb.episodes_table([*one.to_dict("records"), *one.assign(tau=0.9).to_dict("records")])
+    kept = fb.at_tau(two, 0.7)
+    assert len(kept) == len(one) and np.allclose(kept["tau"], 0.7)
+    assert len(fb.at_tau(two, 0.9)) == len(one)
+    with pytest.raises(ValueError, match="tau"):
+        fb.at_tau(two, 0.8)
+
+
+def test_sweep_and_paired_figures_draw_every_interval():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from nao_fusion.plotting import find_ball as pfb
+
+    good, miss = (True, True, True), (True, False, False)
+    rows = _rows({"dempster": [good] * 20, "cautious": [miss] * 10 + [good] * 10})
+    both = fb.episodes_table([*rows.to_dict("records"), *rows.assign(tau=0.9).to_dict("records")])
+    summary = fb.summary_table(both, n_boot=50)
+    fig = pfb.tau_sweep_figure(summary)
+    # one error bar container per method and panel
+    assert sum(len(ax.containers) for ax in fig.axes) == 2 * both["method"].nunique()
+    plt.close(fig)
+    gain = fb.fusion_gain(both, n_boot=50)
+    rules = fb.rule_comparison(both, n_boot=50)
+    fig = pfb.paired_figure(gain, rules, 0.7)
+    labels = [t.get_text() for t in fig.axes[1].get_yticklabels()]
+    assert labels == ["cautious − dempster, nao", "cautious − dempster, nao+ip"]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="rules"):
+        pfb.paired_figure(gain, rules.drop(columns="against"), 0.7)
+
+
+def test_the_cautious_rule_does_not_accumulate_repeated_views_and_dempster_does():
+    # the same ball, seen alike by NAO in five successive views: Denœux's cautious rule is
+    # idempotent, so the fused BetP is that of the least discounted (newest) view, whatever
+    # the number of views; Dempster's rule counts every view as new evidence
+    setup = fb.episode_setup(2, "red")
+    y_red = 1.0 + fb.colours.colour_index("red")  # the Sugeno constant of red
+    views = [
+        fb.View(
+            k, 0.0, 0.0, float(k), detections=[fb.Detection("nao", k, 0, 0, 5, 1.0, 0.0, y_red)]
+        )
+        for k in range(5)
+    ]
+    k = fb.colours.colour_index("red")
+    cautious = fb.decide(setup, views, fb.Method(("nao",), "cautious"), tau=1.0)
+    dempster = fb.decide(setup, views, fb.Method(("nao",), "dempster"), tau=1.0)
+    first = cautious.betp[0][0, k]
+    r = fb.DISCOUNT_RELIABILITY["nao"]
+    assert first == pytest.approx(r + (1 - r) / 9)  # one discounted certain detection
+    assert [b[0, k] for b in cautious.betp] == pytest.approx([first] * 5)
+    assert np.all(np.diff([b[0, k] for b in dempster.betp]) > 0)
+
+
+def test_one_tracker_for_every_rule_gives_each_method_its_own_traces():
+    setup = fb.episode_setup(4)
+    views = fb.observe(setup, fb.quick_search_pattern())
+    for cams in fb.CAMERA_SETS.values():
+        shared = fb.decide_rules(setup, views, cams, fb.RULES)
+        for rule in fb.RULES:
+            alone = fb.decide_taus(setup, views, fb.Method(cams, rule))
+            for tau in fb.TAUS:
+                got, want = shared[rule][tau], alone[tau]
+                assert (got.stop_view, got.chosen) == (want.stop_view, want.chosen)
+                assert len(got.betp) == len(want.betp)
+                for x, y in zip(got.betp, want.betp, strict=True):
+                    np.testing.assert_array_equal(x, y)
+    with pytest.raises(ValueError, match="cameras_used"):
+        fb.decide_rules(setup, views, ("ip",), fb.RULES)
+    with pytest.raises(ValueError, match="rules"):
+        fb.decide_rules(setup, views, ("nao",), ())

@@ -186,6 +186,37 @@ def _decoder(wide: bool):
     return decoder
 
 
+#: The grammar of the first, priming pass of :func:`_decode` (one word: a cheap search; the
+#: estimate it leaves does not depend on the search).
+_PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar priming;\npublic <priming> = ball;"
+
+
+def _decode(decoder, pcm: bytes, grammar: str) -> None:
+    """Decode the whole utterance ``pcm`` (16 kHz int16 bytes) with the grammar search of
+    ``grammar`` so that the result depends on the utterance alone.
+
+    PocketSphinx carries its cepstral-mean estimate from one utterance to the next: the
+    same audio decoded after another utterance scores differently (seen with the 5.1
+    wheel whatever ``cmn`` says), so a command's recognition would depend on what was heard
+    before it and on the order of a batch. After one pass over an utterance the estimate
+    is a function of that utterance only; the second pass, the one kept, is therefore a
+    pure function of the audio — the utterance's own cepstral mean, as batch CMN intends
+    (docs/design.md §4.45). The first pass runs a one-word grammar: the estimate is the
+    acoustic front end's, whatever the search (the kept pass is the same, byte for byte, as
+    after a first pass with the full grammar), and the small search costs less.
+    """
+    if decoder.get_fsg("priming") is None:
+        decoder.add_jsgf_string("priming", _PRIMING_GRAMMAR)
+    decoder.activate_search("priming")
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
+    _search(decoder, grammar)
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
+
+
 def _search(decoder, grammar: str) -> None:
     """Activate the grammar search of ``grammar`` in ``decoder`` (added once per decoder)."""
     name = "commands_" + hashlib.sha256(grammar.encode()).hexdigest()[:12]
@@ -266,10 +297,7 @@ class Recogniser:
 
     def _grammar(self, pcm: bytes) -> Recognition:
         decoder = _decoder(False)
-        _search(decoder, self.grammar)
-        decoder.start_utt()
-        decoder.process_raw(pcm, full_utt=True)
-        decoder.end_utt()
+        _decode(decoder, pcm, self.grammar)
         hyp = decoder.hyp()
         if hyp is None or not hyp.hypstr:
             return Recognition(None, None, 0.0, False, "grammar")
@@ -286,16 +314,15 @@ class Recogniser:
         score is that of its best path. A phrase on no listed path scores −inf.
         """
         decoder = _decoder(True)
-        _search(decoder, self.grammar)
-        decoder.start_utt()
-        decoder.process_raw(pcm, full_utt=True)
-        decoder.end_utt()
+        _decode(decoder, pcm, self.grammar)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
         scores = np.full(len(self._phrases), -np.inf)
         if decoder.hyp() is None:
             return scores
         for hyp in itertools.islice(decoder.nbest(), N_BEST):
+            if hyp is None:  # the N-best iterator yields None for a path it cannot read
+                continue
             i = index.get(hyp.hypstr)
             if i is not None and hyp.score > 0:
                 scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)

@@ -29,6 +29,7 @@ feeds each to every method still searching, until all have stopped.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -37,12 +38,16 @@ from nao_fusion.core import belief, colours, masses, rulebases
 from nao_fusion.evaluation import statistics
 from nao_fusion.sim import cameras, lighting, scenes
 from nao_fusion.sim.robot import NaoHead, SearchPattern, default_search_pattern
+from nao_fusion.speech import recognition
 from nao_fusion.studies.colour_fusion import combine_sources
 from nao_fusion.vision import balls as vision_balls
 
 __all__ = [
+    "ASK_AGAIN",
     "CAMERA_SETS",
+    "CAUTIOUS_RULES",
     "DISCOUNT_RELIABILITY",
+    "GIVE_UP",
     "IP_WATCHER",
     "RULES",
     "Detection",
@@ -51,15 +56,20 @@ __all__ = [
     "Method",
     "View",
     "answer_text",
+    "at_tau",
     "centre_on",
     "decide",
+    "decide_rules",
+    "decide_taus",
     "episode_record",
     "episode_setup",
     "episodes_table",
     "fusion_gain",
+    "listen",
     "methods",
     "observe",
     "quick_search_pattern",
+    "rule_comparison",
     "run_episode",
     "run_episodes",
     "summary_table",
@@ -78,6 +88,9 @@ DISCOUNT_RELIABILITY: dict[str, float] = {"nao": 0.4481, "ip": 0.5259}
 #: table also holds the sweep :data:`TAUS`).
 TAU = 0.7
 
+#: The thresholds τ of the sweep around :data:`TAU` (the table ``08_tau_sweep``).
+TAUS: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9)
+
 #: Each view older than the current one multiplies a detection's reliability by λ (our
 #: choice: a view from five steps ago counts about a third as much).
 FORGETTING = 0.8
@@ -88,8 +101,15 @@ GATE_M = 0.3
 #: Radius of the balls (m), known to the robot.
 BALL_RADIUS_M = 0.05
 
-#: The rules compared (thesis §3.3.2; docs/design.md §4.8).
-RULES: tuple[str, ...] = ("dempster", "yager", "florea")
+#: The rules compared (thesis §3.3.2; docs/design.md §4.8), and Denœux's cautious rule for
+#: sources that need not be distinct (docs/design.md §4.28, §4.41): successive views of one
+#: ball by one camera are anything but distinct sources.
+RULES: tuple[str, ...] = ("dempster", "yager", "florea", "cautious")
+
+#: The rules for non-distinct sources (they need masses with m(Ω) > 0). ``normalized_cautious``
+#: has the same BetP as ``cautious`` (BetP divides by 1 − m(∅)), hence the same decisions, and
+#: is not a separate method here.
+CAUTIOUS_RULES: tuple[str, ...] = ("cautious", "normalized_cautious")
 
 #: Camera sets compared: NAO alone against NAO + IP.
 CAMERA_SETS: dict[str, tuple[str, ...]] = {"nao": ("nao",), "nao+ip": ("nao", "ip")}
@@ -319,20 +339,32 @@ def _nao_search_camera(head: NaoHead, yaw: float, pitch: float) -> cameras.Camer
 
 
 class _Tracker:
-    """Associates one camera set's detections by floor position; fuses each track's masses."""
+    """Associates one camera set's detections by floor position; discounts each track's masses.
 
-    def __init__(self, method: Method, reliability: dict, forgetting: float, gate_m: float):
-        self.method = method
+    The tracks and the discounted sources do not depend on the combination rule: one tracker
+    serves every rule of a camera set (:func:`decide_rules`).
+    """
+
+    def __init__(
+        self, cameras: tuple[str, ...], reliability: dict, forgetting: float, gate_m: float
+    ):
+        self.cameras = tuple(cameras)
         self.reliability = reliability
         self.forgetting = forgetting
         self.gate_m = gate_m
         self.tracks: list[list[Detection]] = []
+        # per track: its detections' masses, focal sets and masses stacked (n_detections, 2)
+        self.focal: list[list[np.ndarray]] = []
+        self.mass: list[list[np.ndarray]] = []
 
     def add(self, detections: list[Detection]) -> None:
         used: set[tuple[str, int]] = set()  # a track takes one detection per camera and view
-        for det in detections:
-            if det.camera not in self.method.cameras:
-                continue
+        mine = [d for d in detections if d.camera in self.cameras]
+        if not mine:
+            return
+        # every detection's mass once, when it arrives (it does not depend on the view)
+        m = masses.from_fuzzy_output(np.array([d.y_sugeno for d in mine]), EPSILON, _FRAME)
+        for j, det in enumerate(mine):
             best, best_d = None, self.gate_m
             for i in range(len(self.tracks)):
                 if (det.camera, i) in used:
@@ -342,32 +374,45 @@ class _Tracker:
                     best, best_d = i, d
             if best is None:
                 self.tracks.append([det])
+                self.focal.append([m.focal[j]])
+                self.mass.append([m.mass[j]])
                 best = len(self.tracks) - 1
             else:
                 self.tracks[best].append(det)
+                self.focal[best].append(m.focal[j])
+                self.mass[best].append(m.mass[j])
             used.add((det.camera, best))
 
     def position(self, i: int) -> np.ndarray:
         """Floor position of track ``i``: the mean of its detections (m)."""
         return np.mean([(d.x, d.y) for d in self.tracks[i]], axis=0)
 
-    def betp(self, now: int) -> np.ndarray:
-        """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
-        out = np.zeros((len(self.tracks), len(colours.COLOURS)))
+    def sources(self, now: int) -> list[list[belief.MassFunction]]:
+        """Per track, its detections' masses discounted by camera and age at view ``now``.
+
+        One discounting of the track's stacked masses (the same element-wise arithmetic as
+        discounting each alone), split into one source per detection.
+        """
+        out = []
         for i, track in enumerate(self.tracks):
-            ys = np.array([d.y_sugeno for d in track])
             r = np.array(
                 [self.reliability[d.camera] * self.forgetting ** (now - d.view) for d in track]
             )
-            m = masses.from_fuzzy_output(ys, EPSILON, _FRAME)  # batch (n_detections,)
-            sources = [
-                belief.MassFunction(_FRAME, m.focal[j], m.mass[j], validate=False)
-                for j in range(len(track))
-            ]
-            sources = belief.discount(sources, list(r))
-            fused = sources[0] if len(sources) == 1 else _combine(sources, self.method.rule)
-            out[i] = fused.pignistic()
+            stacked = belief.MassFunction(
+                _FRAME, np.stack(self.focal[i]), np.stack(self.mass[i]), validate=False
+            )
+            discounted = belief.discount(stacked, r)
+            out.append([discounted[j] for j in range(len(track))])
         return out
+
+
+def _fused_betp(sources: list[list[belief.MassFunction]], rule: str) -> np.ndarray:
+    """BetP over the nine colours of every track's fused mass, shape (n_tracks, 9)."""
+    out = np.zeros((len(sources), len(colours.COLOURS)))
+    for i, track in enumerate(sources):
+        fused = track[0] if len(track) == 1 else _combine(track, rule)
+        out[i] = fused.pignistic()
+    return out
 
 
 def _combine(sources, rule: str):
@@ -438,7 +483,11 @@ def observe(
     head = NaoHead()
     scene = setup.scene
     ip_cam = _resized(IP_WATCHER, IP_SEARCH_RESOLUTION)
-    ip_raster = scenes.raster(scene, ip_cam) if "ip" in cameras_used else None
+    # the IP camera is still and so is the room: one raster and one exposure per episode,
+    # fresh sensor noise at every view (the same images as apply_sensor on the raster)
+    ip_exposure = None
+    if "ip" in cameras_used:
+        ip_exposure = cameras.expose(scenes.raster(scene, ip_cam).radiance, ip_cam.sensor)
     times = pattern.times_s()
     views = []
     try:
@@ -451,9 +500,9 @@ def observe(
             )
             if keep_images:
                 view.images["nao"] = frame.image
-            if ip_raster is not None:
+            if ip_exposure is not None:
                 rng = np.random.default_rng(_seeds(setup.seed, 2, k))
-                ip_image = cameras.apply_sensor(ip_raster.radiance, ip_cam.sensor, rng)
+                ip_image = cameras.apply_sensor_noise(ip_exposure, ip_cam.sensor, rng)
                 view.detections += _detect(
                     ip_image, ip_cam, k, system, hough_for(ip_cam.intrinsics.width)
                 )
@@ -490,29 +539,131 @@ def decide(
     reliability : dict
         Camera → discount reliability (default :data:`DISCOUNT_RELIABILITY`).
     """
-    if not 0 < tau <= 1:
-        raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
-    if not 0 < forgetting <= 1:
-        raise ValueError(f"forgetting: expected λ in (0, 1], got {forgetting!r}")
+    traces = decide_taus(
+        setup, views, method, taus=(tau,), forgetting=forgetting, reliability=reliability
+    )
+    return traces[float(tau)]
+
+
+def decide_taus(
+    setup: EpisodeSetup,
+    views: list[View],
+    method: Method,
+    *,
+    taus: tuple[float, ...] = TAUS,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+) -> dict[float, MethodTrace]:
+    """:func:`decide` at every threshold of ``taus`` from one replay of the views.
+
+    The fused BetP after each view does not depend on τ, only where the search stops does:
+    the views are replayed once, until the largest τ is reached or the pattern ends, and
+    each τ's trace is the prefix up to its own first view at or above τ (the same traces as
+    :func:`decide` at each τ separately, docs/design.md §4.44).
+
+    Returns
+    -------
+    dict
+        τ (float) → :class:`MethodTrace`.
+    """
     if not isinstance(method, Method):
         raise TypeError(f"method: expected Method, got {type(method).__name__}")
+    traces = decide_rules(
+        setup,
+        views,
+        method.cameras,
+        (method.rule,),
+        taus=taus,
+        forgetting=forgetting,
+        reliability=reliability,
+    )
+    return traces[method.rule]
+
+
+def decide_rules(
+    setup: EpisodeSetup,
+    views: list[View],
+    cameras_used: tuple[str, ...],
+    rules: tuple[str, ...] = RULES,
+    *,
+    taus: tuple[float, ...] = TAUS,
+    forgetting: float = FORGETTING,
+    reliability: dict | None = None,
+) -> dict[str, dict[float, MethodTrace]]:
+    """:func:`decide_taus` for every rule of ``rules`` on one camera set, from one replay.
+
+    The association of detections into tracks and their discounting do not depend on the
+    rule: they are done once per view for all rules, and only the combination is done per
+    rule (while that rule still searches). The traces are those of :func:`decide_taus` for
+    each method ``Method(cameras_used, rule)`` alone (docs/design.md §4.44).
+
+    Returns
+    -------
+    dict
+        rule → τ (float) → :class:`MethodTrace`.
+    """
+    taus = tuple(float(t) for t in taus)
+    if not taus:
+        raise ValueError("taus: expected at least one BetP threshold")
+    for tau in taus:
+        if not 0 < tau <= 1:
+            raise ValueError(f"tau: expected a BetP threshold in (0, 1], got {tau!r}")
+    if not 0 < forgetting <= 1:
+        raise ValueError(f"forgetting: expected λ in (0, 1], got {forgetting!r}")
+    cameras_used = tuple(cameras_used)
+    if cameras_used not in CAMERA_SETS.values():
+        raise ValueError(
+            f"cameras_used: expected one of {tuple(CAMERA_SETS.values())}, got {cameras_used!r}"
+        )
+    rules = tuple(rules)
+    if not rules:
+        raise ValueError("rules: expected at least one combination rule")
     reliability = dict(DISCOUNT_RELIABILITY if reliability is None else reliability)
+    for rule in rules:
+        if rule in CAUTIOUS_RULES:
+            dogmatic = {c: r for c, r in reliability.items() if c in cameras_used and r >= 1}
+            if dogmatic:
+                raise ValueError(
+                    f"reliability: the {rule} rule needs masses with m(Ω) > 0, which a "
+                    f"reliability of 1 does not guarantee (got {dogmatic}); docs/design.md §4.41"
+                )
     target = colours.colour_index(setup.requested)
-    tracker = _Tracker(method, reliability, forgetting, GATE_M)
-    trace = MethodTrace(method)
+    tracker = _Tracker(cameras_used, reliability, forgetting, GATE_M)
+    betps: dict[str, list[np.ndarray]] = {rule: [] for rule in rules}
+    positions: list[np.ndarray] = []
+    stops: dict[str, dict[float, int]] = {rule: {} for rule in rules}
+    searching = list(dict.fromkeys(rules))
     for view in views:
+        if not searching:
+            break
         tracker.add(view.detections)
-        betp = tracker.betp(view.index)
-        trace.betp.append(betp)
-        trace.positions.append(
+        sources = tracker.sources(view.index)
+        positions.append(
             np.array([tracker.position(i) for i in range(len(tracker.tracks))]).reshape(-1, 2)
         )
-        if betp.shape[0] and betp[:, target].max() >= tau:
-            trace.stop_view = view.index
-            trace.chosen = int(np.argmax(betp[:, target]))
-            return trace
-    trace.stop_view = len(views) - 1
-    return trace
+        for rule in searching:
+            betp = _fused_betp(sources, rule)
+            betps[rule].append(betp)
+            best = betp[:, target].max() if betp.shape[0] else -np.inf
+            for tau in taus:
+                if tau not in stops[rule] and best >= tau:
+                    stops[rule][tau] = len(betps[rule]) - 1
+        searching = [rule for rule in searching if len(stops[rule]) < len(set(taus))]
+    out: dict[str, dict[float, MethodTrace]] = {}
+    for rule in rules:
+        out[rule] = {}
+        for tau in taus:
+            trace = MethodTrace(Method(cameras_used, rule))
+            k = stops[rule].get(tau, len(views) - 1)
+            trace.betp = betps[rule][: k + 1]
+            trace.positions = positions[: k + 1]
+            if tau in stops[rule]:
+                trace.stop_view = views[k].index
+                trace.chosen = int(np.argmax(betps[rule][k][:, target]))
+            else:
+                trace.stop_view = len(views) - 1
+            out[rule][tau] = trace
+    return out
 
 
 def run_episode(
@@ -611,6 +762,65 @@ def answer_text(colour: str, position_xy=None) -> str:
     return f"I found the {colour} ball, {where}."
 
 
+#: What the robot says when a command is below the confidence threshold and it may ask again.
+ASK_AGAIN = "Sorry, I did not understand. Please say it again."
+
+#: What the robot says after the last attempt was below the threshold too.
+GIVE_UP = "I did not understand."
+
+
+def listen(utterances, recogniser=None) -> tuple[recognition.Recognition, list[dict]]:
+    """Hear the command, asking again while it is below the confidence threshold.
+
+    Thesis §2.1.2 and Appendix B.1: the command of highest confidence is kept; our reading
+    of "below a confidence threshold, ask again rather than guess" (docs/design.md §4.42):
+    every utterance is one attempt, in order; an attempt whose recognition is not accepted
+    (:attr:`nao_fusion.speech.recognition.Recognition.accepted`) is answered with
+    :data:`ASK_AGAIN` while utterances remain, and the last one with :data:`GIVE_UP`. The
+    first accepted attempt ends the dialogue (later utterances are not heard).
+
+    Parameters
+    ----------
+    utterances : sequence
+        The successive attempts: WAV paths, or ``(rate, samples)`` pairs.
+    recogniser : Recogniser, optional
+        Default :class:`nao_fusion.speech.recognition.Recogniser` (its own seed: the same
+        audio gives the same attempts).
+
+    Returns
+    -------
+    recognition : Recognition
+        The accepted one, else the last attempt's.
+    attempts : list of dict
+        Per attempt: ``attempt`` (1-based), ``source`` (the WAV's file name, or null),
+        ``text``, ``colour``, ``confidence``, ``accepted``, ``reply`` (what the robot said
+        then: :data:`ASK_AGAIN`, :data:`GIVE_UP`, or null when it went searching).
+
+    Raises
+    ------
+    ValueError
+        No utterance.
+    """
+    utterances = list(utterances)
+    if not utterances:
+        raise ValueError("utterances: expected at least one attempt (a WAV or (rate, samples))")
+    recogniser = recognition.Recogniser() if recogniser is None else recogniser
+    attempts: list[dict] = []
+    heard = None
+    for k, utterance in enumerate(utterances, start=1):
+        if isinstance(utterance, tuple):
+            rate, samples = utterance
+            heard, source = recogniser.recognise(samples, rate), None
+        else:
+            heard, source = recogniser.recognise_wav(utterance), Path(utterance).name
+        last = k == len(utterances)
+        reply = None if heard.accepted else (GIVE_UP if last else ASK_AGAIN)
+        attempts.append({"attempt": k, "source": source, **heard.as_dict(), "reply": reply})
+        if heard.accepted:
+            break
+    return heard, attempts
+
+
 # --------------------------------------------------------------------------------------------
 # Many episodes
 # --------------------------------------------------------------------------------------------
@@ -685,17 +895,17 @@ def episode_rows(result: EpisodeResult) -> list[dict]:
     return rows
 
 
-#: The thresholds τ of the episode table: the main one and a sweep around it.
-TAUS: tuple[float, ...] = (0.6, 0.7, 0.8, 0.9)
-
-
 def _episode_rows_of_seed(item: tuple[int, tuple[float, ...]]) -> list[dict]:
     seed, taus = item
     setup = episode_setup(seed)
     views = observe(setup)
+    per_method = {}
+    for cams in CAMERA_SETS.values():
+        for rule, by_tau in decide_rules(setup, views, cams, RULES, taus=taus).items():
+            per_method[Method(cams, rule).label] = by_tau
     rows = []
     for tau in taus:
-        traces = {m.label: decide(setup, views, m, tau=tau) for m in methods()}
+        traces = {label: by_tau[tau] for label, by_tau in per_method.items()}
         result = EpisodeResult(setup, default_search_pattern(), views, traces, tau)
         rows += episode_rows(result)
     return rows
@@ -718,6 +928,27 @@ def run_episodes(
         _episode_rows_of_seed, items, jobs=jobs, progress=progress, desc="episodes", unit="ep"
     )
     return episodes_table([r for group in rows for r in group])
+
+
+def at_tau(episodes: pd.DataFrame, tau: float = TAU) -> pd.DataFrame:
+    """The rows of ``episodes`` at the threshold ``tau`` (one per episode × method).
+
+    :func:`run_episodes` gives every τ of a sweep; the main table
+    (``08_find_ball_episodes``) holds :data:`TAU` only, the sweep is summarised on its own
+    (:func:`summary_table` over all τ, the table ``08_tau_sweep``).
+
+    Raises
+    ------
+    ValueError
+        ``tau`` is not one of the thresholds of ``episodes``.
+    """
+    taus = np.unique(episodes["tau"].to_numpy(float))
+    match = np.isclose(episodes["tau"].to_numpy(float), float(tau))
+    if not match.any():
+        raise ValueError(
+            f"tau: expected one of the episodes' thresholds {taus.tolist()}, got {tau!r}"
+        )
+    return episodes[match].reset_index(drop=True)
 
 
 def episodes_table(rows: list[dict]) -> pd.DataFrame:
@@ -774,6 +1005,59 @@ def summary_table(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) 
     return pd.DataFrame(rows)
 
 
+#: The metrics of the paired comparisons, and the direction that is better.
+_PAIRED_METRICS: dict[str, int] = {"success": +1, "wrong_ball": -1}
+
+
+def _paired_comparison(
+    episodes: pd.DataFrame,
+    *,
+    column: str,
+    a: str,
+    b: str,
+    within: tuple[str, ...],
+    judge,
+    n_boot: int,
+    seed: int,
+) -> pd.DataFrame:
+    """``a`` against ``b`` (values of ``column``) on the same episodes, per group of ``within``.
+
+    For each metric of :data:`_PAIRED_METRICS`, the paired bootstrap of the difference of
+    rates a − b over the episodes both were run on
+    (:func:`nao_fusion.evaluation.statistics.paired_difference`, the same resample for both);
+    ``n_differ`` counts the episodes where the two differ; ``judge(metric, difference)`` gives
+    the verdict.
+    """
+    rows = []
+    for key in sorted(set(zip(*(episodes[c] for c in within), strict=True))):
+        mask = np.logical_and.reduce(
+            [(episodes[c] == k).to_numpy() for c, k in zip(within, key, strict=True)]
+        )
+        here = episodes[mask]
+        side_a = here[here[column] == a]
+        side_b = here[here[column] == b]
+        if side_a.empty or side_b.empty:
+            continue
+        side_a = side_a.set_index("episode")
+        side_b = side_b.set_index("episode").loc[side_a.index]
+        for metric in _PAIRED_METRICS:
+            va, vb = side_a[metric].to_numpy(float), side_b[metric].to_numpy(float)
+            d = statistics.paired_difference(va, vb, n_boot=n_boot, seed=seed)
+            rows.append(
+                {
+                    **dict(zip(within, key, strict=True)),
+                    "metric": metric,
+                    "value": d.value,
+                    "ci_low": d.ci_low,
+                    "ci_high": d.ci_high,
+                    "n": d.n,
+                    "n_differ": int(np.sum(va != vb)),
+                    "verdict": judge(metric, d),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
     """NAO + IP against NAO alone, per rule: paired bootstrap of the success difference.
 
@@ -781,38 +1065,79 @@ def fusion_gain(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) ->
     -------
     DataFrame
         ``tau``, ``rule``, ``metric`` (``success``, ``wrong_ball``), ``value`` (fused − NAO alone),
-        ``ci_low``, ``ci_high``, ``n``, ``verdict``
-        (:func:`nao_fusion.evaluation.statistics.verdict`).
+        ``ci_low``, ``ci_high``, ``n``, ``n_differ`` (episodes where the two differ),
+        ``verdict`` on "fusion is better" (:func:`nao_fusion.evaluation.statistics.verdict`).
     """
-    rows = []
-    for tau, rule in sorted(
-        {(t, r) for t, r in zip(episodes["tau"], episodes["rule"], strict=True)}
-    ):
-        here = episodes[(episodes["tau"] == tau) & (episodes["rule"] == rule)]
-        a = here[here["cameras"] == "nao+ip"]
-        b = here[here["cameras"] == "nao"]
-        if a.empty or b.empty:
-            continue
-        a = a.set_index("episode")
-        b = b.set_index("episode").loc[a.index]
-        for metric in ("success", "wrong_ball"):
-            d = statistics.paired_difference(
-                a[metric].to_numpy(float), b[metric].to_numpy(float), n_boot=n_boot, seed=seed
+
+    def judge(metric: str, d) -> str:
+        better = (d.ci_low, d.ci_high) if _PAIRED_METRICS[metric] > 0 else (-d.ci_high, -d.ci_low)
+        return statistics.verdict(*better)
+
+    return _paired_comparison(
+        episodes,
+        column="cameras",
+        a="nao+ip",
+        b="nao",
+        within=("tau", "rule"),
+        judge=judge,
+        n_boot=n_boot,
+        seed=seed,
+    )
+
+
+def rule_comparison(
+    episodes: pd.DataFrame,
+    rule: str = "cautious",
+    against: str = "dempster",
+    *,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """``rule`` against ``against`` on the same episodes (same rooms, same views), per camera set.
+
+    The same paired bootstrap as :func:`fusion_gain` (docs/design.md §4.41). The verdict is
+    two-sided: ``"<rule> better"`` or ``"<against> better"`` when the interval of the
+    difference excludes 0 (better: a higher success rate, a lower wrong-ball rate), else
+    ``"inconclusive"`` — an interval that holds 0 cannot tell the rules apart at this n.
+
+    Returns
+    -------
+    DataFrame
+        ``rule``, ``against``, ``tau``, ``cameras``, ``metric`` (``success``, ``wrong_ball``),
+        ``value`` (``rule`` − ``against``), ``ci_low``, ``ci_high``, ``n``, ``n_differ``,
+        ``verdict``.
+
+    Raises
+    ------
+    ValueError
+        ``rule`` or ``against`` is not a rule of the episodes.
+    """
+    present = set(episodes["rule"])
+    for name, value in (("rule", rule), ("against", against)):
+        if value not in present:
+            raise ValueError(
+                f"{name}: expected a rule of the episodes {sorted(present)}, got {value!r}"
             )
-            better = (d.ci_low, d.ci_high) if metric == "success" else (-d.ci_high, -d.ci_low)
-            rows.append(
-                {
-                    "tau": tau,
-                    "rule": rule,
-                    "metric": metric,
-                    "value": d.value,
-                    "ci_low": d.ci_low,
-                    "ci_high": d.ci_high,
-                    "n": d.n,
-                    "verdict": statistics.verdict(*better),
-                }
-            )
-    return pd.DataFrame(rows)
+
+    def judge(metric: str, d) -> str:
+        if d.ci_low <= 0 <= d.ci_high:
+            return "inconclusive"
+        higher = d.ci_low > 0
+        return f"{rule if higher == (_PAIRED_METRICS[metric] > 0) else against} better"
+
+    table = _paired_comparison(
+        episodes,
+        column="rule",
+        a=rule,
+        b=against,
+        within=("tau", "cameras"),
+        judge=judge,
+        n_boot=n_boot,
+        seed=seed,
+    )
+    table.insert(0, "against", against)
+    table.insert(0, "rule", rule)
+    return table
 
 
 def _r(value, digits: int = 4):
@@ -832,13 +1157,15 @@ def episode_record(
     answer: dict | None,
     text: str,
     recognised: dict | None = None,
+    attempts: list[dict] | None = None,
 ) -> dict:
     """The JSON record of a demonstrated episode (``episode.json``).
 
     Keys: ``seed``, ``requested``, ``recognised`` (``{text, colour, confidence, accepted}``
-    or null), ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``,
-    ``position_m`` ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text
-    spoken), ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
+    or null), ``attempts`` (every spoken attempt, :func:`listen`; null without speech),
+    ``method``, ``tau``, ``found``, ``views`` (views used), ``time_s``, ``position_m``
+    ([x, y] or null), ``distance_m``, ``bearing_deg``, ``answer`` (the text spoken),
+    ``truth`` (the balls, the light, the position error), ``view_log`` (per view: head
     angles, time, detections, best BetP of the requested colour). Floats rounded to 4 digits.
     """
     setup = result.setup
@@ -877,6 +1204,7 @@ def episode_record(
         "seed": setup.seed,
         "requested": setup.requested,
         "recognised": recognised,
+        "attempts": attempts,
         "method": method_label,
         "tau": result.tau,
         "found": trace.found,
