@@ -140,7 +140,7 @@ def stray_numbers(notebook: Path) -> list[str]:
 #: Notebooks whose *rendered* prose — the Markdown that code cells display, tables excluded —
 #: is checked as well: its numbers are formatted from the computed tables at run time, and
 #: must be values of the tables committed with it (a sentence from a stale run fails).
-RENDERED_CHECKED: tuple[str, ...] = ("08_find_the_ball.ipynb",)
+RENDERED_CHECKED: tuple[str, ...] = ("03_threshold_tradeoff.ipynb", "08_find_the_ball.ipynb")
 
 
 def rendered_prose(cell: dict) -> str:
@@ -176,41 +176,6 @@ def test_number_detection_skips_references_and_code():
     values = np.array([0.9648, 0.8213])
     assert is_in_tables("0.96", values) and not is_in_tables("0.97", values)
     assert is_in_tables("82%", values) and is_in_tables("0.965", values)
-
-
-#: Notebooks whose *rendered* Markdown (``display(Markdown(...))`` outputs of code cells) is
-#: checked too: every number they print must also be a value of the notebook's tables. The
-#: others still render some numbers computed in memory and not saved.
-RENDERED_CHECKED: tuple[str, ...] = ("03_threshold_tradeoff.ipynb",)
-
-
-def stray_rendered_numbers(notebook: Path) -> list[str]:
-    """The numbers of a notebook's rendered Markdown outputs that no table of it holds."""
-    nb = json.loads(notebook.read_text())
-    values = np.concatenate([_notebook_values(notebook), np.array(_parameters(nb))])
-    stray = []
-    for index, cell in enumerate(nb["cells"]):
-        for output in cell.get("outputs", []):
-            text = output.get("data", {}).get("text/markdown")
-            if text is None:
-                continue
-            for number in numbers_in("".join(text)):
-                if not is_in_tables(number, values):
-                    stray.append(f"{notebook.name} cell {index} (output): {number}")
-    return stray
-
-
-def _notebook_values(notebook: Path) -> np.ndarray:
-    prefix = notebook.name[:2]
-    extra = [p for pattern in EXTRA_TABLES.get(prefix, ()) for p in sorted(FIGURES.glob(pattern))]
-    tables = (*sorted(FIGURES.glob(f"{prefix}_*.csv")), *extra, FIGURES / "claims.csv")
-    return _table_values(tables)
-
-
-@pytest.mark.parametrize("name", RENDERED_CHECKED)
-def test_notebook_rendered_numbers_are_in_its_tables(name):
-    stray = stray_rendered_numbers(ROOT / "notebooks" / name)
-    assert not stray, "numbers rendered that no table holds:\n" + "\n".join(stray)
 
 
 @pytest.mark.parametrize("name", CHECKED)
@@ -257,6 +222,6 @@ def test_a_rendered_number_no_table_holds_is_caught(tmp_path):
     nb["cells"].append(cell)
     path = tmp_path / RENDERED_CHECKED[0]
     path.write_text(json.dumps(nb))
-    assert stray_rendered_numbers(path) == [
+    assert rendered_stray_numbers(path) == [
         f"{path.name} cell {len(nb['cells']) - 1} (output): 0.123456"
     ]
