@@ -1,4 +1,4 @@
-"""A private copy of a dataset built in the default data directory, for tests that need one."""
+"""Built datasets for tests: a private copy of one, and one real three-camera frame of it."""
 
 import shutil
 from pathlib import Path
@@ -19,3 +19,23 @@ def copy_of_built_dataset(name: str, data_root: Path) -> Path:
     problems = registry.verify(name)
     assert problems == [], problems
     return Path(shutil.copytree(registry.dataset_dir(name), Path(data_root) / name))
+
+
+def first_test_frame(name: str = "balls_quick"):
+    """The three cameras' images of ball 0 in the first test scene of ``name``.
+
+    Returns
+    -------
+    images : dict of str to ndarray
+        Camera -> (H, W, 3) uint8 RGB image.
+    near : dict of str to (float, float)
+        Camera -> the ball's true image position (x, y), px.
+    rows : pandas.DataFrame
+        The observation rows of that ball, indexed by camera.
+    """
+    table = registry.load_table(name)
+    rows = table[(table["split"] == "test") & (table["ball"] == 0)]
+    rows = rows[rows["scene_id"] == rows["scene_id"].iloc[0]].set_index("camera")
+    images = {c: registry.load_image(name, rows.loc[c, "image"]) for c in rows.index}
+    near = {c: (rows.loc[c, "true_x"], rows.loc[c, "true_y"]) for c in rows.index}
+    return images, near, rows

@@ -143,35 +143,14 @@ def test_discount_reliability_matches_the_balls_dataset():
 
 
 def test_summary_rates_come_from_the_episode_rows():
-    rows = []
-    for seed, (present, found, correct) in enumerate(
-        [(True, True, True), (True, False, False), (False, True, False), (False, False, False)]
-    ):
-        for cams in ("nao", "nao+ip"):
-            rows.append(
-                {
-                    "episode": seed,
-                    "method": f"{cams}/dempster",
-                    "cameras": cams,
-                    "rule": "dempster",
-                    "tau": 0.7,
-                    "requested": "red",
-                    "present": present,
-                    "n_balls": 3,
-                    "lighting": "daylight",
-                    "found": found,
-                    "correct": correct,
-                    "wrong_ball": found and not correct,
-                    "success": correct if present else not found,
-                    "views": 3,
-                    "time_s": 1.0,
-                    "position_error_m": np.nan,
-                    "betp_requested": np.nan,
-                }
-            )
-    summary = fb.summary_table(fb.episodes_table(rows), n_boot=50).set_index(["method", "metric"])[
-        "value"
+    outcomes = [
+        (True, True, True),
+        (True, False, False),
+        (False, True, False),
+        (False, False, False),
     ]
+    rows = _rows({"dempster": outcomes}, rules=("dempster",))
+    summary = fb.summary_table(rows, n_boot=50).set_index(["method", "metric"])["value"]
     assert summary[("nao/dempster", "success")] == 0.5  # right ball, right "not found"
     assert summary[("nao/dempster", "wrong_ball")] == 0.25
     assert summary[("nao/dempster", "false_find_when_absent")] == 0.5

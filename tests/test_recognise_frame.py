@@ -2,20 +2,15 @@
 
 import numpy as np
 import pytest
+from _built_data import first_test_frame
 
-from nao_fusion.data import registry as datasets
 from nao_fusion.studies.colour_observations import load_observations
 from nao_fusion.studies.frame_pipeline import recognise_frame
 
 
 @pytest.fixture(scope="module")
 def frame():
-    table = datasets.load_table("balls_quick")
-    rows = table[(table["split"] == "test") & (table["ball"] == 0)]
-    rows = rows[rows["scene_id"] == rows["scene_id"].iloc[0]].set_index("camera")
-    images = {c: datasets.load_image("balls_quick", rows.loc[c, "image"]) for c in rows.index}
-    near = {c: (rows.loc[c, "true_x"], rows.loc[c, "true_y"]) for c in rows.index}
-    return images, near, rows
+    return first_test_frame("balls_quick")
 
 
 def test_frame_chain_matches_the_table_pipeline(frame):

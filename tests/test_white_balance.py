@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+from _built_data import first_test_frame
 
 from nao_fusion.data import registry as datasets
 from nao_fusion.studies import colour_constancy as cc
@@ -140,11 +141,7 @@ def test_mean_colour_default_is_unchanged():
 
 @pytest.fixture(scope="module")
 def frame():
-    table = datasets.load_table("balls_quick")
-    rows = table[(table["split"] == "test") & (table["ball"] == 0)]
-    rows = rows[rows["scene_id"] == rows["scene_id"].iloc[0]].set_index("camera")
-    images = {c: datasets.load_image("balls_quick", rows.loc[c, "image"]) for c in rows.index}
-    near = {c: (rows.loc[c, "true_x"], rows.loc[c, "true_y"]) for c in rows.index}
+    images, near, _ = first_test_frame("balls_quick")
     return images, near
 
 
