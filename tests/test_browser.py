@@ -221,12 +221,6 @@ def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
         assert all(done and width > 0 for done, width in sizes), f"{notebook.name}: {sizes}"
         page.screenshot(path=SCREENSHOTS / f"{notebook.stem}.png")
 
-        said = _run_in_console(
-            page,
-            "import nao_fusion, sys; print(nao_fusion.__name__, sys.prefix == sys.base_prefix)",
-        )
-        assert said.strip() == "nao_fusion False", f"{notebook.name}: the console said {said!r}"
-
         # Saved without changes, the notebook is byte for byte the committed one.
         served = lab["served"] / notebook.name
         before = served.stat().st_mtime_ns
@@ -242,6 +236,21 @@ def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
             time.sleep(0.2)  # the server may still be writing the file
         assert saved == committed, f"saving changed {notebook.name}"
         assert not page.errors, f"{notebook.name}: errors in the page: {page.errors}"
+    finally:
+        page.close()
+
+
+def test_the_project_kernel_imports_the_package_from_the_venv(browser, lab):
+    """Once, not per notebook: every notebook declares the same kernel (checked above by name)."""
+    notebook = NOTEBOOKS[0].name
+    page = _open(browser, lab, notebook)
+    try:
+        said = _run_in_console(
+            page,
+            "import nao_fusion, sys; print(nao_fusion.__name__, sys.prefix == sys.base_prefix)",
+        )
+        assert said.strip() == "nao_fusion False", f"{notebook}: the console said {said!r}"
+        assert not page.errors, f"{notebook}: errors in the page: {page.errors}"
     finally:
         page.close()
 
