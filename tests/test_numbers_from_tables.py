@@ -126,15 +126,23 @@ def _notebook_values(notebook: Path, nb: dict) -> np.ndarray:
 def stray_numbers(notebook: Path) -> list[str]:
     """The numbers of a notebook's markdown that no table of that notebook holds."""
     nb = json.loads(notebook.read_text())
+    texts = (
+        (f"cell {i}", "".join(c["source"]))
+        for i, c in enumerate(nb["cells"])
+        if c["cell_type"] == "markdown"
+    )
+    return _stray(notebook, nb, texts)
+
+
+def _stray(notebook: Path, nb: dict, texts) -> list[str]:
+    """``"<notebook> <where>: <number>"`` for each number of ``(where, text)`` no table holds."""
     values = _notebook_values(notebook, nb)
-    stray = []
-    for index, cell in enumerate(nb["cells"]):
-        if cell["cell_type"] != "markdown":
-            continue
-        for number in numbers_in("".join(cell["source"])):
-            if not is_in_tables(number, values):
-                stray.append(f"{notebook.name} cell {index}: {number}")
-    return stray
+    return [
+        f"{notebook.name} {where}: {number}"
+        for where, text in texts
+        for number in numbers_in(text)
+        if not is_in_tables(number, values)
+    ]
 
 
 #: Notebooks whose *rendered* prose — the Markdown that code cells display, tables excluded —
@@ -158,15 +166,12 @@ def rendered_prose(cell: dict) -> str:
 def rendered_stray_numbers(notebook: Path) -> list[str]:
     """The numbers of a notebook's rendered prose that no table of that notebook holds."""
     nb = json.loads(notebook.read_text())
-    values = _notebook_values(notebook, nb)
-    stray = []
-    for index, cell in enumerate(nb["cells"]):
-        if cell["cell_type"] != "code":
-            continue
-        for number in numbers_in(rendered_prose(cell)):
-            if not is_in_tables(number, values):
-                stray.append(f"{notebook.name} cell {index} (output): {number}")
-    return stray
+    texts = (
+        (f"cell {i} (output)", rendered_prose(c))
+        for i, c in enumerate(nb["cells"])
+        if c["cell_type"] == "code"
+    )
+    return _stray(notebook, nb, texts)
 
 
 def test_number_detection_skips_references_and_code():
