@@ -4,8 +4,9 @@
   the time from a changed control to a drawn view — the computation
   (:func:`nao_fusion.studies.fusion_settings.explore`: masses, discounting, combination,
   decision, bootstrap intervals, confusion, risk–coverage, example masses) and the drawing
-  (:func:`nao_fusion.plotting.explorer.view_png`, the PNG the widget displays) — for a few
-  settings; the precomputation (:func:`prepare`) is done once.
+  (:meth:`nao_fusion.plotting.explorer.ExplorerFigure.update` of the figure the widget keeps,
+  then its PNG) — for a few settings; the precomputation (:func:`prepare`) is done once. A new
+  figure's drawing (:func:`~nao_fusion.plotting.explorer.view_png`) is timed beside it.
 * **Sweep scaling** (target ≥ 0.8 at 2 workers on this 2-core machine): configurations per
   second of the sweep's tasks on a Dask local cluster of 1 and of 2 worker processes, the
   clusters started before the clock (their start-up is reported apart); scaling efficiency =
@@ -38,19 +39,25 @@ SETTINGS = (
 def _explorer_rows(data) -> list[dict]:
     use_style()
     rows = []
+    # the widget keeps one figure from its first view and updates it in place
+    kept = explorer.ExplorerFigure(fusion_settings.explore(data, Setting()))
+    kept.png()
     for setting in SETTINGS:
         fusion_settings.explore(data, setting)  # warm the reliability cache as a session would
         t0 = time.perf_counter()
         view = fusion_settings.explore(data, setting)
         t1 = time.perf_counter()
-        explorer.view_png(view)  # what the widget displays
+        kept.update(view).png()  # what the widget displays
         t2 = time.perf_counter()
+        explorer.view_png(view)  # a new figure, for comparison
+        t3 = time.perf_counter()
         rows.append(
             {
                 "what": f"explorer update: {setting.label()[:60]}",
                 "compute_s": round(t1 - t0, 3),
                 "draw_s": round(t2 - t1, 3),
                 "total_s": round(t2 - t0, 3),
+                "draw_new_s": round(t3 - t2, 3),
                 "target": "≤ 1 s",
             }
         )

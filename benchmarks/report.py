@@ -127,8 +127,9 @@ def _explore_lines(explore: pd.DataFrame) -> list[str]:
     return [
         "The explorer on the full balls set (`benchmarks/bench_explore.py`, wall clock): the "
         f"slowest of {len(updates)} updates takes {slowest['total_s']:.2f} s "
-        f"({slowest['compute_s']:.2f} s computing, {slowest['draw_s']:.2f} s drawing); the "
-        "target is 1 s. The sweep's tasks on a Dask local cluster: "
+        f"({slowest['compute_s']:.2f} s computing, {slowest['draw_s']:.2f} s drawing the kept "
+        f"figure in place; a new figure took {slowest['draw_new_s']:.2f} s); the target is "
+        "1 s. The sweep's tasks on a Dask local cluster: "
         f"{rates}, a scaling efficiency of {float(efficiency.iloc[0]):.2f} (target 0.8).",
     ]
 

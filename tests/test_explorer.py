@@ -2,6 +2,8 @@
 (nao_fusion.studies.fusion_settings, nao_fusion.studies.threshold_view); here: the wiring, the
 static rendering of batch runs, and the threshold view's rates against the Table 2.4 analogue."""
 
+import dataclasses
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -59,6 +61,27 @@ def test_the_displayed_png_is_drawn_once_uncropped_and_reproducible(data):
     plt.close(fig)
 
 
+def test_a_figure_updated_in_place_draws_what_a_new_one_draws(data):
+    """The widget keeps one ExplorerFigure and moves its artists: after any sequence of
+    views, its PNG must be byte-identical to a fresh figure of the last view."""
+    settings = [
+        Setting(("nao", "ip")),
+        Setting(("nao", "ip", "web"), "lab", "florea", (0.1, 0.3, 0.4), tau=0.6),
+        Setting(("ip", "web"), "hsv", "pcr6", 0.45, discount=False, rule_base="balls"),
+        Setting(("web",), "lab", eps=0.0, tau=0.95),
+    ]
+    views = [fusion_settings.explore(data, s, n_boot=30) for s in settings]
+    kept = explorer.ExplorerFigure(views[0])
+    for view in [*views[1:], views[0], views[2]]:
+        assert kept.fits(view)
+        assert kept.update(view).png() == explorer.view_png(view), view.setting.label()
+    other = views[1]
+    shrunk = dataclasses.replace(other, confusion=other.confusion.iloc[:-1])
+    assert not kept.fits(shrunk)
+    with pytest.raises(ValueError, match="confusion labels"):
+        kept.update(shrunk)
+
+
 def test_the_widget_builds_the_setting_its_controls_show(data):
     pytest.importorskip("ipywidgets")
     live = explorer.Explorer(data, Setting(("nao", "ip")), n_boot=20)
@@ -78,6 +101,9 @@ def test_the_widget_builds_the_setting_its_controls_show(data):
     pd.testing.assert_frame_equal(
         view.rates, fusion_settings.explore(data, expected, n_boot=20).rates
     )
+    kept = live._figure
+    live.tau.value = 0.8
+    assert live._figure is kept  # redrawn in place, not rebuilt
     live.cameras.value = ("ip",)
     assert live.rule.disabled and live.camera_eps["web"].layout.display == "none"
     assert "updated in" in live.status.value

@@ -31,7 +31,7 @@ import pandas as pd
 from nao_fusion import config
 from nao_fusion.core import colours
 from nao_fusion.plotting.fusion import plot_eps_decisions
-from nao_fusion.plotting.recognition import plot_confusion
+from nao_fusion.plotting.recognition import annotate_confusion, confusion_shares, plot_confusion
 from nao_fusion.studies import fusion_settings, threshold_view
 from nao_fusion.studies.colour_fusion import set_label
 from nao_fusion.studies.fusion_settings import ExplorerView, Setting, SettingData
@@ -40,6 +40,7 @@ __all__ = [
     "CAMERA_NAMES",
     "SPACE_NAMES",
     "Explorer",
+    "ExplorerFigure",
     "camera_sets",
     "examples_table",
     "explorer",
@@ -82,88 +83,238 @@ def _error_bars(table: pd.DataFrame) -> np.ndarray:
     )
 
 
-def plot_explorer(view: ExplorerView) -> plt.Figure:
-    """The explorer's four panels for one setting.
+def _set_error_bars(bars, at: np.ndarray, values: np.ndarray, errors: np.ndarray, *, horizontal):
+    """Move an ``errorbar(fmt="none")`` container's segments and caps to new values."""
+    low, high = values - errors[0], values + errors[1]
+    caps, (lines,) = bars.lines[1], bars.lines[2]
+    if horizontal:
+        lines.set_segments(np.stack([np.c_[low, at], np.c_[high, at]], axis=1))
+        caps[0].set_data(low, at)
+        caps[1].set_data(high, at)
+    else:
+        lines.set_segments(np.stack([np.c_[at, low], np.c_[at, high]], axis=1))
+        caps[0].set_data(at, low)
+        caps[1].set_data(at, high)
+
+
+class ExplorerFigure:
+    """The explorer's four panels, built once and then updated in place.
 
     Rates with their bootstrap intervals; recognition rate per true colour (bars in the
-    colour, the coverage as a black tick); the confusion matrix (rows normalised); the
-    risk–coverage curve of the maximum-BetP decision over τ with the setting's own point.
+    colour, the coverage as a white diamond); the risk–coverage curve of the maximum-BetP
+    decision over τ with the setting's own point; the confusion matrix (rows normalised).
+
+    The figure is a plain :class:`matplotlib.figure.Figure`, outside pyplot, so that a widget
+    can keep it: :meth:`update` moves the existing artists to another view of the same data
+    (building the axes, bars and colour bar is about half the cost of a fresh figure), and
+    :meth:`png` draws it. A view whose per-colour or confusion labels differ from the first
+    one's cannot be drawn in place (:meth:`fits`).
+
+    Parameters
+    ----------
+    view : ExplorerView
+        :func:`nao_fusion.studies.fusion_settings.explore` of the first setting.
     """
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.6), gridspec_kw={"width_ratios": [1, 1.1]})
-    ax_rates, ax_colour, ax_curve, ax_confusion = axes.ravel()
-    rates = view.rates.set_index("metric").loc[list(fusion_settings.METRICS)].reset_index()
-    ypos = np.arange(len(rates))[::-1]
-    ax_rates.barh(ypos, rates["value"], xerr=_error_bars(rates), color="0.55", capsize=3)
-    for y, v in zip(ypos, rates["value"], strict=True):
-        ax_rates.text(min(v, 1) + 0.02, y + 0.22, f"{v:.2f}", fontsize=8)
-    ax_rates.set_yticks(ypos, [_METRIC_NAMES[m] for m in rates["metric"]], fontsize=8)
-    ax_rates.set_xlim(0, 1.12)
-    ax_rates.set_xlabel(f"rate over the {view.n} test balls (95 % bootstrap interval)")
-    ax_rates.set_title("rates", fontsize=10)
 
-    per = view.colours[view.colours["colour"] != "all"]
-    rec = per[per["metric"] == "recognition"].set_index("colour")
-    cov = per[per["metric"] == "coverage"].set_index("colour")["value"]
-    names = [c for c in colours.COLOURS if c in rec.index]
-    x = np.arange(len(names))
-    ax_colour.bar(
-        x,
-        rec.loc[names, "value"],
-        yerr=_error_bars(rec.loc[names]),
-        color=[colours.DISPLAY_RGB[c] for c in names],
-        edgecolor="0.2",
-        capsize=3,
-    )
-    ax_colour.scatter(
-        x,
-        cov.loc[names],
-        marker="D",
-        s=28,
-        color="white",
-        edgecolors="k",
-        zorder=3,
-        label="coverage",
-    )
-    ax_colour.set_xticks(x, names, rotation=30, fontsize=8)
-    ax_colour.set_ylim(0, 1.05)
-    ax_colour.set_ylabel("recognition rate")
-    ax_colour.legend(loc="lower left", fontsize=7)
-    ax_colour.set_title("per true colour", fontsize=10)
+    def __init__(self, view: ExplorerView):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
 
-    curve = view.curve.dropna(subset=["risk"])
-    ax_curve.plot(curve["coverage"], curve["risk"], "-", color="0.4", lw=1.2)
-    ax_curve.scatter(curve["coverage"], curve["risk"], s=8, color="0.4")
-    point = view.point
-    ax_curve.scatter(
-        [point["coverage"]],
-        [point["risk"]],
-        s=120,
-        marker="*",
-        color="crimson",
-        zorder=4,
-        label=f"this setting (τ = {point['tau']:g})",
-    )
-    ax_curve.set_xlim(0, 1.02)
-    ax_curve.set_ylim(0, max(0.05, float(np.nanmax(curve["risk"])) * 1.15) if len(curve) else 1)
-    ax_curve.set_xlabel("coverage (share decided)")
-    ax_curve.set_ylabel("selective risk (wrong | decided)")
-    ax_curve.legend(loc="upper left", fontsize=7)
-    ax_curve.set_title("risk–coverage: reject where the decided BetP < τ", fontsize=10)
+        self.figure = fig = Figure(figsize=(12, 7.6))
+        FigureCanvasAgg(fig)  # drawn by Agg whatever pyplot's backend
+        axes = fig.subplots(2, 2, gridspec_kw={"width_ratios": [1, 1.1]})
+        self._rates_ax, self._colour_ax, self._curve_ax, self._confusion_ax = axes.ravel()
+        self._layout = self._layout_of(view)
+        self._draw_rates(view)
+        self._draw_colours(view)
+        self._draw_curve(view)
+        self._draw_confusion(view)
+        self._title = fig.suptitle(self._title_of(view), fontsize=10)
+        # fixed margins: tight_layout would cost a fifth of the update time
+        fig.subplots_adjust(left=0.17, right=0.97, bottom=0.09, top=0.88, wspace=0.3, hspace=0.42)
 
-    im = plot_confusion(
-        ax_confusion, view.confusion, title="confusion (counts; shade: row share)", colorbar=False
-    )
-    bar = fig.colorbar(im, ax=ax_confusion, fraction=0.046, pad=0.04)
-    bar.set_label("share of the true colour's balls", fontsize=7)
-    bar.ax.tick_params(labelsize=7)
-    ax_confusion.set_xlabel("decided colour (none = no decision)", fontsize=8)
-    ax_confusion.set_ylabel("true colour", fontsize=8)
+    @staticmethod
+    def _layout_of(view: ExplorerView) -> tuple:
+        per = view.colours[view.colours["colour"] != "all"]
+        present = set(per.loc[per["metric"] == "recognition", "colour"])
+        names = tuple(c for c in colours.COLOURS if c in present)
+        return names, tuple(view.confusion.index), tuple(view.confusion.columns)
 
-    r = ", ".join(f"{c} {v:.2f}" for c, v in view.reliability.items())
-    fig.suptitle(f"{view.setting.label()}\ndiscount reliability r: {r}", fontsize=10)
-    # fixed margins: tight_layout would cost a fifth of the update time
-    fig.subplots_adjust(left=0.17, right=0.97, bottom=0.09, top=0.88, wspace=0.3, hspace=0.42)
-    return fig
+    def fits(self, view: ExplorerView) -> bool:
+        """Whether ``view`` has the colours and confusion labels this figure was built for."""
+        return self._layout_of(view) == self._layout
+
+    def update(self, view: ExplorerView) -> ExplorerFigure:
+        """Show ``view`` instead (same drawing as a new figure of it); returns self.
+
+        Raises
+        ------
+        ValueError
+            If ``view`` does not :meth:`fit <fits>` this figure.
+        """
+        if not self.fits(view):
+            raise ValueError(
+                "view: its colours or confusion labels differ from this figure's; build a new "
+                "ExplorerFigure for it"
+            )
+        rates = self._rates_of(view)
+        for bar, v in zip(self._rate_bars, rates["value"], strict=True):
+            bar.set_width(v)
+        _set_error_bars(
+            self._rate_errors,
+            self._rate_y,
+            rates["value"].to_numpy(float),
+            _error_bars(rates),
+            horizontal=True,
+        )
+        for text, y, v in zip(self._rate_texts, self._rate_y, rates["value"], strict=True):
+            text.set_position((min(v, 1) + 0.02, y + 0.22))
+            text.set_text(f"{v:.2f}")
+        self._rates_ax.set_xlabel(self._rates_label(view))
+
+        rec, cov = self._colours_of(view)
+        for bar, v in zip(self._colour_bars, rec["value"], strict=True):
+            bar.set_height(v)
+        _set_error_bars(
+            self._colour_errors,
+            self._colour_x,
+            rec["value"].to_numpy(float),
+            _error_bars(rec),
+            horizontal=False,
+        )
+        self._coverage.set_offsets(np.c_[self._colour_x, cov.to_numpy(float)])
+
+        curve, point = self._curve_of(view)
+        self._curve_line.set_data(curve["coverage"], curve["risk"])
+        self._curve_dots.set_offsets(np.c_[curve["coverage"], curve["risk"]])
+        self._point.set_offsets([[point["coverage"], point["risk"]]])
+        self._point.set_label(self._point_label(point))
+        self._curve_legend.get_texts()[0].set_text(self._point_label(point))
+        self._curve_ax.set_ylim(0, self._risk_top(curve))
+
+        counts, shares = confusion_shares(view.confusion)
+        self._image.set_data(shares)
+        for text in self._cell_texts:
+            text.remove()
+        self._cell_texts = annotate_confusion(self._confusion_ax, counts, shares)
+        self._title.set_text(self._title_of(view))
+        return self
+
+    def png(self) -> bytes:
+        """The figure as PNG bytes at the screen resolution (``figure.dpi``), drawn once."""
+        import io
+
+        out = io.BytesIO()
+        self.figure.savefig(out, format="png", dpi=self.figure.dpi, metadata={"Software": None})
+        return out.getvalue()
+
+    # the panels: first drawing, and what an update reads from a view
+
+    @staticmethod
+    def _rates_of(view: ExplorerView) -> pd.DataFrame:
+        return view.rates.set_index("metric").loc[list(fusion_settings.METRICS)].reset_index()
+
+    @staticmethod
+    def _rates_label(view: ExplorerView) -> str:
+        return f"rate over the {view.n} test balls (95 % bootstrap interval)"
+
+    def _draw_rates(self, view: ExplorerView) -> None:
+        ax, rates = self._rates_ax, self._rates_of(view)
+        self._rate_y = ypos = np.arange(len(rates), dtype=float)[::-1]
+        self._rate_bars = ax.barh(ypos, rates["value"], color="0.55")
+        self._rate_errors = ax.errorbar(
+            rates["value"], ypos, xerr=_error_bars(rates), fmt="none", ecolor="k", capsize=3
+        )
+        self._rate_texts = [
+            ax.text(min(v, 1) + 0.02, y + 0.22, f"{v:.2f}", fontsize=8)
+            for y, v in zip(ypos, rates["value"], strict=True)
+        ]
+        ax.set_yticks(ypos, [_METRIC_NAMES[m] for m in rates["metric"]], fontsize=8)
+        ax.set_xlim(0, 1.12)
+        ax.set_xlabel(self._rates_label(view))
+        ax.set_title("rates", fontsize=10)
+
+    def _colours_of(self, view: ExplorerView) -> tuple[pd.DataFrame, pd.Series]:
+        per = view.colours[view.colours["colour"] != "all"]
+        names = list(self._layout[0])
+        rec = per[per["metric"] == "recognition"].set_index("colour").loc[names]
+        cov = per[per["metric"] == "coverage"].set_index("colour")["value"].loc[names]
+        return rec, cov
+
+    def _draw_colours(self, view: ExplorerView) -> None:
+        ax, names = self._colour_ax, list(self._layout[0])
+        rec, cov = self._colours_of(view)
+        self._colour_x = x = np.arange(len(names), dtype=float)
+        self._colour_bars = ax.bar(
+            x, rec["value"], color=[colours.DISPLAY_RGB[c] for c in names], edgecolor="0.2"
+        )
+        self._colour_errors = ax.errorbar(
+            x, rec["value"], yerr=_error_bars(rec), fmt="none", ecolor="k", capsize=3
+        )
+        self._coverage = ax.scatter(
+            x, cov, marker="D", s=28, color="white", edgecolors="k", zorder=3, label="coverage"
+        )
+        ax.set_xticks(x, names, rotation=30, fontsize=8)
+        ax.set_ylim(0, 1.05)
+        ax.set_ylabel("recognition rate")
+        ax.legend(loc="lower left", fontsize=7)
+        ax.set_title("per true colour", fontsize=10)
+
+    @staticmethod
+    def _curve_of(view: ExplorerView) -> tuple[pd.DataFrame, dict]:
+        return view.curve.dropna(subset=["risk"]), view.point
+
+    @staticmethod
+    def _point_label(point) -> str:
+        return f"this setting (τ = {point['tau']:g})"
+
+    @staticmethod
+    def _risk_top(curve: pd.DataFrame) -> float:
+        return max(0.05, float(np.nanmax(curve["risk"])) * 1.15) if len(curve) else 1
+
+    def _draw_curve(self, view: ExplorerView) -> None:
+        ax = self._curve_ax
+        curve, point = self._curve_of(view)
+        (self._curve_line,) = ax.plot(curve["coverage"], curve["risk"], "-", color="0.4", lw=1.2)
+        self._curve_dots = ax.scatter(curve["coverage"], curve["risk"], s=8, color="0.4")
+        self._point = ax.scatter(
+            [point["coverage"]],
+            [point["risk"]],
+            s=120,
+            marker="*",
+            color="crimson",
+            zorder=4,
+            label=self._point_label(point),
+        )
+        ax.set_xlim(0, 1.02)
+        ax.set_ylim(0, self._risk_top(curve))
+        ax.set_xlabel("coverage (share decided)")
+        ax.set_ylabel("selective risk (wrong | decided)")
+        self._curve_legend = ax.legend(loc="upper left", fontsize=7)
+        ax.set_title("risk–coverage: reject where the decided BetP < τ", fontsize=10)
+
+    def _draw_confusion(self, view: ExplorerView) -> None:
+        ax = self._confusion_ax
+        self._image = plot_confusion(
+            ax, view.confusion, title="confusion (counts; shade: row share)", colorbar=False
+        )
+        # plot_confusion's cell texts, so that an update can replace them
+        self._cell_texts = list(ax.texts)
+        bar = self.figure.colorbar(self._image, ax=ax, fraction=0.046, pad=0.04)
+        bar.set_label("share of the true colour's balls", fontsize=7)
+        bar.ax.tick_params(labelsize=7)
+        ax.set_xlabel("decided colour (none = no decision)", fontsize=8)
+        ax.set_ylabel("true colour", fontsize=8)
+
+    @staticmethod
+    def _title_of(view: ExplorerView) -> str:
+        r = ", ".join(f"{c} {v:.2f}" for c, v in view.reliability.items())
+        return f"{view.setting.label()}\ndiscount reliability r: {r}"
+
+
+def plot_explorer(view: ExplorerView):
+    """The explorer's four panels for one setting (:class:`ExplorerFigure`'s figure)."""
+    return ExplorerFigure(view).figure
 
 
 def examples_table(view: ExplorerView) -> pd.DataFrame:
@@ -190,22 +341,15 @@ def view_png(view: ExplorerView) -> bytes:
     The figure's margins are fixed, so the PNG is drawn once; the inline backend's
     ``bbox_inches="tight"`` would draw it twice, which is most of an update's time.
     """
-    import io
-
-    fig = plot_explorer(view)
-    try:
-        png = io.BytesIO()
-        fig.savefig(png, format="png", dpi=fig.dpi, metadata={"Software": None})
-    finally:
-        plt.close(fig)
-    return png.getvalue()
+    return ExplorerFigure(view).png()
 
 
-def show_view(view: ExplorerView) -> None:
-    """Display a view in a notebook: the figure (:func:`view_png`), then the example balls."""
+def show_view(view: ExplorerView, png: bytes | None = None) -> None:
+    """Display a view in a notebook: its figure (``png``, default :func:`view_png`), then the
+    example balls."""
     from IPython.display import Image, display
 
-    display(Image(data=view_png(view), format="png"))
+    display(Image(data=view_png(view) if png is None else png, format="png"))
     display(examples_table(view))
 
 
@@ -242,6 +386,7 @@ class Explorer:
             fusion_settings.default_examples(data) if examples is None else list(examples)
         )
         self.n_boot = n_boot
+        self._figure: ExplorerFigure | None = None
         s = setting or Setting()
         sets = camera_sets(data.cameras)
         if s.cameras not in sets:
@@ -356,6 +501,14 @@ class Explorer:
         self.tau.disabled = not self.decision.value
         self.rule.disabled = len(self.cameras.value) < 2
 
+    def _figure_of(self, view: ExplorerView) -> ExplorerFigure:
+        """The kept figure, updated in place to ``view`` (built anew when it does not fit)."""
+        if self._figure is None or not self._figure.fits(view):
+            self._figure = ExplorerFigure(view)
+        else:
+            self._figure.update(view)
+        return self._figure
+
     def _update(self, _change=None) -> None:
         from IPython.display import clear_output
 
@@ -364,7 +517,8 @@ class Explorer:
         with self.output:
             clear_output(wait=True)
             try:
-                show_view(self.view())
+                view = self.view()
+                show_view(view, self._figure_of(view).png())
             except (ValueError, TypeError) as error:
                 print(f"error: {error}")
         self.status.value = f"<small>updated in {time.perf_counter() - began:.2f} s</small>"

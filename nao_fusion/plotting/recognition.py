@@ -15,6 +15,8 @@ from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d
 
 __all__ = [
+    "annotate_confusion",
+    "confusion_shares",
     "crop_to_mask",
     "draw_keypoints",
     "draw_matches",
@@ -174,6 +176,29 @@ def plot_shot(ax, descriptor: np.ndarray, title: str = "") -> None:
         ax.set_title(title, fontsize=9)
 
 
+def confusion_shares(cm: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The counts of a confusion matrix and their row shares (rows with no count stay 0)."""
+    counts = cm.to_numpy(dtype=float)
+    return counts, counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+
+
+def annotate_confusion(ax, counts: np.ndarray, rates: np.ndarray) -> list:
+    """Write each non-zero count in its cell (white on the dark cells); returns the texts."""
+    return [
+        ax.text(
+            j,
+            i,
+            int(c),
+            ha="center",
+            va="center",
+            fontsize=7,
+            color="white" if rates[i, j] > 0.5 else "black",
+        )
+        for (i, j), c in np.ndenumerate(counts)
+        if c
+    ]
+
+
 def plot_confusion(ax, cm: pd.DataFrame, title: str = "", colorbar: bool = True):
     """Row-normalised confusion matrix (rows: true object, columns: decision, + none).
 
@@ -181,20 +206,9 @@ def plot_confusion(ax, cm: pd.DataFrame, title: str = "", colorbar: bool = True)
     and annotated with the counts; axes are labelled and, with ``colorbar``, a colour bar
     gives the share. Returns the image (for a shared colour bar).
     """
-    counts = cm.to_numpy(dtype=float)
-    rates = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+    counts, rates = confusion_shares(cm)
     im = ax.imshow(rates, vmin=0, vmax=1, cmap="Blues")
-    for (i, j), c in np.ndenumerate(counts):
-        if c:
-            ax.text(
-                j,
-                i,
-                int(c),
-                ha="center",
-                va="center",
-                fontsize=7,
-                color="white" if rates[i, j] > 0.5 else "black",
-            )
+    annotate_confusion(ax, counts, rates)
     ax.set_xticks(range(cm.shape[1]), cm.columns, rotation=90, fontsize=7)
     ax.set_yticks(range(cm.shape[0]), cm.index, fontsize=7)
     ax.set_xlabel("decided object (none = no decision)", fontsize=8)
