@@ -27,7 +27,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 FIGURES = ROOT / "figures"
 
-#: Notebooks whose markdown is checked (the others are still being converted).
+#: Notebooks whose markdown is checked: every notebook (test_every_notebook_is_checked).
 CHECKED: tuple[str, ...] = (
     "00_overview.ipynb",
     "01_colour_spaces.ipynb",
@@ -63,7 +63,7 @@ _NOT_RESULTS = [
     re.compile(r"95\s?%(?=\s*(paired |percentile )?(bootstrap )?(confidence )?(intervals?|CIs?))"),
     re.compile(
         r"(§|Tables?|Figs?\.?|Figures?|Appendix|[Cc]hapters?|ch\.|Eq\.?|version|v)\s*"
-        r"\d[\d.]*(\s*(–|-|,|and)\s*\d[\d.]*)*"
+        r"\d[\d.]*(\s*(–|-|/|,|and)\s*\d[\d.]*)*"
     ),
 ]
 
@@ -148,7 +148,7 @@ def _stray(notebook: Path, nb: dict, texts) -> list[str]:
 #: Notebooks whose *rendered* prose — the Markdown that code cells display, tables excluded —
 #: is checked as well: its numbers are formatted from the computed tables at run time, and
 #: must be values of the tables committed with it (a sentence from a stale run fails).
-RENDERED_CHECKED: tuple[str, ...] = ("03_threshold_tradeoff.ipynb", "08_find_the_ball.ipynb")
+RENDERED_CHECKED: tuple[str, ...] = CHECKED
 
 
 def rendered_prose(cell: dict) -> str:
@@ -175,12 +175,16 @@ def rendered_stray_numbers(notebook: Path) -> list[str]:
 
 
 def test_number_detection_skips_references_and_code():
-    text = "§2.5.1, Table 3.11, Figs 2.16–2.19: 0.97 (82 %), 95 % intervals, `-p EPSILON 0.3`, v1.2"
+    text = "§2.5.1, Table 3.11, Figs 2.16–2.19, Figs 4.5/4.6: 0.97 (82 %), 95 % intervals, `-p EPSILON 0.3`, v1.2"
     assert numbers_in(text) == ["0.97", "82%"]
     assert numbers_in("41.5% of 0.25") == ["41.5%", "0.25"]
     values = np.array([0.9648, 0.8213])
     assert is_in_tables("0.96", values) and not is_in_tables("0.97", values)
     assert is_in_tables("82%", values) and is_in_tables("0.965", values)
+
+
+def test_every_notebook_is_checked():
+    assert set(CHECKED) == {p.name for p in (ROOT / "notebooks").glob("*.ipynb")}
 
 
 @pytest.mark.parametrize("name", CHECKED)
