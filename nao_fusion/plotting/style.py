@@ -3,12 +3,14 @@
 ``save_figure`` and ``save_table`` write only when :func:`nao_fusion.config.figures_dir`
 names a directory (``make reproduce`` sets it); in tests and quick runs they return without
 writing, so the committed reproduction outputs are never overwritten by a small-sample run.
-Outputs are byte-stable: SVG without a date and with a fixed hash salt, PNG without
-metadata, CSV with a fixed float format.
+Outputs are byte-stable: SVG without a date, with a fixed hash salt and with its clip-path
+ids numbered (:func:`stable_svg_ids`), PNG without metadata, CSV with a fixed float format.
 """
 
 from __future__ import annotations
 
+import io
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -60,8 +62,30 @@ def save_figure(fig: plt.Figure, name: str) -> list[Path]:
     paths = [out / f"{name}.png", out / f"{name}.svg"]
     with mpl.rc_context({"svg.hashsalt": "nao-fusion"}):
         fig.savefig(paths[0], metadata={"Software": None}, bbox_inches="tight")
-        fig.savefig(paths[1], metadata={"Date": None, "Creator": None}, bbox_inches="tight")
+        svg = io.StringIO()
+        fig.savefig(
+            svg, format="svg", metadata={"Date": None, "Creator": None}, bbox_inches="tight"
+        )
+    paths[1].write_text(stable_svg_ids(svg.getvalue()), encoding="utf-8")
     return paths
+
+
+# matplotlib names a clip path by a hash of its rectangle's float bounds: a last-bit
+# difference (numpy's SIMD maths differs between CPUs) renames it, though nothing drawn moves
+_CLIP_ID = re.compile(r'(?<=id=")p[0-9a-f]{10}(?=")|(?<=url\(#)p[0-9a-f]{10}(?=\))')
+
+
+def stable_svg_ids(svg: str) -> str:
+    """Rename the clip-path ids of a matplotlib SVG ``clip0``, ``clip1``… in order of first
+    appearance, so that the file does not depend on the last bits of the clip rectangles.
+
+    Examples
+    --------
+    >>> stable_svg_ids('<clipPath id="pa66c1a0d23"/><g clip-path="url(#pa66c1a0d23)"/>')
+    '<clipPath id="clip0"/><g clip-path="url(#clip0)"/>'
+    """
+    names: dict[str, str] = {}
+    return _CLIP_ID.sub(lambda m: names.setdefault(m.group(), f"clip{len(names)}"), svg)
 
 
 def save_table(table: pd.DataFrame, name: str, *, float_format: str = "%.6g") -> Path | None:
