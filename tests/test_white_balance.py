@@ -291,3 +291,39 @@ def test_verdict_counts_add_up_to_the_effect_table(quick_observations):
         assert row["chance"] == pytest.approx(cc.CHANCE_EXCLUSIONS * sel.sum())
     with pytest.raises(ValueError, match="effect"):
         cc.white_balance_verdicts(effect.drop(columns="effect"))
+
+
+def test_the_prose_helpers_read_the_verdicts_and_rank_the_effects():
+    """A hand-made effect table: the lights that lean one way, and the largest changes."""
+    rows = [
+        # lighting, effect, difference
+        ("daylight", "helps", 0.05),
+        ("daylight", "helps", 0.20),
+        ("daylight", "hurts", -0.01),
+        ("tungsten", "hurts", -0.30),
+        ("tungsten", "inconclusive", 0.00),
+        ("all", "helps", 0.02),
+        ("all", "hurts", -0.04),
+    ]
+    effect = pd.DataFrame(rows, columns=["lighting", "effect", "difference"]).assign(
+        method="floor", metric="reliable"
+    )
+    verdicts = cc.white_balance_verdicts(effect)
+    assert cc.verdict_counts(verdicts, "floor", "reliable", cc.EACH_LIGHT)[
+        ["helps", "hurts", "cells"]
+    ].tolist() == [2, 2, 5]
+    helps = cc.leaning_lights(verdicts, "floor", "reliable", "helps")
+    assert helps.to_dict("records") == [{"lighting": "daylight", "count": 2, "cells": 3}]
+    hurts = cc.leaning_lights(verdicts, "floor", "reliable", "hurts")
+    assert hurts.to_dict("records") == [{"lighting": "tungsten", "count": 1, "cells": 2}]
+    gains = cc.largest_effects(effect, "floor", "reliable", "helps")
+    assert gains["difference"].tolist() == [0.20, 0.05]
+    assert cc.largest_effects(effect, "floor", "reliable", "helps", top=1)[
+        "difference"
+    ].tolist() == [0.20]
+    pooled = cc.largest_effects(effect, "floor", "reliable", "hurts", pooled=True)
+    assert pooled["difference"].tolist() == [-0.04]
+    with pytest.raises(ValueError, match="side"):
+        cc.leaning_lights(verdicts, "floor", "reliable", "better")
+    with pytest.raises(KeyError, match="grey_world"):
+        cc.verdict_counts(verdicts, "grey_world", "reliable", "all")

@@ -46,6 +46,9 @@ __all__ = [
     "METHODS",
     "check_method",
     "estimate_white_balance",
+    "largest_effects",
+    "leaning_lights",
+    "verdict_counts",
     "white_balance_effect",
     "white_balance_verdicts",
     "white_balanced_observations",
@@ -385,3 +388,95 @@ def white_balance_verdicts(effect: pd.DataFrame) -> pd.DataFrame:
     )
     counts.columns.name = None
     return counts.reset_index(drop=True)
+
+
+_SIDES = ("helps", "hurts")
+
+
+def _check_side(side: str) -> str:
+    if side not in _SIDES:
+        raise ValueError(f"side: expected one of {_SIDES}, got {side!r}")
+    return side
+
+
+def verdict_counts(verdicts: pd.DataFrame, method: str, metric: str, lighting: str) -> pd.Series:
+    """The row of :func:`white_balance_verdicts` for one method, metric and lighting.
+
+    Raises
+    ------
+    KeyError
+        No such row (the message names the three keys).
+    """
+    pick = (
+        (verdicts["method"] == method)
+        & (verdicts["metric"] == metric)
+        & (verdicts["lighting"] == lighting)
+    )
+    if not pick.any():
+        raise KeyError(
+            f"no verdict for method {method!r}, metric {metric!r}, lighting {lighting!r}"
+        )
+    return verdicts[pick].iloc[0]
+
+
+def leaning_lights(verdicts: pd.DataFrame, method: str, metric: str, side: str) -> pd.DataFrame:
+    """The single lights where the cells on ``side`` outnumber those on the other side.
+
+    Parameters
+    ----------
+    verdicts : DataFrame
+        :func:`white_balance_verdicts`.
+    method, metric : str
+    side : {"helps", "hurts"}
+
+    Returns
+    -------
+    DataFrame
+        ``lighting``, ``count`` (cells on ``side``), ``cells``; in the lights' order.
+    """
+    other = _SIDES[1 - _SIDES.index(_check_side(side))]
+    single = verdicts[
+        (verdicts["method"] == method)
+        & (verdicts["metric"] == metric)
+        & ~verdicts["lighting"].isin(["all", EACH_LIGHT])
+    ]
+    lean = single[single[side] > single[other]]
+    out = lean[["lighting", side, "cells"]].rename(columns={side: "count"})
+    return out.reset_index(drop=True)
+
+
+def largest_effects(
+    effect: pd.DataFrame,
+    method: str,
+    metric: str,
+    side: str,
+    *,
+    pooled: bool = False,
+    top: int | None = None,
+) -> pd.DataFrame:
+    """The cells where a white balance helps (or hurts), the largest change first.
+
+    Parameters
+    ----------
+    effect : DataFrame
+        :func:`white_balance_effect`.
+    method, metric : str
+    side : {"helps", "hurts"}
+        The verdict of the cells kept.
+    pooled : bool
+        The rates with every light pooled (``lighting == "all"``) instead of the single lights.
+    top : int, optional
+        At most this many rows.
+
+    Returns
+    -------
+    DataFrame
+        The rows of ``effect``, sorted by |difference| (largest first, ties in table order).
+    """
+    _check_side(side)
+    sub = effect[
+        (effect["method"] == method) & (effect["metric"] == metric) & (effect["effect"] == side)
+    ]
+    sub = sub[(sub["lighting"] == "all") == pooled]
+    sub = sub.sort_values("difference", key=abs, ascending=False, kind="stable")
+    return (sub if top is None else sub.head(top)).reset_index(drop=True)
