@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from nao_fusion import cli
-from nao_fusion.speech import audio, synthesis
+from nao_fusion.speech import audio, recognition, synthesis
 from nao_fusion.studies import find_ball as fb
 
 
@@ -248,8 +248,9 @@ def test_demo_asks_again_after_an_unintelligible_command_then_gives_up(tmp_path)
     assert second["source"] == "good.wav" and second["accepted"] and second["reply"] is None
     assert second["text"] == "find the red ball" and second["confidence"] >= 0.8
     assert record["recognised"] == {
-        k: second[k] for k in ("text", "colour", "confidence", "accepted")
+        k: second[k] for k in ("text", "colour", "confidence", "accepted", "fit")
     }
+    assert second["fit"] >= recognition.OUT_OF_GRAMMAR_FIT
     assert record["requested"] == "red" and record["found"]
     assert (out / "ask_again_1.wav").exists()
     # only hiss: asked again once, then "I did not understand", no search

@@ -119,6 +119,37 @@ def test_an_utterance_whose_lattice_has_unreadable_paths_is_still_recognised():
 
 
 @needs_espeak
+def test_speech_outside_the_grammar_is_not_acted_on_though_its_confidence_is_high():
+    """The confidence is a posterior over the registered phrases only, so "hello there" gets
+    one of them, at a high confidence; its fit against a free phone loop gives it away."""
+    rec = recognition.Recogniser()
+    hello = rec.recognise(*reversed(synthesis.synthesise("hello there", "en-us", 140)))
+    command = rec.recognise(*reversed(synthesis.synthesise("find the blue ball", "en-us", 140)))
+    assert hello.confidence >= rec.threshold and not hello.accepted
+    assert hello.fit < recognition.OUT_OF_GRAMMAR_FIT <= command.fit <= 0.1
+    assert command.accepted and command.colour == "blue"
+    assert command.as_dict()["fit"] == round(command.fit, 4)
+    # without the fit test, the confidence alone would act on "hello there"
+    lenient = recognition.Recogniser(out_of_grammar_fit=None)
+    assert lenient.recognise(*reversed(synthesis.synthesise("hello there", "en-us", 140))).accepted
+    with pytest.raises(ValueError, match="out_of_grammar_fit"):
+        recognition.Recogniser(out_of_grammar_fit=0.5)
+
+
+def test_the_out_of_grammar_threshold_bounds_the_commands_rejected():
+    from nao_fusion.studies import speech_commands as sc
+
+    fits = np.linspace(-2.0, -0.5, 200)
+    chosen = sc.choose_out_of_grammar_fit(fits, max_rejected=0.01)
+    assert (fits < chosen).sum() <= 2 and chosen == np.floor(fits[2] * 100) / 100
+    assert sc.choose_out_of_grammar_fit(fits, max_rejected=0.0) == -2.0
+    with pytest.raises(ValueError, match="fits"):
+        sc.choose_out_of_grammar_fit([np.nan, -1.0])
+    with pytest.raises(ValueError, match="max_rejected"):
+        sc.choose_out_of_grammar_fit(fits, max_rejected=1.0)
+
+
+@needs_espeak
 def test_recognition_does_not_depend_on_what_was_heard_before():
     # PocketSphinx carries its cepstral-mean estimate across utterances; the recogniser
     # must not: the same audio scores the same after any other utterance

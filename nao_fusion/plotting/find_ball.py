@@ -23,6 +23,7 @@ from nao_fusion.plotting.style import require_columns
 
 __all__ = [
     "episode_frames",
+    "fit_figure",
     "metrics_figure",
     "paired_figure",
     "recognition_figure",
@@ -391,5 +392,48 @@ def recognition_figure(per_colour: pd.DataFrame) -> plt.Figure:
     ax.set_ylabel("recognised (top-1)")
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title("spoken commands recognised, per colour (95 % Wilson intervals)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def fit_figure(fits: pd.DataFrame, threshold: float) -> plt.Figure:
+    """How well the best registered phrase fits each utterance, by kind, against the threshold.
+
+    Parameters
+    ----------
+    fits : DataFrame
+        ``group`` (e.g. "commands, tuning voices", "unrelated, held-out voices") and ``fit``
+        (nats per frame; −inf where no phrase could be aligned, drawn at the left edge).
+    threshold : float
+        The out-of-grammar fit below which an utterance is not acted on.
+    """
+    require_columns(fits, ["group", "fit"], "fits")
+    groups = list(dict.fromkeys(fits["group"]))
+    finite = fits["fit"][np.isfinite(fits["fit"])]
+    left = min(float(finite.min()) if len(finite) else threshold, threshold) - 0.3
+    fig, ax = plt.subplots(figsize=(8.0, 0.45 * len(groups) + 1.4))
+    rng = np.random.default_rng(0)  # vertical jitter only, for legibility
+    for i, group in enumerate(groups):
+        f = fits.loc[fits["group"] == group, "fit"].to_numpy(float)
+        x = np.where(np.isfinite(f), f, left + 0.05)
+        y = len(groups) - 1 - i + rng.uniform(-0.18, 0.18, size=x.size)
+        colour = np.where(x >= threshold, "tab:green", "tab:red")
+        ax.scatter(x, y, s=10, c=colour, alpha=0.7, linewidths=0)
+    ax.axvline(threshold, color="0.2", lw=1, ls="--")
+    ax.text(threshold, len(groups) - 0.45, f" threshold {threshold:g}", fontsize=7, va="bottom")
+    ax.set_yticks(range(len(groups))[::-1], groups, fontsize=8)
+    ax.set_xlim(left, 0.1)
+    ax.set_ylim(-0.6, len(groups) - 0.2)
+    ax.set_xlabel(
+        "fit of the best registered phrase: its log-likelihood − a free phone loop's, "
+        "per 10 ms frame (nats)",
+        fontsize=8,
+    )
+    ax.set_title(
+        "at or above the threshold (green) or below it: taken as out of the grammar (red); "
+        "no phrase aligned: at the left edge",
+        fontsize=9,
+    )
+    ax.grid(axis="y", visible=False)
     fig.tight_layout()
     return fig

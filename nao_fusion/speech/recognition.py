@@ -29,6 +29,14 @@ Two ways of deciding, both measured in notebook 08:
 Below :data:`CONFIDENCE_THRESHOLD` the command is *not accepted*: the robot asks again
 rather than guess (:attr:`Recognition.accepted`).
 
+The confidence is a posterior over the registered phrases only: "hello there" gets some
+phrase, at a confidence near 1. So ``"rescored"`` also measures how well the best phrase
+fits the audio at all — its log-likelihood against a free phone loop's (PocketSphinx's
+allphone search, every phone sequence allowed), per 10 ms frame (:attr:`Recognition.fit`):
+near 0 when the phrase is what was said, far below 0 when the utterance is something else.
+Below :data:`OUT_OF_GRAMMAR_FIT` the utterance is taken as out of the grammar and not
+accepted either (docs/design.md §4.46).
+
 Pronunciations: CMUdict has no "NAO"; it is registered as N AW ("now", as Aldebaran says it).
 """
 
@@ -48,6 +56,7 @@ __all__ = [
     "CARRIERS",
     "CONFIDENCE_THRESHOLD",
     "METHODS",
+    "OUT_OF_GRAMMAR_FIT",
     "Command",
     "Recogniser",
     "Recognition",
@@ -69,6 +78,12 @@ EXTRA_PRONUNCIATIONS: dict[str, str] = {"nao": "N AW"}
 
 #: Confidence below which a command is not accepted (the robot asks again). Our choice.
 CONFIDENCE_THRESHOLD = 0.8
+
+#: Fit (nats per frame, :attr:`Recognition.fit`) below which an utterance is taken as out of
+#: the grammar and not accepted. Chosen on the tuning voices
+#: (:func:`nao_fusion.studies.speech_commands.choose_out_of_grammar_fit`: at most 1 % of their
+#: registered commands rejected, rounded down to 0.01); notebook 08 checks it.
+OUT_OF_GRAMMAR_FIT = -1.64
 
 #: Sample rate of the acoustic model (Hz).
 MODEL_RATE_HZ = 16000
@@ -149,10 +164,14 @@ class Recognition:
         In [0, 1]: the posterior of ``colour`` (``"rescored"``) or PocketSphinx's path
         posterior (``"grammar"``); 0 when nothing was recognised.
     accepted : bool
-        ``confidence ≥ threshold``: the robot acts; otherwise it asks again.
+        ``confidence ≥ threshold`` and, for ``"rescored"``, ``fit ≥`` the recogniser's
+        out-of-grammar fit: the robot acts; otherwise it asks again.
     method : str
     posteriors : dict
         Colour → posterior (``"rescored"`` only; empty for ``"grammar"``).
+    fit : float or None
+        ``"rescored"`` only: the kept phrase's log-likelihood minus a free phone loop's, per
+        10 ms frame (nats; −inf when no phrase could be aligned); None for ``"grammar"``.
     """
 
     text: str | None
@@ -161,15 +180,23 @@ class Recognition:
     accepted: bool
     method: str
     posteriors: dict = field(default_factory=dict)
+    fit: float | None = None
 
     def as_dict(self) -> dict:
-        """``{"text", "colour", "confidence", "accepted"}`` for an episode's JSON record."""
+        """``{"text", "colour", "confidence", "accepted", "fit"}`` for an episode's JSON
+        record (``fit`` None where not measured or −inf)."""
+        fit = None if self.fit is None or not np.isfinite(self.fit) else round(self.fit, 4)
         return {
             "text": self.text,
             "colour": self.colour,
             "confidence": round(float(self.confidence), 4),
             "accepted": bool(self.accepted),
+            "fit": fit,
         }
+
+
+#: Name of the free phone-loop search of every decoder (:func:`_phone_loop_score`).
+_PHONE_LOOP = "phone_loop"
 
 
 @functools.cache
@@ -183,6 +210,7 @@ def _decoder(wide: bool):
     decoder = pocketsphinx.Decoder(**kwargs)
     for word, phones in EXTRA_PRONUNCIATIONS.items():
         decoder.add_word(word, phones)
+    decoder.add_allphone_file(_PHONE_LOOP, None)  # the free phone loop of _phone_loop_score
     return decoder
 
 
@@ -217,6 +245,23 @@ def _decode(decoder, pcm: bytes, grammar: str) -> None:
     decoder.end_utt()
 
 
+def _phone_loop_score(decoder, pcm: bytes) -> float:
+    """Log-likelihood (nats) of the best phone sequence of ``pcm``: PocketSphinx's allphone
+    search without a phone language model (every phone may follow every phone).
+
+    Run right after :func:`_decode` of the same ``pcm``, so that the cepstral-mean estimate
+    is that utterance's own (:func:`_decode`) and the score a function of the audio alone.
+    """
+    decoder.activate_search(_PHONE_LOOP)  # added by _decoder
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
+    hyp = decoder.hyp()
+    if hyp is None or hyp.score <= 0:
+        return -np.inf
+    return decoder.get_logmath().log(hyp.score) * _NATS_PER_SCORE_UNIT
+
+
 def _search(decoder, grammar: str) -> None:
     """Activate the grammar search of ``grammar`` in ``decoder`` (added once per decoder)."""
     name = "commands_" + hashlib.sha256(grammar.encode()).hexdigest()[:12]
@@ -241,6 +286,10 @@ class Recogniser:
         Default −60 for ``"rescored"``, None for ``"grammar"`` (the naive setting).
     seed : int
         Seed of the noise floor: the same utterance and seed give the same result.
+    out_of_grammar_fit : float or None
+        ``"rescored"`` only: fit (nats per frame, :attr:`Recognition.fit`) below which the
+        utterance is taken as out of the grammar and not accepted; None accepts whatever the
+        fit (the confidence alone decides).
     """
 
     def __init__(
@@ -251,11 +300,20 @@ class Recogniser:
         threshold: float = CONFIDENCE_THRESHOLD,
         noise_dbfs: float | str | None = "default",
         seed: int = 0,
+        out_of_grammar_fit: float | None = OUT_OF_GRAMMAR_FIT,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
         if not 0 <= threshold <= 1:
             raise ValueError(f"threshold: expected a confidence in [0, 1], got {threshold!r}")
+        if out_of_grammar_fit is not None and not (
+            isinstance(out_of_grammar_fit, int | float) and out_of_grammar_fit <= 0
+        ):
+            raise ValueError(
+                "out_of_grammar_fit: expected None or a fit ≤ 0 (nats per frame), got "
+                f"{out_of_grammar_fit!r}"
+            )
+        self.out_of_grammar_fit = out_of_grammar_fit
         self.commands = registered_commands() if commands is None else tuple(commands)
         if not self.commands or not all(isinstance(c, Command) for c in self.commands):
             raise TypeError("commands: expected a non-empty tuple of Command")
@@ -313,26 +371,35 @@ class Recogniser:
         then its N-best list from the word lattice (up to :data:`N_BEST` paths): a phrase's
         score is that of its best path. A phrase on no listed path scores −inf.
         """
+        return self._aligned(pcm, phone_loop=False)[0]
+
+    def _aligned(self, pcm: bytes, *, phone_loop: bool) -> tuple[np.ndarray, float, int]:
+        """:meth:`phrase_scores`, then (``phone_loop``) the free phone loop's log-likelihood
+        (nats; :func:`_phone_loop_score`) and the utterance's frames (NaN, 0 otherwise)."""
         decoder = _decoder(True)
         _decode(decoder, pcm, self.grammar)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
         scores = np.full(len(self._phrases), -np.inf)
-        if decoder.hyp() is None:
-            return scores
-        for hyp in itertools.islice(decoder.nbest(), N_BEST):
-            if hyp is None:  # the N-best iterator yields None for a path it cannot read
-                continue
-            i = index.get(hyp.hypstr)
-            if i is not None and hyp.score > 0:
-                scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
-        return scores
+        if decoder.hyp() is not None:
+            for hyp in itertools.islice(decoder.nbest(), N_BEST):
+                if hyp is None:  # the N-best iterator yields None for a path it cannot read
+                    continue
+                i = index.get(hyp.hypstr)
+                if i is not None and hyp.score > 0:
+                    scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
+        if not phone_loop:
+            return scores, np.nan, 0
+        loop = _phone_loop_score(decoder, pcm)
+        return scores, loop, int(decoder.n_frames())
 
     def _rescored(self, pcm: bytes) -> Recognition:
-        scores = self.phrase_scores(pcm)
+        scores, loop, frames = self._aligned(pcm, phone_loop=True)
         terms = [c.colour for c in self.commands]
         if not np.isfinite(scores).any():
-            return Recognition(None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0))
+            return Recognition(
+                None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0), -np.inf
+            )
         z = scores / ACOUSTIC_SCALE
         p = np.exp(z - z[np.isfinite(z)].max())
         p = np.where(np.isfinite(z), p, 0.0)
@@ -342,8 +409,12 @@ class Recogniser:
             by_colour[colour] += float(pi)
         colour = max(terms, key=lambda t: (by_colour[t], -terms.index(t)))
         best = [i for i, (c, _) in enumerate(self._phrases) if c == colour]
-        text = self._phrases[max(best, key=lambda i: p[i])][1]
+        kept = max(best, key=lambda i: p[i])
         confidence = by_colour[colour]
+        fit = float((scores[kept] - loop) / max(frames, 1)) if np.isfinite(loop) else -np.inf
+        accepted = confidence >= self.threshold and (
+            self.out_of_grammar_fit is None or fit >= self.out_of_grammar_fit
+        )
         return Recognition(
-            text, colour, confidence, confidence >= self.threshold, "rescored", by_colour
+            self._phrases[kept][1], colour, confidence, accepted, "rescored", by_colour, fit
         )

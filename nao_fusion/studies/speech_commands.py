@@ -22,9 +22,13 @@ from nao_fusion.speech import recognition, synthesis
 __all__ = [
     "HELD_OUT_SPEEDS",
     "HELD_OUT_VOICES",
+    "OUT_OF_GRAMMAR",
     "SETTINGS",
     "SPEEDS",
     "VOICES",
+    "choose_out_of_grammar_fit",
+    "out_of_grammar_rates",
+    "out_of_grammar_trials",
     "proportion_interval",
     "rates",
     "recognition_trials",
@@ -68,9 +72,15 @@ def _trials_of(item: tuple) -> list[dict]:
                     "accepted": bool(heard.accepted),
                     "correct": heard.colour == term,
                     "accepted_wrong": bool(heard.accepted and heard.colour != term),
+                    "fit": _fit(heard),
                 }
             )
     return rows
+
+
+def _fit(heard: recognition.Recognition) -> float:
+    """The recognition's fit (nats per frame), NaN where it is not measured."""
+    return np.nan if heard.fit is None else round(float(heard.fit), 4)
 
 
 def recognition_trials(
@@ -118,8 +128,120 @@ def recognition_trials(
         "accepted",
         "correct",
         "accepted_wrong",
+        "fit",
     ]
     return pd.DataFrame([r for g in groups for r in g], columns=columns)
+
+
+#: Sentences outside the grammar, by kind: unrelated speech, and near misses that share the
+#: carrier phrase or a colour word with the commands. Our choice (thesis: not available).
+OUT_OF_GRAMMAR: dict[str, tuple[str, ...]] = {
+    "unrelated": ("hello there", "what time is it", "nao sit down", "turn left", "stop"),
+    "near miss": (
+        "find the ball",
+        "find the white ball",
+        "find the black ball",
+        "find the red cup",
+    ),
+}
+
+
+def _out_of_grammar_of(item: tuple) -> list[dict]:
+    voice, speed, sentences = item
+    rec = recognition.Recogniser()
+    rows = []
+    for kind, texts in sentences.items():
+        for text in texts:
+            rate, samples = synthesis.synthesise(text, voice, int(speed))
+            heard = rec.recognise(samples, rate)
+            rows.append(
+                {
+                    "voice": voice,
+                    "speed_wpm": int(speed),
+                    "kind": kind,
+                    "sentence": text,
+                    "heard": heard.colour,
+                    "confidence": round(float(heard.confidence), 4),
+                    "fit": _fit(heard),
+                    "accepted": bool(heard.accepted),
+                }
+            )
+    return rows
+
+
+def out_of_grammar_trials(
+    voices=VOICES, speeds=SPEEDS, sentences: dict | None = None, *, jobs: int | None = 1
+) -> pd.DataFrame:
+    """Speak sentences that are not commands and see whether the robot would act on them.
+
+    Returns
+    -------
+    DataFrame
+        One row per (voice, speed, sentence): ``voice``, ``speed_wpm``, ``kind``,
+        ``sentence``, ``heard`` (the colour of the phrase kept), ``confidence``, ``fit``,
+        ``accepted`` (by the default :class:`~nao_fusion.speech.recognition.Recogniser`:
+        a command would be carried out).
+    """
+    from nao_fusion.data.registry import run_jobs
+
+    sentences = dict(OUT_OF_GRAMMAR if sentences is None else sentences)
+    if not sentences or not all(
+        isinstance(t, tuple) and t and all(isinstance(x, str) and x.strip() for x in t)
+        for t in sentences.values()
+    ):
+        raise ValueError("sentences: expected {kind: tuple of non-empty sentences}")
+    items = [(v, int(s), sentences) for v, s in itertools.product(voices, speeds)]
+    groups = run_jobs(
+        _out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
+    )
+    return pd.DataFrame([r for g in groups for r in g])
+
+
+def choose_out_of_grammar_fit(fits, max_rejected: float = 0.01) -> float:
+    """The out-of-grammar fit threshold: the largest value, rounded down to 0.01, that
+    rejects at most ``max_rejected`` of the registered commands whose ``fits`` are given.
+
+    Our criterion (docs/design.md §4.46): it is chosen on the commands of the tuning voices
+    alone, so it bounds the commands lost, and the sentences outside the grammar it
+    rejects are measured, on those voices and on held-out ones, not optimised.
+
+    Examples
+    --------
+    >>> choose_out_of_grammar_fit([-0.5, -1.0, -1.234, -3.0], max_rejected=0.25)
+    -1.24
+    """
+    f = np.sort(np.asarray(fits, dtype=float))
+    if f.ndim != 1 or f.size == 0 or np.isnan(f).any():
+        raise ValueError("fits: expected a non-empty 1-D array of fits without NaN")
+    if not 0 <= max_rejected < 1:
+        raise ValueError(f"max_rejected: expected a share in [0, 1), got {max_rejected!r}")
+    k = int(np.floor(max_rejected * f.size))  # at most k commands fall below the threshold
+    return float(np.floor(f[k] * 100) / 100)
+
+
+def out_of_grammar_rates(trials: pd.DataFrame, by: tuple[str, ...] = ("kind",)) -> pd.DataFrame:
+    """Share of out-of-grammar sentences accepted (acted on), per group, with Wilson intervals.
+
+    Returns
+    -------
+    DataFrame
+        ``by`` columns, ``n``, ``accepted``, ``ci_low``, ``ci_high``.
+    """
+    rows = []
+    for key, group in trials.groupby(list(by), sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        k, n = int(group["accepted"].sum()), len(group)
+        low, high = proportion_interval(k, n)
+        rows.append(
+            {
+                **dict(zip(by, key, strict=True)),
+                "n": n,
+                "accepted": k / n,
+                "ci_low": low,
+                "ci_high": high,
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def proportion_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
