@@ -83,10 +83,14 @@ def _error_bars(table: pd.DataFrame) -> np.ndarray:
     )
 
 
-def _set_error_bars(bars, at: np.ndarray, values: np.ndarray, errors: np.ndarray, *, horizontal):
-    """Move an ``errorbar(fmt="none")`` container's segments and caps to new values."""
+def _move_bars(bars, error_bars, at: np.ndarray, table: pd.DataFrame, *, horizontal: bool):
+    """Resize ``bars`` to ``table["value"]`` and move their ``errorbar(fmt="none")`` container
+    ``error_bars`` (segments and caps) to its interval; ``at``: the bars' positions."""
+    values, errors = table["value"].to_numpy(float), _error_bars(table)
+    for bar, v in zip(bars, values, strict=True):
+        (bar.set_width if horizontal else bar.set_height)(v)
     low, high = values - errors[0], values + errors[1]
-    caps, (lines,) = bars.lines[1], bars.lines[2]
+    caps, (lines,) = error_bars.lines[1], error_bars.lines[2]
     if horizontal:
         lines.set_segments(np.stack([np.c_[low, at], np.c_[high, at]], axis=1))
         caps[0].set_data(low, at)
@@ -158,30 +162,14 @@ class ExplorerFigure:
                 "ExplorerFigure for it"
             )
         rates = self._rates_of(view)
-        for bar, v in zip(self._rate_bars, rates["value"], strict=True):
-            bar.set_width(v)
-        _set_error_bars(
-            self._rate_errors,
-            self._rate_y,
-            rates["value"].to_numpy(float),
-            _error_bars(rates),
-            horizontal=True,
-        )
+        _move_bars(self._rate_bars, self._rate_errors, self._rate_y, rates, horizontal=True)
         for text, y, v in zip(self._rate_texts, self._rate_y, rates["value"], strict=True):
             text.set_position((min(v, 1) + 0.02, y + 0.22))
             text.set_text(f"{v:.2f}")
         self._rates_ax.set_xlabel(self._rates_label(view))
 
         rec, cov = self._colours_of(view)
-        for bar, v in zip(self._colour_bars, rec["value"], strict=True):
-            bar.set_height(v)
-        _set_error_bars(
-            self._colour_errors,
-            self._colour_x,
-            rec["value"].to_numpy(float),
-            _error_bars(rec),
-            horizontal=False,
-        )
+        _move_bars(self._colour_bars, self._colour_errors, self._colour_x, rec, horizontal=False)
         self._coverage.set_offsets(np.c_[self._colour_x, cov.to_numpy(float)])
 
         curve, point = self._curve_of(view)
