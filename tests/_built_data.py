@@ -1,9 +1,26 @@
-"""Built datasets for tests: a private copy of one, and one real three-camera frame of it."""
+"""Built datasets for tests: a private copy of one, one real three-camera frame of it, and the
+manifest of the tiniest objects dataset (one object, one view to learn and one to test)."""
 
 import shutil
 from pathlib import Path
 
 from nao_fusion.data import registry
+
+#: The manifest of a one-object dataset, small enough to render in a test.
+TINY_OBJECTS_MANIFEST = """name = "tiny"
+description = "test"
+generator = "objects"
+generator_version = 3
+seed = 4
+
+[parameters]
+n_learn_yaws = 1
+n_test_per_object = 1
+objects = ["duck_stars"]
+
+[split]
+method = "learn / test"
+"""
 
 
 def copy_of_built_dataset(name: str, data_root: Path) -> Path:

@@ -16,6 +16,7 @@ from nao_fusion.studies import sweep as sweep_study
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _engine_tasks as tasks
+from _built_data import TINY_OBJECTS_MANIFEST
 
 pytestmark = pytest.mark.slow
 
@@ -114,22 +115,6 @@ def test_sweep_command_line_errors(tmp_path, capsys):
         sweep.run_sweep(tmp_path, workers=2, scheduler="tcp://127.0.0.1:1")
 
 
-TINY = """name = "tiny"
-description = "test"
-generator = "objects"
-generator_version = 3
-seed = 4
-
-[parameters]
-n_learn_yaws = 1
-n_test_per_object = 1
-objects = ["duck_stars"]
-
-[split]
-method = "learn / test"
-"""
-
-
 def test_data_build_on_a_scheduler_gives_the_in_process_bytes(cluster, tmp_path):
     outputs = {}
     for name, kw in {
@@ -138,7 +123,7 @@ def test_data_build_on_a_scheduler_gives_the_in_process_bytes(cluster, tmp_path)
     }.items():
         folder = tmp_path / name
         folder.mkdir()
-        (folder / "tiny.toml").write_text(TINY)
+        (folder / "tiny.toml").write_text(TINY_OBJECTS_MANIFEST)
         registry.build("tiny", manifest_dir=folder, data_root=folder, **kw)
         outputs[name] = tomllib.loads((folder / "tiny.toml").read_text())["outputs"]
     assert outputs["here"] == outputs["cluster"] and len(outputs["here"]) == 2 * 7 + 2

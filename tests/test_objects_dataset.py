@@ -8,30 +8,16 @@ import tomllib
 
 import numpy as np
 import pytest
+from _built_data import TINY_OBJECTS_MANIFEST
 
 from nao_fusion.data import objects as od
 from nao_fusion.data import registry
 from nao_fusion.sim import objects as ob
 
-TINY = """name = "tiny"
-description = "test"
-generator = "objects"
-generator_version = 3
-seed = 4
-
-[parameters]
-n_learn_yaws = 1
-n_test_per_object = 1
-objects = ["duck_stars"]
-
-[split]
-method = "learn / test"
-"""
-
 
 def test_build_manifest_verify_and_tamper(tmp_path):
     man_path = tmp_path / "tiny.toml"
-    man_path.write_text(TINY)
+    man_path.write_text(TINY_OBJECTS_MANIFEST)
     root = tmp_path / "tiny"
     kw = {"manifest_dir": tmp_path, "data_root": tmp_path}
     assert registry.verify("tiny", **kw) == [
@@ -41,7 +27,9 @@ def test_build_manifest_verify_and_tamper(tmp_path):
         registry.load_table("tiny", "views", build_missing=False, **kw)
     registry.build("tiny", jobs=1, **kw)
     man = tomllib.loads(man_path.read_text())
-    assert man["parameters"] == tomllib.loads(TINY)["parameters"]  # hand-written part kept
+    assert (
+        man["parameters"] == tomllib.loads(TINY_OBJECTS_MANIFEST)["parameters"]
+    )  # hand-written part kept
     # 2 views × (3 RGB + 3 masks + 1 depth) + views.csv + cameras.csv, hashed by the code
     assert len(man["outputs"]) == 2 * 7 + 2
     for rel, digest in man["outputs"].items():
@@ -81,7 +69,7 @@ def test_a_view_row_is_an_object_view():
 
 def test_manifest_errors(tmp_path):
     bad = tmp_path / "bad.toml"
-    good = TINY.replace('name = "tiny"', 'name = "bad"')
+    good = TINY_OBJECTS_MANIFEST.replace('name = "tiny"', 'name = "bad"')
     bad.write_text(good.replace('generator = "objects"', 'generator = "teapots"'))
     with pytest.raises(registry.DatasetError, match="generator must be one of"):
         registry.read_manifest("bad", manifest_dir=tmp_path)
