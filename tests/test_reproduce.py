@@ -348,6 +348,35 @@ def test_gallery_from_a_folder(tmp_path, caplog):
     assert reproduce.caption_coverage(tmp_path, captions) == (["07_new"], [])
 
 
+#: An absolute path of some machine in an output: a run would leave a trace of where it ran.
+_MACHINE_PATH = re.compile(r"(?<![\w.~-])/(?:work|tmp|root|home|usr|opt|var|mnt)/")
+
+
+def _output_texts(cell: dict):
+    for output in cell.get("outputs", []):
+        yield output.get("text", "")
+        for mime, value in output.get("data", {}).items():
+            if mime.startswith("text/") or mime.endswith("json"):
+                yield value if isinstance(value, str) else json.dumps(value)
+
+
+def test_no_committed_notebook_output_holds_a_machine_path():
+    """What a cell prints or returns (a saved table's Path, a traceback) must not say where the
+    reproduction ran: the same command on another clone gives the same bytes."""
+    found = []
+    for notebook in sorted((config.REPO_ROOT / "notebooks").glob("*.ipynb")):
+        cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
+        for i, cell in enumerate(cells):
+            for text in _output_texts(cell):
+                text = "".join(text) if isinstance(text, list) else text
+                found += [
+                    f"{notebook.name} cell {i}: {m.group()}" for m in _MACHINE_PATH.finditer(text)
+                ]
+    assert not found, "machine paths in committed outputs:\n" + "\n".join(found)
+    assert _MACHINE_PATH.search("PosixPath('/tmp/clone/figures/x.csv')")
+    assert not _MACHINE_PATH.search("figures/x.csv, 2.5 km/h, docs/design.md")
+
+
 def test_every_committed_table_has_a_caption():
     captions = reproduce.load_captions()["tables"]
     missing = sorted(p.name for p in FIGURES.glob("*.csv") if p.name not in captions)
