@@ -19,6 +19,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from _built_data import TINY_OBJECTS_MANIFEST
 
 from nao_fusion import cli, config
 from nao_fusion.data import registry
@@ -267,18 +268,7 @@ def test_a_mismatch_says_build_again_then_record_and_force_replaces_a_plain_file
 # --------------------------------------------------------------------------------------------
 
 GOOD = ONE_SCENE.format(name="bad", colours=["red"]).replace("'", '"')
-OBJECTS = """name = "bad"
-generator = "objects"
-seed = 4
-
-[parameters]
-n_learn_yaws = 1
-n_test_per_object = 1
-objects = ["duck_stars"]
-
-[split]
-method = "learn / test"
-"""
+OBJECTS = TINY_OBJECTS_MANIFEST.replace('name = "tiny"', 'name = "bad"')
 
 
 @pytest.mark.parametrize(
