@@ -135,3 +135,22 @@ def test_choose_iterations_scores_inside_the_calibration_half(split):
     assert table.attrs["chosen"] in (0, 1)
     start = naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal)
     assert len(start.rules) <= 40
+
+
+def test_choose_balance_keeps_the_setting_of_larger_cross_validated_agreement(split):
+    cal, _ = split
+    balance, table = naming_fit.choose_balance("hsv", cal, maxiter=1)
+    best = table.attrs["agreement_by_balance"]
+    assert set(best) == {True, False} and all(0 <= v <= 1 for v in best.values())
+    assert balance == (best[True] >= best[False])
+    assert table["agreement"].max() == best[balance]
+
+
+def test_the_per_name_surrogate_counts_every_name_alike():
+    truth = np.array([0, 0, 0, 8])  # three blue names, one cyan
+    y = np.array([1.0, 1.0, 1.0, 5.0])  # the blues right, the cyan wrong
+    right = 1 / (1 + np.exp(-0.5 / naming_fit.TAU))  # σ((0.5 − d)/τ) at d = 0; ~0 at d = 4
+    per_name = naming_fit.soft_agreement(y, truth, balance=False)
+    assert per_name == pytest.approx(3 * right / 4, abs=1e-4)
+    balanced = naming_fit.soft_agreement(y, truth)  # half per name, half per colour
+    assert balanced == pytest.approx(0.5 * 3 * right / 4 + 0.5 * right / 2, abs=1e-4)

@@ -13,15 +13,17 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
   the positive gaps between crossovers and the half-widths, every trapezoid stays ordered
   and valid whatever the optimiser tries (where two ramps would cross they meet at their
   midpoint), and the circular hue stays circular;
-* the conclusions and weights are re-chosen for each trial by the class-balanced Wang–Mendel
-  vote of :func:`nao_fusion.core.rulebases.fit_consequents`, the achromatic cells (HSV:
-  S low or V dark; Lab: a and b both zero) keeping no rule;
+* the conclusions and weights are re-chosen for each trial by the Wang–Mendel vote of
+  :func:`nao_fusion.core.rulebases.fit_consequents`, the achromatic cells (HSV: S low or V
+  dark; Lab: a and b both zero) keeping no rule;
 * the objective is a smooth surrogate of agreement: per name, the logistic
   σ((0.5 − d)/τ) of the circular distance d from y to the name's constant (d < 0.5 is
-  agreement at ε = 0.5), averaged half per name and half per colour; maximised by Powell's
-  method (scipy.optimize), deterministic from the shipped breakpoints, and stopped after the
-  number of iterations that a 2-fold cross-validation inside the calibration half prefers
-  (:func:`choose_iterations`).
+  agreement at ε = 0.5); maximised by Powell's method (scipy.optimize), deterministic from
+  the shipped breakpoints, and stopped after the number of iterations that a 2-fold
+  cross-validation inside the calibration half prefers (:func:`choose_iterations`);
+* the vote and the surrogate are either class-balanced (each colour counts alike: the
+  surrogate averaged half per name and half per colour) or per name (each name counts
+  alike, as agreement does), whichever that cross-validation prefers (:func:`choose_balance`).
 
 Baselines on the same split: the **ceiling**, k nearest neighbours in CIE Lab fitted on the
 calibration names (k = 9), and the **floor**, a nine-line hue partition (each name takes the
@@ -44,6 +46,7 @@ __all__ = [
     "TAU",
     "agreement_table",
     "ball_tables",
+    "choose_balance",
     "choose_iterations",
     "fit_rule_base",
     "hue_partition_predict",
@@ -142,26 +145,29 @@ def partition_variables(system: SugenoSystem, theta) -> list[LinguisticVariable]
     return out
 
 
-def _system(space: str, variables, x, truth) -> SugenoSystem:
+def _system(space: str, variables, x, truth, balance: bool = True) -> SugenoSystem:
     lines = rulebases.fit_consequents(
         variables,
         x,
         truth,
         min_support=_MIN_SUPPORT[space],
         weights="purity",
-        balance=True,
+        balance=balance,
         skip=_SKIP[space],
     )
     return SugenoSystem(variables, lines, name=f"{space}_fitted", space=space)
 
 
-def soft_agreement(y, truth, tau: float = TAU) -> float:
-    """The smooth surrogate: mean of σ((0.5 − d)/τ), half per name and half per colour."""
+def soft_agreement(y, truth, tau: float = TAU, *, balance: bool = True) -> float:
+    """The smooth surrogate: mean of σ((0.5 − d)/τ), half per name and half per colour
+    (``balance``), or per name only (the agreement it stands for)."""
     y = np.asarray(y, dtype=np.float64)
     truth = np.asarray(truth)
     const = np.array([colours.SCALE[c] for c in colours.COLOURS], dtype=np.float64)[truth]
     d = colours.circular_scale_distance(np.where(np.isnan(y), const + 4.5, y), const)
     soft = 1.0 / (1.0 + np.exp(-(0.5 - d) / tau))
+    if not balance:
+        return float(soft.mean())
     per_colour = [soft[truth == k].mean() for k in np.unique(truth)]
     return 0.5 * float(soft.mean()) + 0.5 * float(np.mean(per_colour))
 
@@ -172,6 +178,7 @@ def fit_rule_base(
     *,
     max_rules: int | None = None,
     maxiter: int = 20,
+    balance: bool = True,
 ) -> tuple[SugenoSystem, dict]:
     """Fit the breakpoints and conclusions of the ``space`` rule base on calibration names.
 
@@ -186,6 +193,9 @@ def fit_rule_base(
         rules scores 0.
     maxiter : int
         Powell iterations.
+    balance : bool
+        Class-balanced conclusions and surrogate (each colour counts alike), or per name (each
+        name counts alike, as agreement does); :func:`choose_balance` picks one.
 
     Returns
     -------
@@ -205,12 +215,12 @@ def fit_rule_base(
 
     def loss(theta):
         try:
-            fis = _system(space, partition_variables(shipped, theta), x, truth)
+            fis = _system(space, partition_variables(shipped, theta), x, truth, balance)
         except ValueError:
             return 0.0
         if len(fis.rules) > max_rules:
             return 0.0
-        return -soft_agreement(fis.evaluate(x), truth)
+        return -soft_agreement(fis.evaluate(x), truth, balance=balance)
 
     theta0 = _theta_start(shipped)
     history: list[np.ndarray] = []
@@ -221,7 +231,7 @@ def fit_rule_base(
         options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5},
         callback=lambda xk: history.append(np.array(xk, dtype=np.float64)),
     )
-    fis = _system(space, partition_variables(shipped, res.x), x, truth)
+    fis = _system(space, partition_variables(shipped, res.x), x, truth, balance)
     info = {
         "theta": res.x,
         "surrogate_start": -loss(theta0),
@@ -233,15 +243,23 @@ def fit_rule_base(
     return fis, info
 
 
-def system_at(space: str, theta, calibration: pd.DataFrame) -> SugenoSystem:
+def system_at(
+    space: str, theta, calibration: pd.DataFrame, *, balance: bool = True
+) -> SugenoSystem:
     """The rule base of breakpoints ``theta``, conclusions voted on ``calibration``."""
     shipped = rulebases.load(space)
     x = shipped.inputs_from_rgb(naming.rgb_array(calibration))
-    return _system(space, partition_variables(shipped, theta), x, calibration["truth"].to_numpy())
+    truth = calibration["truth"].to_numpy()
+    return _system(space, partition_variables(shipped, theta), x, truth, balance)
 
 
 def choose_iterations(
-    space: str, calibration: pd.DataFrame | None = None, *, maxiter: int = 20, seed: int = 1
+    space: str,
+    calibration: pd.DataFrame | None = None,
+    *,
+    maxiter: int = 20,
+    seed: int = 1,
+    balance: bool = True,
 ) -> pd.DataFrame:
     """Early stopping chosen inside the calibration half: agreement against Powell iterations.
 
@@ -255,11 +273,11 @@ def choose_iterations(
     folds = naming.split(cal, seed=seed)
     scores: dict[int, list[float]] = {}
     for k, (fit_part, score_part) in enumerate((folds, folds[::-1])):
-        _, info = fit_rule_base(space, fit_part, maxiter=maxiter)
+        _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance)
         thetas = [_theta_start(rulebases.load(space)), *info["history"]]
         truth = score_part["truth"].to_numpy()
         for it, theta in enumerate(thetas):
-            fis = system_at(space, theta, fit_part)
+            fis = system_at(space, theta, fit_part, balance=balance)
             pred = predicted_colour(fis.evaluate_rgb(naming.rgb_array(score_part)))
             scores.setdefault(it, [np.nan, np.nan])[k] = float(np.mean(pred == truth))
     last = {k: max(i for i, v in scores.items() if not np.isnan(v[k])) for k in (0, 1)}
@@ -273,6 +291,28 @@ def choose_iterations(
     best = table["agreement"].max()
     table.attrs["chosen"] = int(table.loc[table["agreement"] == best, "iterations"].min())
     return table
+
+
+def choose_balance(
+    space: str, calibration: pd.DataFrame | None = None, *, maxiter: int = 20, seed: int = 1
+) -> tuple[bool, pd.DataFrame]:
+    """Class-balanced or per-name fitting, chosen inside the calibration half.
+
+    :func:`choose_iterations` with each; the one of larger best cross-validated agreement is
+    kept (ties: balanced, the earlier choice). Returns ``(balance, table)``: the chosen
+    setting and its :func:`choose_iterations` table (``attrs["chosen"]`` its iterations,
+    ``attrs["agreement_by_balance"]`` the best agreement of each). The evaluation half is
+    never used.
+    """
+    tables = {
+        b: choose_iterations(space, calibration, maxiter=maxiter, seed=seed, balance=b)
+        for b in (True, False)
+    }
+    best = {b: float(t["agreement"].max()) for b, t in tables.items()}
+    chosen = best[True] >= best[False]
+    table = tables[chosen]
+    table.attrs["agreement_by_balance"] = best
+    return chosen, table
 
 
 # ------------------------------------------------------------------ baselines
