@@ -147,6 +147,10 @@ def test_the_out_of_grammar_threshold_bounds_the_commands_rejected():
         sc.choose_out_of_grammar_fit([np.nan, -1.0])
     with pytest.raises(ValueError, match="max_rejected"):
         sc.choose_out_of_grammar_fit(fits, max_rejected=1.0)
+    lost = sc.rejected_by_fit({"tuning": fits, "none": fits + 5.0}, chosen).set_index("grid")
+    assert lost.loc["tuning", "rejected_by_fit"] == (fits < chosen).mean()
+    assert lost.loc["none", "rejected_by_fit"] == 0 and lost.loc["none", "ci_high"] > 0
+    assert lost.loc["tuning", "commands"] == 200
 
 
 @needs_espeak

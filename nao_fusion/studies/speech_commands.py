@@ -32,6 +32,7 @@ __all__ = [
     "proportion_interval",
     "rates",
     "recognition_trials",
+    "rejected_by_fit",
 ]
 
 #: Test voices: American male, British male, American female (espeak-ng voice names).
@@ -228,15 +229,36 @@ def out_of_grammar_rates(trials: pd.DataFrame, by: tuple[str, ...] = ("kind",)) 
         ``by`` columns, ``n``, ``accepted``, ``ci_low``, ``ci_high``.
     """
     rows = []
-    for key, group in trials.groupby(list(by), sort=False):
-        key = key if isinstance(key, tuple) else (key,)
-        k, n = int(group["accepted"].sum()), len(group)
-        low, high = proportion_interval(k, n)
+    for keys, group in _groups(trials, by):
+        accepted, low, high = _share(group["accepted"])
+        rows.append({**keys, "n": len(group), "accepted": accepted, "ci_low": low, "ci_high": high})
+    return pd.DataFrame(rows)
+
+
+def rejected_by_fit(fits: dict, threshold: float) -> pd.DataFrame:
+    """Share of registered commands whose fit falls below ``threshold`` (taken as outside
+    the grammar, so asked again), per grid, with Wilson intervals.
+
+    Parameters
+    ----------
+    fits : dict
+        Grid name → the fits (nats per frame) of its commands.
+    threshold : float
+        The out-of-grammar fit.
+
+    Returns
+    -------
+    DataFrame
+        ``grid``, ``commands``, ``rejected_by_fit``, ``ci_low``, ``ci_high``.
+    """
+    rows = []
+    for grid, f in fits.items():
+        share, low, high = _share(np.asarray(f, dtype=float) < threshold)
         rows.append(
             {
-                **dict(zip(by, key, strict=True)),
-                "n": n,
-                "accepted": k / n,
+                "grid": grid,
+                "commands": len(f),
+                "rejected_by_fit": share,
                 "ci_low": low,
                 "ci_high": high,
             }
@@ -269,17 +291,15 @@ def rates(trials: pd.DataFrame, by: tuple[str, ...] = ("setting", "colour")) -> 
         ``accepted_wrong_ci_high``.
     """
     rows = []
-    for key, group in trials.groupby(list(by), sort=False):
-        key = key if isinstance(key, tuple) else (key,)
+    for keys, group in _groups(trials, by):
         n = len(group)
-        k = int(group["correct"].sum())
-        low, high = proportion_interval(k, n)
+        rate, low, high = _share(group["correct"])
         kw = int(group["accepted_wrong"].sum())
         rows.append(
             {
-                **dict(zip(by, key, strict=True)),
+                **keys,
                 "n": n,
-                "rate": k / n,
+                "rate": rate,
                 "ci_low": low,
                 "ci_high": high,
                 "accepted": float(group["accepted"].mean()),
@@ -288,3 +308,15 @@ def rates(trials: pd.DataFrame, by: tuple[str, ...] = ("setting", "colour")) -> 
             }
         )
     return pd.DataFrame(rows)
+
+
+def _groups(trials: pd.DataFrame, by: tuple[str, ...]):
+    """``({column: value}, rows)`` for each group of ``trials`` by ``by``, in table order."""
+    for key, group in trials.groupby(list(by), sort=False):
+        yield dict(zip(by, key if isinstance(key, tuple) else (key,), strict=True)), group
+
+
+def _share(flags) -> tuple[float, float, float]:
+    """The share of true ``flags`` and its Wilson interval."""
+    k, n = int(np.sum(flags)), len(flags)
+    return (k / n, *proportion_interval(k, n))
