@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.evaluation import statistics
+from nao_fusion.evaluation.tables import interval_text
 
 __all__ = [
     "CLAIM_COLUMNS",
@@ -160,7 +161,7 @@ _SPACES = {"hsv": "HSV", "lab": "Lab"}
 
 
 def _cell(row) -> str:
-    return f"{row.value:+.3f} [{row.ci_low:+.3f}, {row.ci_high:+.3f}] **{row.verdict}**"
+    return f"{interval_text(row.value, row.ci_low, row.ci_high, 3, signed=True)} **{row.verdict}**"
 
 
 def _split_id(claim_id: str) -> tuple[str, str, str]:

@@ -25,6 +25,7 @@ __all__ = [
     "bootstrap_interval",
     "bootstrap_statistic",
     "conditional_difference",
+    "interval_side",
     "minimum_detectable_difference",
     "nanmean_columns",
     "paired_difference",
@@ -371,6 +372,19 @@ def minimum_detectable_difference(ci_low: float, ci_high: float) -> float:
     if not (np.isfinite(ci_low) and np.isfinite(ci_high)) or ci_high < ci_low:
         raise ValueError(f"ci_low, ci_high: expected a finite interval, got [{ci_low}, {ci_high}]")
     return float((ci_high - ci_low) / 2)
+
+
+def interval_side(ci_low: float, ci_high: float) -> str:
+    """Where an interval of a difference lies: ``"above 0"``, ``"below 0"`` or ``"across 0"``.
+
+    Unlike :func:`verdict`, no margin: the plain reading of the interval.
+
+    Examples
+    --------
+    >>> interval_side(0.01, 0.2), interval_side(-0.3, -0.1), interval_side(-0.1, 0.1)
+    ('above 0', 'below 0', 'across 0')
+    """
+    return "above 0" if ci_low > 0 else ("below 0" if ci_high < 0 else "across 0")
 
 
 def verdict(ci_low: float, ci_high: float, margin: float = PRACTICAL_MARGIN) -> str:

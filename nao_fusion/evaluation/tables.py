@@ -23,6 +23,7 @@ __all__ = [
     "decision_table",
     "describe_masses",
     "focal_set_name",
+    "interval_text",
     "markdown_table",
     "mass_table",
     "rate_table",
@@ -324,6 +325,22 @@ def decision_table(
             }
         )
     return pd.DataFrame(rows).round(digits)
+
+
+def interval_text(value, low, high, digits: int = 2, *, signed: bool = False) -> str:
+    """A value and its interval as prose prints them: ``"0.65 [0.61, 0.69]"``.
+
+    ``signed`` puts a sign on every number (a difference: ``"+0.12 [+0.03, +0.20]"``).
+
+    Examples
+    --------
+    >>> interval_text(0.6519, 0.6130, 0.6907)
+    '0.65 [0.61, 0.69]'
+    >>> interval_text(0.1074, 0.0481, 0.1333, 3, signed=True)
+    '+0.107 [+0.048, +0.133]'
+    """
+    spec = f"{'+' if signed else ''}.{digits}f"
+    return f"{value:{spec}} [{low:{spec}}, {high:{spec}}]"
 
 
 def markdown_table(table: pd.DataFrame, floatfmt: str = ".3f") -> str:
