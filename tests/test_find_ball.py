@@ -248,7 +248,7 @@ def test_demo_asks_again_after_an_unintelligible_command_then_gives_up(tmp_path)
     assert second["source"] == "good.wav" and second["accepted"] and second["reply"] is None
     assert second["text"] == "find the red ball" and second["confidence"] >= 0.8
     assert record["recognised"] == {
-        k: second[k] for k in ("text", "colour", "confidence", "accepted", "fit")
+        k: second[k] for k in ("text", "colour", "confidence", "accepted", "fit", "warp")
     }
     assert second["fit"] >= recognition.OUT_OF_GRAMMAR_FIT
     assert record["requested"] == "red" and record["found"]

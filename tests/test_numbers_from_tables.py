@@ -55,7 +55,7 @@ EXTRA_TABLES: dict[str, tuple[str, ...]] = {
 }
 
 # a percentage first, so that "41.5%" is read as a percentage, not as 41.5
-_NUMBER = re.compile(r"(?<![\w.§])(\d+(?:\.\d+)?\s?%|-?\d+\.\d+)(?![\w.]*\d)")
+_NUMBER = re.compile(r"(?<![\w.§])(-?\d+(?:\.\d+)?\s?%|-?\d+\.\d+)(?![\w.]*\d)")
 _NOT_RESULTS = [
     re.compile(r"\]\([^)]*\)"),  # link targets
     re.compile(r"`[^`]*`"),  # inline code
@@ -178,6 +178,10 @@ def test_number_detection_skips_references_and_code():
     text = "§2.5.1, Table 3.11, Figs 2.16–2.19, Figs 4.5/4.6: 0.97 (82 %), 95 % intervals, `-p EPSILON 0.3`, v1.2"
     assert numbers_in(text) == ["0.97", "82%"]
     assert numbers_in("41.5% of 0.25") == ["41.5%", "0.25"]
+    assert numbers_in("+4.3% [-0.6%, +9.9%]") == ["4.3%", "-0.6%", "9.9%"]
+    assert is_in_tables("-0.6%", np.array([-0.006])) and not is_in_tables(
+        "0.6%", np.array([-0.006])
+    )
     values = np.array([0.9648, 0.8213])
     assert is_in_tables("0.96", values) and not is_in_tables("0.97", values)
     assert is_in_tables("82%", values) and is_in_tables("0.965", values)

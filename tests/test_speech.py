@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.io import wavfile
@@ -184,3 +186,83 @@ def test_trials_do_not_depend_on_the_number_of_workers():
     two = sc.recognition_trials(**grid, jobs=2)
     assert len(one) == 2 * 2 * len(sc.SETTINGS)
     assert one.equals(two)
+
+
+@needs_espeak
+def test_the_warp_search_keeps_the_warp_whose_phone_loop_scores_best():
+    """VTLN: the utterance is decoded under the warp of best free-phone-loop likelihood, and
+    then recognised exactly as a recogniser fixed at that warp would recognise it."""
+    from nao_fusion.speech import audio as a
+
+    rate, samples = synthesis.synthesise("nao find the brown ball", "en-us+f4", 190)
+    rec = recognition.Recogniser()
+    heard = rec.recognise(samples, rate)
+    assert heard.warp in recognition.WARPS and heard.as_dict()["warp"] == heard.warp
+    # the phone loop of every warp, scored as a single-warp decode scores it
+    y = a.resample_to(np.asarray(samples, float), rate, recognition.MODEL_RATE_HZ)
+    pad = np.zeros(int(0.2 * recognition.MODEL_RATE_HZ))
+    y = np.concatenate([pad, y, pad])
+    pcm = a.to_int16(y + a.noise_floor(y.size, -60.0, 0)).tobytes()
+    loops = []
+    for warp in recognition.WARPS:
+        decoder = recognition._decoder(True, warp)
+        recognition._decode(decoder, pcm, rec.grammar)
+        loops.append(recognition._phone_loop_score(decoder, pcm))
+    assert len(set(loops)) > 1  # the warp changes what the front end sees
+    assert heard.warp == recognition.WARPS[int(np.argmax(loops))] == rec.best_warp(pcm)
+    fixed = recognition.Recogniser(warps=(heard.warp,)).recognise(samples, rate)
+    assert (fixed.colour, fixed.confidence, fixed.fit) == (
+        heard.colour,
+        heard.confidence,
+        heard.fit,
+    )
+    assert recognition.Recogniser(warps=(1.0,)).recognise(samples, rate).warp == 1.0
+
+
+@needs_espeak
+def test_the_warp_search_does_not_depend_on_what_was_heard_before():
+    rec = recognition.Recogniser()
+    pink = synthesis.synthesise("find the pink ball", "en-us+f3", 175)
+    red = synthesis.synthesise("find the red ball", "en-gb", 140)
+    first = rec.recognise(pink[1], pink[0])
+    rec.recognise(red[1], red[0])
+    again = rec.recognise(pink[1], pink[0])
+    assert first == again
+
+
+def test_bad_warps_are_typed_errors():
+    for bad in [(), (3.0,), (1.0, 1.0), (0.1, 1.0)]:
+        with pytest.raises(ValueError, match="warps"):
+            recognition.Recogniser(warps=bad)
+    with pytest.raises(TypeError, match="warps"):
+        recognition.Recogniser(warps=("fast",))
+    with pytest.raises(TypeError, match="warps"):
+        recognition.Recogniser(warps=None)
+
+
+def test_settings_are_compared_paired_with_groups_resampled_whole():
+    import pandas as pd
+
+    from nao_fusion.studies import speech_commands as sc
+
+    rows = []
+    for voice, colour, carrier in itertools.product(("v1", "v2"), ("red", "blue"), ("c1", "c2")):
+        for setting in ("a", "b"):
+            correct = setting == "a" or colour == "red"  # b is wrong on every blue command
+            rows.append(
+                dict(
+                    setting=setting,
+                    voice=voice,
+                    speed_wpm=175,
+                    carrier=carrier,
+                    colour=colour,
+                    correct=correct,
+                )
+            )
+    trials = pd.DataFrame(rows)
+    out = sc.paired_settings(trials, "a", "b", n_boot=200)
+    assert (out["n"], out["groups"], out["fixed"], out["broken"]) == (8, 4, 4, 0)
+    assert out["rate_a"] == 1.0 and out["rate_b"] == 0.5 and out["difference"] == 0.5
+    assert out["ci_low"] <= 0.5 <= out["ci_high"]
+    with pytest.raises(ValueError, match="settings"):
+        sc.paired_settings(trials, "a", "c")

@@ -37,6 +37,17 @@ near 0 when the phrase is what was said, far below 0 when the utterance is somet
 Below :data:`OUT_OF_GRAMMAR_FIT` the utterance is taken as out of the grammar and not
 accepted either (docs/design.md §4.46).
 
+Voices differ in vocal-tract length, which moves every formant by about the same factor; the
+acoustic model was trained on other voices. ``"rescored"`` therefore normalises the voice
+first (**vocal-tract length normalisation**, VTLN; Lee & Rose, "A frequency warping approach
+to speaker normalization", IEEE Trans. Speech Audio Process. 6(1), 1998): PocketSphinx's
+front end can warp the frequency axis of its filter bank by a factor α (``warp_type =
+inverse_linear``), and the factor kept for an utterance is the one of :data:`WARPS` under
+which the free phone loop scores the audio best — maximum likelihood over the warps, with a
+model that knows nothing of the commands, so the choice of warp cannot favour one phrase.
+The phrases are then aligned under that warp only. Thesis: not available (ALSpeechRecognition's
+front end is closed); our choice (docs/design.md §4.47).
+
 Pronunciations: CMUdict has no "NAO"; it is registered as N AW ("now", as Aldebaran says it).
 """
 
@@ -83,7 +94,12 @@ CONFIDENCE_THRESHOLD = 0.8
 #: the grammar and not accepted. Chosen on the tuning voices
 #: (:func:`nao_fusion.studies.speech_commands.choose_out_of_grammar_fit`: at most 1 % of their
 #: registered commands rejected, rounded down to 0.01); notebook 08 checks it.
-OUT_OF_GRAMMAR_FIT = -1.64
+OUT_OF_GRAMMAR_FIT = -1.66
+
+#: Frequency-warp factors α searched per utterance (VTLN, see the module docstring): Lee &
+#: Rose's range 0.88–1.12, in steps of 0.04 rather than their 0.02 (each factor costs one more
+#: phone-loop pass). 1.0 is no warp. Our choice, from the literature, not tuned on our voices.
+WARPS: tuple[float, ...] = (0.88, 0.92, 0.96, 1.0, 1.04, 1.08, 1.12)
 
 #: Sample rate of the acoustic model (Hz).
 MODEL_RATE_HZ = 16000
@@ -172,6 +188,9 @@ class Recognition:
     fit : float or None
         ``"rescored"`` only: the kept phrase's log-likelihood minus a free phone loop's, per
         10 ms frame (nats; −inf when no phrase could be aligned); None for ``"grammar"``.
+    warp : float or None
+        ``"rescored"`` only: the frequency-warp factor the utterance was decoded under
+        (1.0 without VTLN); None for ``"grammar"``.
     """
 
     text: str | None
@@ -181,10 +200,11 @@ class Recognition:
     method: str
     posteriors: dict = field(default_factory=dict)
     fit: float | None = None
+    warp: float | None = None
 
     def as_dict(self) -> dict:
-        """``{"text", "colour", "confidence", "accepted", "fit"}`` for an episode's JSON
-        record (``fit`` None where not measured or −inf)."""
+        """``{"text", "colour", "confidence", "accepted", "fit", "warp"}`` for an episode's
+        JSON record (``fit`` None where not measured or −inf, ``warp`` None where none)."""
         fit = None if self.fit is None or not np.isfinite(self.fit) else round(self.fit, 4)
         return {
             "text": self.text,
@@ -192,6 +212,7 @@ class Recognition:
             "confidence": round(float(self.confidence), 4),
             "accepted": bool(self.accepted),
             "fit": fit,
+            "warp": self.warp,
         }
 
 
@@ -200,13 +221,16 @@ _PHONE_LOOP = "phone_loop"
 
 
 @functools.cache
-def _decoder(wide: bool):
-    """One PocketSphinx decoder per process and beam setting (loading the model takes ~0.3 s)."""
+def _decoder(wide: bool, warp: float = 1.0):
+    """One PocketSphinx decoder per process, beam setting and frequency-warp factor (loading
+    the model takes ~0.3 s)."""
     import pocketsphinx
 
     kwargs = {"lm": None, "loglevel": "FATAL", "bestpath": True}
     if wide:
         kwargs.update(_WIDE_BEAMS)
+    if warp != 1.0:
+        kwargs.update(warp_type="inverse_linear", warp_params=repr(float(warp)))
     decoder = pocketsphinx.Decoder(**kwargs)
     for word, phones in EXTRA_PRONUNCIATIONS.items():
         decoder.add_word(word, phones)
@@ -233,13 +257,19 @@ def _decode(decoder, pcm: bytes, grammar: str) -> None:
     acoustic front end's, whatever the search (the kept pass is the same, byte for byte, as
     after a first pass with the full grammar), and the small search costs less.
     """
-    if decoder.get_fsg("priming") is None:
-        decoder.add_jsgf_string("priming", _PRIMING_GRAMMAR)
-    decoder.activate_search("priming")
+    _prime(decoder, pcm)
+    _search(decoder, grammar)
     decoder.start_utt()
     decoder.process_raw(pcm, full_utt=True)
     decoder.end_utt()
-    _search(decoder, grammar)
+
+
+def _prime(decoder, pcm: bytes) -> None:
+    """The first, priming pass of :func:`_decode`: a one-word search over ``pcm``, after which
+    the decoder's cepstral-mean estimate is that of ``pcm`` alone."""
+    if decoder.get_fsg("priming") is None:
+        decoder.add_jsgf_string("priming", _PRIMING_GRAMMAR)
+    decoder.activate_search("priming")
     decoder.start_utt()
     decoder.process_raw(pcm, full_utt=True)
     decoder.end_utt()
@@ -290,6 +320,10 @@ class Recogniser:
         ``"rescored"`` only: fit (nats per frame, :attr:`Recognition.fit`) below which the
         utterance is taken as out of the grammar and not accepted; None accepts whatever the
         fit (the confidence alone decides).
+    warps : tuple of float
+        ``"rescored"`` only: the frequency-warp factors searched per utterance (VTLN, see the
+        module docstring), each in [0.5, 2]; ``(1.0,)`` decodes unwarped (no VTLN). Default
+        :data:`WARPS`.
     """
 
     def __init__(
@@ -301,6 +335,7 @@ class Recogniser:
         noise_dbfs: float | str | None = "default",
         seed: int = 0,
         out_of_grammar_fit: float | None = OUT_OF_GRAMMAR_FIT,
+        warps: tuple[float, ...] = WARPS,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
@@ -314,6 +349,15 @@ class Recogniser:
                 f"{out_of_grammar_fit!r}"
             )
         self.out_of_grammar_fit = out_of_grammar_fit
+        try:
+            warps = tuple(float(w) for w in warps)
+        except (TypeError, ValueError):
+            raise TypeError(f"warps: expected a tuple of warp factors, got {warps!r}") from None
+        if not warps or not all(0.5 <= w <= 2.0 for w in warps) or len(set(warps)) < len(warps):
+            raise ValueError(
+                f"warps: expected distinct warp factors in [0.5, 2] (1.0: no warp), got {warps!r}"
+            )
+        self.warps = warps
         self.commands = registered_commands() if commands is None else tuple(commands)
         if not self.commands or not all(isinstance(c, Command) for c in self.commands):
             raise TypeError("commands: expected a non-empty tuple of Command")
@@ -373,10 +417,13 @@ class Recogniser:
         """
         return self._aligned(pcm, phone_loop=False)[0]
 
-    def _aligned(self, pcm: bytes, *, phone_loop: bool) -> tuple[np.ndarray, float, int]:
-        """:meth:`phrase_scores`, then (``phone_loop``) the free phone loop's log-likelihood
-        (nats; :func:`_phone_loop_score`) and the utterance's frames (NaN, 0 otherwise)."""
-        decoder = _decoder(True)
+    def _aligned(
+        self, pcm: bytes, *, phone_loop: bool, warp: float = 1.0
+    ) -> tuple[np.ndarray, float, int]:
+        """:meth:`phrase_scores` under the frequency warp ``warp``, then (``phone_loop``) the
+        free phone loop's log-likelihood (nats; :func:`_phone_loop_score`; NaN otherwise)
+        and the utterance's frames."""
+        decoder = _decoder(True, warp)
         _decode(decoder, pcm, self.grammar)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
@@ -389,16 +436,40 @@ class Recogniser:
                 if i is not None and hyp.score > 0:
                     scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
         if not phone_loop:
-            return scores, np.nan, 0
+            return scores, np.nan, int(decoder.n_frames())
         loop = _phone_loop_score(decoder, pcm)
         return scores, loop, int(decoder.n_frames())
 
+    def best_warp(self, pcm: bytes) -> float:
+        """The factor of :attr:`warps` under which the free phone loop scores ``pcm`` (16 kHz
+        int16 bytes) best (VTLN by maximum likelihood; ties go to the first listed).
+
+        Each warp has its own decoder, primed on ``pcm`` (:func:`_prime`), so every score is
+        a function of the audio alone."""
+        return self._best_warp(pcm)[0]
+
+    def _best_warp(self, pcm: bytes) -> tuple[float, float | None]:
+        """:meth:`best_warp` and its phone-loop score (None when there is one warp only)."""
+        if len(self.warps) == 1:
+            return self.warps[0], None
+        loops = []
+        for warp in self.warps:
+            decoder = _decoder(True, warp)
+            _prime(decoder, pcm)
+            loops.append(_phone_loop_score(decoder, pcm))
+        best = int(np.argmax(loops))
+        return self.warps[best], loops[best]
+
     def _rescored(self, pcm: bytes) -> Recognition:
-        scores, loop, frames = self._aligned(pcm, phone_loop=True)
+        warp, loop = self._best_warp(pcm)
+        if loop is None:
+            scores, loop, frames = self._aligned(pcm, phone_loop=True, warp=warp)
+        else:  # the chosen warp's phone loop is scored already
+            scores, _, frames = self._aligned(pcm, phone_loop=False, warp=warp)
         terms = [c.colour for c in self.commands]
         if not np.isfinite(scores).any():
             return Recognition(
-                None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0), -np.inf
+                None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0), -np.inf, warp
             )
         z = scores / ACOUSTIC_SCALE
         p = np.exp(z - z[np.isfinite(z)].max())
@@ -416,5 +487,5 @@ class Recogniser:
             self.out_of_grammar_fit is None or fit >= self.out_of_grammar_fit
         )
         return Recognition(
-            self._phrases[kept][1], colour, confidence, accepted, "rescored", by_colour, fit
+            self._phrases[kept][1], colour, confidence, accepted, "rescored", by_colour, fit, warp
         )

@@ -22,6 +22,7 @@ from nao_fusion.speech import recognition, synthesis
 __all__ = [
     "HELD_OUT_SPEEDS",
     "HELD_OUT_VOICES",
+    "OURS",
     "OUT_OF_GRAMMAR",
     "SETTINGS",
     "SPEEDS",
@@ -29,6 +30,7 @@ __all__ = [
     "choose_out_of_grammar_fit",
     "out_of_grammar_rates",
     "out_of_grammar_trials",
+    "paired_settings",
     "proportion_interval",
     "rates",
     "recognition_trials",
@@ -43,12 +45,18 @@ SPEEDS: tuple[int, ...] = (140, 175)
 HELD_OUT_VOICES: tuple[str, ...] = ("en-us-nyc", "en-gb-x-gbcwmd", "en-us+f4")
 HELD_OUT_SPEEDS: tuple[int, ...] = (130, 190)
 
-#: Recogniser settings compared: the naive grammar search, the same with a noise floor, and
-#: ours (N-best posteriors over the registered phrases, noise floor, wide beams).
+#: The name of our setting in :data:`SETTINGS` (the default
+#: :class:`~nao_fusion.speech.recognition.Recogniser`).
+OURS = "N-best posterior + VTLN (ours)"
+
+#: Recogniser settings compared: the naive grammar search, the same with a noise floor, the
+#: N-best posteriors over the registered phrases (noise floor, wide beams) without and with
+#: vocal-tract length normalisation (:data:`~nao_fusion.speech.recognition.WARPS`): ours.
 SETTINGS: dict[str, dict] = {
     "grammar search (naive)": {"method": "grammar", "noise_dbfs": None},
     "grammar search + noise floor": {"method": "grammar", "noise_dbfs": -60.0},
-    "N-best posterior (ours)": {"method": "rescored"},
+    "N-best posterior": {"method": "rescored", "warps": (1.0,)},
+    OURS: {"method": "rescored"},
 }
 
 
@@ -74,6 +82,7 @@ def _trials_of(item: tuple) -> list[dict]:
                     "correct": heard.colour == term,
                     "accepted_wrong": bool(heard.accepted and heard.colour != term),
                     "fit": _fit(heard),
+                    "warp": heard.warp,
                 }
             )
     return rows
@@ -105,8 +114,9 @@ def recognition_trials(
     DataFrame
         One row per (setting, voice, speed, carrier, colour): ``setting``, ``voice``,
         ``speed_wpm``, ``carrier``, ``colour``, ``heard`` (recognised colour or None),
-        ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``;
-        in the order voice, speed, carrier, colour, setting.
+        ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``,
+        ``fit`` and ``warp`` (:class:`~nao_fusion.speech.recognition.Recognition`); in
+        the order voice, speed, carrier, colour, setting.
     """
     from nao_fusion.data.registry import run_jobs
 
@@ -130,6 +140,7 @@ def recognition_trials(
         "correct",
         "accepted_wrong",
         "fit",
+        "warp",
     ]
     return pd.DataFrame([r for g in groups for r in g], columns=columns)
 
@@ -164,6 +175,7 @@ def _out_of_grammar_of(item: tuple) -> list[dict]:
                     "heard": heard.colour,
                     "confidence": round(float(heard.confidence), 4),
                     "fit": _fit(heard),
+                    "warp": heard.warp,
                     "accepted": bool(heard.accepted),
                 }
             )
@@ -180,7 +192,7 @@ def out_of_grammar_trials(
     DataFrame
         One row per (voice, speed, sentence): ``voice``, ``speed_wpm``, ``kind``,
         ``sentence``, ``heard`` (the colour of the phrase kept), ``confidence``, ``fit``,
-        ``accepted`` (by the default :class:`~nao_fusion.speech.recognition.Recogniser`:
+        ``warp``, ``accepted`` (by the default :class:`~nao_fusion.speech.recognition.Recogniser`:
         a command would be carried out).
     """
     from nao_fusion.data.registry import run_jobs
@@ -308,6 +320,49 @@ def rates(trials: pd.DataFrame, by: tuple[str, ...] = ("setting", "colour")) -> 
             }
         )
     return pd.DataFrame(rows)
+
+
+def paired_settings(
+    trials: pd.DataFrame, a: str, b: str, *, n_boot: int = 2000, seed: int = 0
+) -> dict:
+    """Recognition rate of setting ``a`` minus that of ``b``, paired on the same utterances.
+
+    An error is seldom alone: the carrier phrases of one colour, voice and speed tend to be
+    heard wrong together. The bootstrap therefore resamples whole (voice, speed, colour)
+    groups (:func:`nao_fusion.evaluation.statistics.paired_difference` on the groups' shares;
+    the groups are of one size, so the mean of the shares is the rate).
+
+    Returns
+    -------
+    dict
+        ``n`` (utterances), ``groups``, ``rate_a``, ``rate_b``, ``difference``, ``ci_low``,
+        ``ci_high`` (95 %), ``fixed`` (utterances ``b`` heard wrong and ``a`` right),
+        ``broken`` (the reverse).
+    """
+    from nao_fusion.evaluation.statistics import paired_difference
+
+    keys = ["voice", "speed_wpm", "carrier", "colour"]
+    for name in (a, b):
+        if name not in set(trials["setting"]):
+            raise ValueError(f"a, b: expected settings of the trials, got {name!r}")
+    pair = trials.pivot_table(index=keys, columns="setting", values="correct", sort=False)
+    pair = pair[[a, b]].astype(bool)
+    sizes = pair.groupby(level=["voice", "speed_wpm", "colour"], sort=False).size()
+    if sizes.nunique() != 1:
+        raise ValueError("trials: expected every (voice, speed, colour) with the same carriers")
+    shares = pair.groupby(level=["voice", "speed_wpm", "colour"], sort=False).mean()
+    diff = paired_difference(shares[a], shares[b], n_boot=n_boot, seed=seed)
+    return {
+        "n": len(pair),
+        "groups": len(shares),
+        "rate_a": float(pair[a].mean()),
+        "rate_b": float(pair[b].mean()),
+        "difference": diff.value,
+        "ci_low": diff.ci_low,
+        "ci_high": diff.ci_high,
+        "fixed": int((pair[a] & ~pair[b]).sum()),
+        "broken": int((~pair[a] & pair[b]).sum()),
+    }
 
 
 def _groups(trials: pd.DataFrame, by: tuple[str, ...]):
