@@ -127,19 +127,36 @@ def test_ball_tables_hold_both_chapters_for_each_rule_base():
     }
 
 
+def test_stratified_folds_deal_every_colour_evenly_and_depend_on_the_seed_only():
+    truth = np.repeat(np.arange(9), [40, 3, 17, 30, 25, 12, 20, 50, 1])
+    folds = naming_fit.stratified_folds(truth, 5, seed=1)
+    sizes = np.bincount(folds, minlength=5)
+    assert sizes.sum() == truth.size and sizes.max() - sizes.min() <= 1
+    for colour in range(9):  # each colour spread as evenly as its count allows
+        per_fold = np.bincount(folds[truth == colour], minlength=5)
+        assert per_fold.max() - per_fold.min() <= 1
+    np.testing.assert_array_equal(folds, naming_fit.stratified_folds(truth, 5, seed=1))
+    assert not np.array_equal(folds, naming_fit.stratified_folds(truth, 5, seed=2))
+    for bad in (1, 1000, 2.5):
+        with pytest.raises(ValueError, match="folds"):
+            naming_fit.stratified_folds(truth, bad, seed=1)
+
+
 def test_choose_iterations_scores_inside_the_calibration_half(split):
     cal, _ = split
-    table = naming_fit.choose_iterations("hsv", cal, maxiter=1)
+    table = naming_fit.choose_iterations("hsv", cal, maxiter=1, folds=2, repeats=2)
     assert list(table["iterations"]) == [0, 1]
     assert table["agreement"].between(0, 1).all()
     assert table.attrs["chosen"] in (0, 1)
     start = naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal)
     assert len(start.rules) <= 40
+    with pytest.raises(ValueError, match="repeats"):
+        naming_fit.choose_iterations("hsv", cal, maxiter=1, repeats=0)
 
 
 def test_choose_balance_keeps_the_setting_of_larger_cross_validated_agreement(split):
     cal, _ = split
-    balance, table = naming_fit.choose_balance("hsv", cal, maxiter=1)
+    balance, table = naming_fit.choose_balance("hsv", cal, maxiter=1, folds=2, repeats=1)
     best = table.attrs["agreement_by_balance"]
     assert set(best) == {True, False} and all(0 <= v <= 1 for v in best.values())
     assert balance == (best[True] >= best[False])

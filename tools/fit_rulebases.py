@@ -26,9 +26,9 @@ ramp half-widths) and, for each trial, the rule conclusions and weights ({vote}
 Wang-Mendel vote, achromatic cells without rules), maximising a logistic surrogate of
 agreement ({vote}) by Powell's method, on the CALIBRATION half of the xkcd names only
 (nao_fusion.data.naming.split(), seed 0), stopped after {n_iter} Powell iterations. The
-vote and the iteration count are those of best agreement in a 2-fold cross-validation inside
-the calibration half (naming_fit.choose_balance: class-balanced {cv_true:.3f}, per name
-{cv_false:.3f}). Breakpoints rounded to 4 decimals.
+vote and the iteration count (at most 10) are those of best agreement in a stratified 5-fold
+cross-validation repeated 5 times inside the calibration half (naming_fit.choose_balance:
+class-balanced {cv_true:.3f}, per name {cv_false:.3f}). Breakpoints rounded to 4 decimals.
 Agreement (nearest constant, eps = 0.5): calibration {cal:.3f}; evaluation {ev:.3f}.
 Thesis: the membership functions and rules are not available (docs/thesis.md 2.4.2-2.4.3)."""
 
@@ -36,7 +36,7 @@ Thesis: the membership functions and rules are not available (docs/thesis.md 2.4
 def main(spaces: list[str]) -> None:
     cal, ev = naming.split()
     for space in spaces:
-        balance, cv = naming_fit.choose_balance(space, cal)
+        balance, cv = naming_fit.choose_balance(space, cal, jobs=2)
         n_iter = cv.attrs["chosen"]
         by_balance = cv.attrs["agreement_by_balance"]
         print(space, "balanced" if balance else "per name", by_balance)

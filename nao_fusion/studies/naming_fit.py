@@ -19,8 +19,9 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
 * the objective is a smooth surrogate of agreement: per name, the logistic
   σ((0.5 − d)/τ) of the circular distance d from y to the name's constant (d < 0.5 is
   agreement at ε = 0.5); maximised by Powell's method (scipy.optimize), deterministic from
-  the shipped breakpoints, and stopped after the number of iterations that a 2-fold
-  cross-validation inside the calibration half prefers (:func:`choose_iterations`);
+  the shipped breakpoints, and stopped after the number of iterations that a stratified
+  5-fold cross-validation repeated 5 times inside the calibration half prefers
+  (:func:`choose_iterations`);
 * the vote and the surrogate are either class-balanced (each colour counts alike: the
   surrogate averaged half per name and half per colour) or per name (each name counts
   alike, as agreement does), whichever that cross-validation prefers (:func:`choose_balance`).
@@ -54,6 +55,7 @@ __all__ = [
     "partition_variables",
     "predicted_colour",
     "soft_agreement",
+    "stratified_folds",
     "system_at",
     "to_toml",
 ]
@@ -253,40 +255,96 @@ def system_at(
     return _system(space, partition_variables(shipped, theta), x, truth, balance)
 
 
+def stratified_folds(truth, folds: int, seed: int) -> np.ndarray:
+    """Fold index (0 … ``folds`` − 1) of each name, stratified by colour.
+
+    Each colour's names are shuffled (``numpy.random.default_rng(seed)``) and dealt to the
+    folds in turn, the dealing carried on from one colour to the next, so fold sizes differ
+    by at most one and every fold holds each colour in proportion.
+    """
+    truth = np.asarray(truth)
+    if not (isinstance(folds, int | np.integer) and 2 <= folds <= truth.size):
+        raise ValueError(f"folds: expected an integer in [2, {truth.size}], got {folds!r}")
+    rng = np.random.default_rng(seed)
+    out = np.empty(truth.size, dtype=np.intp)
+    dealt = 0
+    for colour in np.unique(truth):
+        members = rng.permutation(np.flatnonzero(truth == colour))
+        out[members] = (dealt + np.arange(members.size)) % folds
+        dealt += members.size
+    return out
+
+
+def _fold_scores(item: tuple) -> np.ndarray:
+    """One fold of :func:`choose_iterations`: fit on the other folds, then whether each name of
+    the fold is named right after each Powell iteration: ``correct[iteration, name]`` (row 0:
+    the shipped breakpoints)."""
+    space, cal, in_fold, maxiter, balance = item
+    fit_part, score_part = cal[~in_fold], cal[in_fold]
+    _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance)
+    thetas = [_theta_start(rulebases.load(space)), *info["history"]]
+    truth = score_part["truth"].to_numpy()
+    rgb = naming.rgb_array(score_part)
+    correct = [
+        predicted_colour(system_at(space, t, fit_part, balance=balance).evaluate_rgb(rgb)) == truth
+        for t in thetas
+    ]
+    return np.array(correct)
+
+
 def choose_iterations(
     space: str,
     calibration: pd.DataFrame | None = None,
     *,
-    maxiter: int = 20,
+    maxiter: int = 10,
     seed: int = 1,
     balance: bool = True,
+    folds: int = 5,
+    repeats: int = 5,
+    jobs: int | None = 1,
 ) -> pd.DataFrame:
-    """Early stopping chosen inside the calibration half: agreement against Powell iterations.
+    """Early stopping chosen inside the calibration half: agreement against Powell iterations,
+    by repeated stratified k-fold cross-validation.
 
-    The calibration names are split in two (stratified, ``seed``); the rule base is fitted
-    on each part and scored, after every Powell iteration, on the other. Returns one row per
-    iteration count (0 = the shipped breakpoints, conclusions re-voted): ``iterations``,
-    ``agreement`` (mean over the two folds); ``df.attrs["chosen"]`` is the count of largest
-    agreement (the smallest on ties). The evaluation half is never used.
+    The calibration names are dealt into ``folds`` stratified folds
+    (:func:`stratified_folds`), ``repeats`` times with the seeds ``seed``, ``seed`` + 1, …;
+    the rule base is fitted on all folds but one and scored, after every Powell iteration,
+    on the fold left out. A repeat's agreement is that of its pooled out-of-fold
+    predictions; the table's, the mean over repeats. Our choice (docs/design.md §4.32): five
+    folds repeated five times, because with 274 names a 2-fold split fits on 137 and its
+    score varies more from one split to the next than the differences it must tell apart
+    (repeated k-fold: Kohavi, IJCAI 1995; Kim, Comput. Stat. Data Anal. 53, 2009).
+
+    Returns
+    -------
+    DataFrame
+        One row per iteration count (0 = the shipped breakpoints, conclusions re-voted):
+        ``iterations``, ``agreement``; ``attrs["chosen"]`` is the count of largest agreement
+        (the smallest on ties). A fold whose fit stopped early keeps its last iterate. The
+        evaluation half is never used. The result does not depend on ``jobs``.
     """
+    from nao_fusion.data.registry import run_jobs
+
+    if not (isinstance(repeats, int | np.integer) and repeats >= 1):
+        raise ValueError(f"repeats: expected an integer ≥ 1, got {repeats!r}")
     cal = naming.split()[0] if calibration is None else calibration
-    folds = naming.split(cal, seed=seed)
-    scores: dict[int, list[float]] = {}
-    for k, (fit_part, score_part) in enumerate((folds, folds[::-1])):
-        _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance)
-        thetas = [_theta_start(rulebases.load(space)), *info["history"]]
-        truth = score_part["truth"].to_numpy()
-        for it, theta in enumerate(thetas):
-            fis = system_at(space, theta, fit_part, balance=balance)
-            pred = predicted_colour(fis.evaluate_rgb(naming.rgb_array(score_part)))
-            scores.setdefault(it, [np.nan, np.nan])[k] = float(np.mean(pred == truth))
-    last = {k: max(i for i, v in scores.items() if not np.isnan(v[k])) for k in (0, 1)}
-    for v in scores.values():  # a fold that stopped early keeps its last iterate
-        for k in (0, 1):
-            if np.isnan(v[k]):
-                v[k] = scores[last[k]][k]
+    cal = cal.reset_index(drop=True)
+    truth = cal["truth"].to_numpy()
+    assignments = [stratified_folds(truth, folds, seed + r) for r in range(repeats)]
+    items = [
+        (space, cal, assignment == f, maxiter, balance)
+        for assignment in assignments
+        for f in range(folds)
+    ]
+    results = run_jobs(_fold_scores, items, jobs=jobs, progress=False, desc="cv", unit="fold")
+    n_rows = max(correct.shape[0] for correct in results)
+    agreement = np.zeros((repeats, n_rows))
+    for k, correct in enumerate(results):
+        padded = np.vstack([correct, np.repeat(correct[-1:], n_rows - correct.shape[0], 0)])
+        agreement[k // folds] += padded.sum(axis=1)
+    agreement /= truth.size
     table = pd.DataFrame(
-        [{"iterations": it, "agreement": float(np.mean(v))} for it, v in sorted(scores.items())]
+        {"iterations": np.arange(n_rows), "agreement": agreement.mean(axis=0).astype(float)}
     )
     best = table["agreement"].max()
     table.attrs["chosen"] = int(table.loc[table["agreement"] == best, "iterations"].min())
@@ -294,20 +352,17 @@ def choose_iterations(
 
 
 def choose_balance(
-    space: str, calibration: pd.DataFrame | None = None, *, maxiter: int = 20, seed: int = 1
+    space: str, calibration: pd.DataFrame | None = None, **cv
 ) -> tuple[bool, pd.DataFrame]:
     """Class-balanced or per-name fitting, chosen inside the calibration half.
 
-    :func:`choose_iterations` with each; the one of larger best cross-validated agreement is
-    kept (ties: balanced, the earlier choice). Returns ``(balance, table)``: the chosen
-    setting and its :func:`choose_iterations` table (``attrs["chosen"]`` its iterations,
-    ``attrs["agreement_by_balance"]`` the best agreement of each). The evaluation half is
-    never used.
+    :func:`choose_iterations` (keyword arguments ``cv``) with each; the one of larger best
+    cross-validated agreement is kept (ties: balanced, the earlier choice). Returns
+    ``(balance, table)``: the chosen setting and its :func:`choose_iterations` table
+    (``attrs["chosen"]`` its iterations, ``attrs["agreement_by_balance"]`` the best agreement
+    of each). The evaluation half is never used.
     """
-    tables = {
-        b: choose_iterations(space, calibration, maxiter=maxiter, seed=seed, balance=b)
-        for b in (True, False)
-    }
+    tables = {b: choose_iterations(space, calibration, balance=b, **cv) for b in (True, False)}
     best = {b: float(t["agreement"].max()) for b, t in tables.items()}
     chosen = best[True] >= best[False]
     table = tables[chosen]
