@@ -171,6 +171,7 @@ def test_recognition_does_not_depend_on_what_was_heard_before():
 
     first = scores(*pink)
     scores(*red)
+    recognition._forget()  # decode again, not from the recogniser's memory of its passes
     again = scores(*pink)
     assert np.isfinite(first).any()
     np.testing.assert_array_equal(first, again)
@@ -226,8 +227,13 @@ def test_the_warp_search_does_not_depend_on_what_was_heard_before():
     red = synthesis.synthesise("find the red ball", "en-gb", 140)
     first = rec.recognise(pink[1], pink[0])
     rec.recognise(red[1], red[0])
+    recognition._forget()  # decode again, not from the recogniser's memory of its passes
     again = rec.recognise(pink[1], pink[0])
     assert first == again
+    # the unwarped setting shares the warp search's passes at α = 1, with the same result
+    unwarped = recognition.Recogniser(warps=(1.0,)).recognise(pink[1], pink[0])
+    recognition._forget()
+    assert recognition.Recogniser(warps=(1.0,)).recognise(pink[1], pink[0]) == unwarped
 
 
 def test_bad_warps_are_typed_errors():

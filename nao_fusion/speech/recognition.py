@@ -53,6 +53,7 @@ Pronunciations: CMUdict has no "NAO"; it is registered as N AW ("now", as Aldeba
 
 from __future__ import annotations
 
+import collections
 import functools
 import hashlib
 import itertools
@@ -292,6 +293,38 @@ def _phone_loop_score(decoder, pcm: bytes) -> float:
     return decoder.get_logmath().log(hyp.score) * _NATS_PER_SCORE_UNIT
 
 
+#: The results of the last decoding passes, by (pass, warp factor, [grammar,] audio digest).
+#: Every pass is a function of its audio alone (:func:`_decode`), so settings that share one
+#: (the unwarped N-best posterior and the warp search at α = 1 decode the same utterance
+#: alike) compute it once per process. A few entries: the settings of one utterance run
+#: one after the other.
+_PASSES: collections.OrderedDict = collections.OrderedDict()
+_PASSES_KEPT = 32
+
+
+def _remembered(key: tuple, compute):
+    """``compute()``, or its value from :data:`_PASSES` if ``key`` was computed lately."""
+    if key in _PASSES:
+        _PASSES.move_to_end(key)
+        return _PASSES[key]
+    value = compute()
+    _PASSES[key] = value
+    if len(_PASSES) > _PASSES_KEPT:
+        _PASSES.popitem(last=False)
+    return value
+
+
+def _forget() -> None:
+    """Empty :data:`_PASSES` (for tests of the decoder itself)."""
+    _PASSES.clear()
+
+
+def _primed_loop_score(decoder, pcm: bytes) -> float:
+    """:func:`_phone_loop_score` after a priming pass (:func:`_prime`) of the same audio."""
+    _prime(decoder, pcm)
+    return _phone_loop_score(decoder, pcm)
+
+
 def _search(decoder, grammar: str) -> None:
     """Activate the grammar search of ``grammar`` in ``decoder`` (added once per decoder)."""
     name = "commands_" + hashlib.sha256(grammar.encode()).hexdigest()[:12]
@@ -424,6 +457,22 @@ class Recogniser:
         free phone loop's log-likelihood (nats; :func:`_phone_loop_score`; NaN otherwise)
         and the utterance's frames."""
         decoder = _decoder(True, warp)
+        digest = hashlib.sha256(pcm).digest()
+        key = ("aligned", warp, self.grammar, digest)
+        loop_key = ("loop", warp, digest)
+        if key not in _PASSES:
+            _remembered(key, lambda: self._nbest_scores(decoder, pcm))
+            if phone_loop and loop_key not in _PASSES:  # right after the decode: no priming
+                _remembered(loop_key, lambda: _phone_loop_score(decoder, pcm))
+        scores, frames = _remembered(key, lambda: None)
+        if not phone_loop:
+            return scores.copy(), np.nan, frames
+        loop = _remembered(loop_key, lambda: _primed_loop_score(decoder, pcm))
+        return scores.copy(), loop, frames
+
+    def _nbest_scores(self, decoder, pcm: bytes) -> tuple[np.ndarray, int]:
+        """Decode ``pcm`` (:func:`_decode`) and read every phrase's best N-best path score
+        (:meth:`phrase_scores`), with the utterance's frames."""
         _decode(decoder, pcm, self.grammar)
         logmath = decoder.get_logmath()
         index = {p: i for i, (_, p) in enumerate(self._phrases)}
@@ -435,10 +484,7 @@ class Recogniser:
                 i = index.get(hyp.hypstr)
                 if i is not None and hyp.score > 0:
                     scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
-        if not phone_loop:
-            return scores, np.nan, int(decoder.n_frames())
-        loop = _phone_loop_score(decoder, pcm)
-        return scores, loop, int(decoder.n_frames())
+        return scores, int(decoder.n_frames())
 
     def best_warp(self, pcm: bytes) -> float:
         """The factor of :attr:`warps` under which the free phone loop scores ``pcm`` (16 kHz
@@ -452,11 +498,13 @@ class Recogniser:
         """:meth:`best_warp` and its phone-loop score (None when there is one warp only)."""
         if len(self.warps) == 1:
             return self.warps[0], None
-        loops = []
-        for warp in self.warps:
-            decoder = _decoder(True, warp)
-            _prime(decoder, pcm)
-            loops.append(_phone_loop_score(decoder, pcm))
+        digest = hashlib.sha256(pcm).digest()
+        loops = [
+            _remembered(
+                ("loop", warp, digest), lambda w=warp: _primed_loop_score(_decoder(True, w), pcm)
+            )
+            for warp in self.warps
+        ]
         best = int(np.argmax(loops))
         return self.warps[best], loops[best]
 
