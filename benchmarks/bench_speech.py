@@ -6,7 +6,8 @@ a few repeats, after one warm-up (the decoders load their model once per process
 beside PocketSphinx's own grammar search, the peer: the ratio says what the N-best posterior
 and the warp search (VTLN, one primed phone-loop pass per warp factor) cost on top of it. The
 real-time factor is the time over the utterance's duration (below 1: faster than speech).
-Synthesis is done before the clock.
+Synthesis is done before the clock, and the recogniser's memory of its passes is emptied
+before each utterance, so that each setting is timed as a robot running it alone would be.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ def main(quick: bool = False) -> pd.DataFrame:
         for _ in range(repeats):
             t0 = time.perf_counter()
             for rate, samples in utterances:
+                recognition._forget()  # time the decoding, not the memory of earlier passes
                 rec.recognise(samples, rate)
             times.append(time.perf_counter() - t0)
         total = float(np.median(times))
