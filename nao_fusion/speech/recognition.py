@@ -492,12 +492,8 @@ class Recogniser:
 
         Each warp has its own decoder, primed on ``pcm`` (:func:`_prime`), so every score is
         a function of the audio alone."""
-        return self._best_warp(pcm)[0]
-
-    def _best_warp(self, pcm: bytes) -> tuple[float, float | None]:
-        """:meth:`best_warp` and its phone-loop score (None when there is one warp only)."""
         if len(self.warps) == 1:
-            return self.warps[0], None
+            return self.warps[0]
         digest = hashlib.sha256(pcm).digest()
         loops = [
             _remembered(
@@ -505,15 +501,12 @@ class Recogniser:
             )
             for warp in self.warps
         ]
-        best = int(np.argmax(loops))
-        return self.warps[best], loops[best]
+        return self.warps[int(np.argmax(loops))]
 
     def _rescored(self, pcm: bytes) -> Recognition:
-        warp, loop = self._best_warp(pcm)
-        if loop is None:
-            scores, loop, frames = self._aligned(pcm, phone_loop=True, warp=warp)
-        else:  # the chosen warp's phone loop is scored already
-            scores, _, frames = self._aligned(pcm, phone_loop=False, warp=warp)
+        warp = self.best_warp(pcm)
+        # the chosen warp's phone loop is remembered from the search
+        scores, loop, frames = self._aligned(pcm, phone_loop=True, warp=warp)
         terms = [c.colour for c in self.commands]
         if not np.isfinite(scores).any():
             return Recognition(
