@@ -193,17 +193,12 @@ def test_trials_do_not_depend_on_the_number_of_workers():
 def test_the_warp_search_keeps_the_warp_whose_phone_loop_scores_best():
     """VTLN: the utterance is decoded under the warp of best free-phone-loop likelihood, and
     then recognised exactly as a recogniser fixed at that warp would recognise it."""
-    from nao_fusion.speech import audio as a
-
     rate, samples = synthesis.synthesise("nao find the brown ball", "en-us+f4", 190)
     rec = recognition.Recogniser()
     heard = rec.recognise(samples, rate)
     assert heard.warp in recognition.WARPS and heard.as_dict()["warp"] == heard.warp
     # the phone loop of every warp, scored as a single-warp decode scores it
-    y = a.resample_to(np.asarray(samples, float), rate, recognition.MODEL_RATE_HZ)
-    pad = np.zeros(int(0.2 * recognition.MODEL_RATE_HZ))
-    y = np.concatenate([pad, y, pad])
-    pcm = a.to_int16(y + a.noise_floor(y.size, -60.0, 0)).tobytes()
+    pcm = rec.decoder_audio(samples, rate)
     loops = []
     for warp in recognition.WARPS:
         decoder = recognition._decoder(True, warp)

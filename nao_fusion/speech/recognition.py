@@ -280,8 +280,9 @@ def _phone_loop_score(decoder, pcm: bytes) -> float:
     """Log-likelihood (nats) of the best phone sequence of ``pcm``: PocketSphinx's allphone
     search without a phone language model (every phone may follow every phone).
 
-    Run right after :func:`_decode` of the same ``pcm``, so that the cepstral-mean estimate
-    is that utterance's own (:func:`_decode`) and the score a function of the audio alone.
+    Run right after a pass over the same ``pcm`` (:func:`_decode` or :func:`_prime`), so that
+    the cepstral-mean estimate is that utterance's own and the score a function of the audio
+    alone.
     """
     decoder.activate_search(_PHONE_LOOP)  # added by _decoder
     decoder.start_utt()
@@ -409,11 +410,17 @@ class Recogniser:
         return self.recognise(samples, rate)
 
     def recognise(self, samples, rate: int) -> Recognition:
-        """Recognise the command spoken in mono float ``samples`` at ``rate`` Hz.
+        """Recognise the command spoken in mono float ``samples`` at ``rate`` Hz: the audio
+        the decoder hears (:meth:`decoder_audio`), decoded."""
+        pcm = self.decoder_audio(samples, rate)
+        if self.method == "grammar":
+            return self._grammar(pcm)
+        return self._rescored(pcm)
 
-        The audio is resampled to 16 kHz (:func:`nao_fusion.speech.audio.resample_to`),
-        given 0.2 s of leading and trailing pause and the noise floor, then decoded.
-        """
+    def decoder_audio(self, samples, rate: int) -> bytes:
+        """What the decoder hears of mono float ``samples`` at ``rate`` Hz: resampled to
+        16 kHz (:func:`nao_fusion.speech.audio.resample_to`), given 0.2 s of leading and
+        trailing pause and the noise floor, as int16 bytes."""
         x = np.asarray(samples, dtype=np.float64)
         if x.ndim != 1 or x.size < audio.MIN_DURATION_S * rate:
             raise audio.WavError(
@@ -425,10 +432,7 @@ class Recogniser:
         y = np.concatenate([pad, y, pad])
         if self.noise_dbfs is not None:
             y = y + audio.noise_floor(y.size, self.noise_dbfs, self.seed)
-        pcm = audio.to_int16(y).tobytes()
-        if self.method == "grammar":
-            return self._grammar(pcm)
-        return self._rescored(pcm)
+        return audio.to_int16(y).tobytes()
 
     def _grammar(self, pcm: bytes) -> Recognition:
         decoder = _decoder(False)
@@ -459,15 +463,13 @@ class Recogniser:
         decoder = _decoder(True, warp)
         digest = hashlib.sha256(pcm).digest()
         key = ("aligned", warp, self.grammar, digest)
-        loop_key = ("loop", warp, digest)
-        if key not in _PASSES:
-            _remembered(key, lambda: self._nbest_scores(decoder, pcm))
-            if phone_loop and loop_key not in _PASSES:  # right after the decode: no priming
-                _remembered(loop_key, lambda: _phone_loop_score(decoder, pcm))
-        scores, frames = _remembered(key, lambda: None)
+        decoded_now = key not in _PASSES
+        scores, frames = _remembered(key, lambda: self._nbest_scores(decoder, pcm))
         if not phone_loop:
             return scores.copy(), np.nan, frames
-        loop = _remembered(loop_key, lambda: _primed_loop_score(decoder, pcm))
+        # right after this decode the decoder needs no priming pass
+        score_loop = _phone_loop_score if decoded_now else _primed_loop_score
+        loop = _remembered(("loop", warp, digest), lambda: score_loop(decoder, pcm))
         return scores.copy(), loop, frames
 
     def _nbest_scores(self, decoder, pcm: bytes) -> tuple[np.ndarray, int]:

@@ -347,10 +347,10 @@ def paired_settings(
             raise ValueError(f"a, b: expected settings of the trials, got {name!r}")
     pair = trials.pivot_table(index=keys, columns="setting", values="correct", sort=False)
     pair = pair[[a, b]].astype(bool)
-    sizes = pair.groupby(level=["voice", "speed_wpm", "colour"], sort=False).size()
-    if sizes.nunique() != 1:
+    groups = pair.groupby(level=["voice", "speed_wpm", "colour"], sort=False)
+    if groups.size().nunique() != 1:
         raise ValueError("trials: expected every (voice, speed, colour) with the same carriers")
-    shares = pair.groupby(level=["voice", "speed_wpm", "colour"], sort=False).mean()
+    shares = groups.mean()
     diff = paired_difference(shares[a], shares[b], n_boot=n_boot, seed=seed)
     return {
         "n": len(pair),
