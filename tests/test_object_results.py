@@ -211,3 +211,57 @@ def test_rate_table_merges_rules_that_decide_alike():
     ]  # fmt: skip
     full = rr.rate_table(decisions, TRUTH, ("nao", "ip"), merge_equal=False)
     assert "nao+ip (yager)" in full.columns
+
+
+def test_rates_are_printed_from_their_rows_with_the_reported_rule():
+    rates = pd.DataFrame(
+        {
+            "combination": ["nao", "nao+ip", "nao+ip"],
+            "rule": ["none", "dempster", "yager"],
+            "recognition_rate": [0.6519, 0.8, 0.7],
+            "ci_low": [0.613, 0.75, 0.65],
+            "ci_high": [0.6907, 0.85, 0.75],
+        }
+    )
+    # a single sensor is read under "none", a fusion under the rule asked for
+    assert rr.overall_rate_text(rates, "nao") == "0.652 [0.613, 0.691]"
+    assert rr.overall_rate_text(rates, "nao+ip", "yager") == "0.700 [0.650, 0.750]"
+    with pytest.raises(ValueError, match="combination"):
+        rr.overall_rate_text(rates, "ip")
+    cond = pd.DataFrame(
+        {
+            "condition": ["blur_px", "lighting"],
+            "value": ["2.0", "dim"],
+            "method": ["nao", "nao"],
+            "rate": [0.5, 0.25],
+            "ci_low": [0.4, 0.1],
+            "ci_high": [0.6, 0.4],
+            "n": [40, 12],
+        }
+    )
+    text = rr.condition_rate_text(cond, 2.0, "nao", with_n=True, condition="blur_px")
+    assert text == "0.50 [0.40, 0.60] (n = 40)"
+    assert rr.condition_rate_text(cond, "dim", "nao") == "0.25 [0.10, 0.40]"
+    assert rr.condition_rate_text(cond, "dim", "ip") == "(no test view)"
+    assert rr.condition_rate_text(cond, "dim", "nao", condition="blur_px") == ("(no test view)")
+
+
+def test_the_wide_rate_table_lays_rates_out_as_tables_2_5_and_2_6():
+    from nao_fusion.core import colours
+    from nao_fusion.studies import colour_observations
+
+    tidy = pd.DataFrame(
+        {
+            "colour": ["all", "red", "all", "red"],
+            "metric": ["reliable", "reliable", "gross", "gross"],
+            "eps": [0.25, 0.25, 0.25, 0.25],
+            "value": [0.6519, 0.5, 0.9, 0.8],
+            "ci_low": [0.613, 0.4, 0.85, 0.7],
+            "ci_high": [0.6907, 0.6, 0.95, 0.9],
+        }
+    )
+    wide = colour_observations.wide_rates(tidy)
+    assert list(wide.index) == ["all", *colours.COLOURS]
+    assert list(wide.columns) == [("gross", 0.25), ("reliable", 0.25)]
+    assert wide.loc["all", ("reliable", 0.25)] == "0.65 [0.61, 0.69]"
+    assert wide.loc["blue"].isna().all()  # a colour without balls stays empty

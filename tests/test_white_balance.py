@@ -327,3 +327,30 @@ def test_the_prose_helpers_read_the_verdicts_and_rank_the_effects():
         cc.leaning_lights(verdicts, "floor", "reliable", "better")
     with pytest.raises(KeyError, match="grey_world"):
         cc.verdict_counts(verdicts, "grey_world", "reliable", "all")
+
+
+def test_the_prose_of_the_effects_lists_the_largest_first_then_how_many_more():
+    rows = [
+        # lighting, effect, difference, without, with
+        ("daylight", "helps", 0.05, 0.40, 0.45),
+        ("daylight", "helps", 0.20, 0.30, 0.50),
+        ("tungsten", "hurts", -0.30, 0.60, 0.30),
+        ("all", "helps", 0.02, 0.50, 0.52),
+    ]
+    effect = pd.DataFrame(
+        rows, columns=["lighting", "effect", "difference", "without", "with"]
+    ).assign(method="floor", metric="reliable", camera="nao", space="hsv")
+    effect["ci_low"], effect["ci_high"] = effect["difference"] - 0.01, effect["difference"] + 0.01
+    first = "nao · HSV, daylight 0.30 → 0.50 (+0.20 [+0.19, +0.21])"
+    assert cc.effect_text(effect.iloc[1]) == first
+    assert cc.effects_text(effect, "floor", "reliable", "helps", top=1) == first + "; and 1 more"
+    assert cc.effects_text(effect, "floor", "reliable", "helps", pooled=True) == (
+        "nao · HSV 0.50 → 0.52 (+0.02 [+0.01, +0.03])"
+    )
+    assert cc.effects_text(effect.assign(space="lab"), "floor", "reliable", "hurts") == (
+        "nao · Lab, tungsten 0.60 → 0.30 (-0.30 [-0.31, -0.29])"
+    )
+    assert cc.effects_text(effect, "grey_world", "reliable", "helps") == "none"
+    verdicts = cc.white_balance_verdicts(effect)
+    assert cc.lights_text(verdicts, "floor", "reliable", "helps") == "daylight (2 of 2)"
+    assert cc.lights_text(verdicts, "floor", "error", "helps") == "none of the lights"

@@ -27,6 +27,7 @@ import pandas as pd
 from nao_fusion.core import threshold
 from nao_fusion.data import registry
 from nao_fusion.evaluation.statistics import paired_difference
+from nao_fusion.evaluation.tables import interval_text
 from nao_fusion.studies import colour_fusion
 from nao_fusion.studies.colour_observations import (
     add_fuzzy_outputs,
@@ -45,9 +46,12 @@ __all__ = [
     "FUSED_CAMERAS",
     "METHODS",
     "check_method",
+    "effect_text",
+    "effects_text",
     "estimate_white_balance",
     "largest_effects",
     "leaning_lights",
+    "lights_text",
     "verdict_counts",
     "white_balance_effect",
     "white_balance_verdicts",
@@ -480,3 +484,41 @@ def largest_effects(
     sub = sub[(sub["lighting"] == "all") == pooled]
     sub = sub.sort_values("difference", key=abs, ascending=False, kind="stable")
     return (sub if top is None else sub.head(top)).reset_index(drop=True)
+
+
+def effect_text(row) -> str:
+    """One cell of :func:`white_balance_effect` as notebook 03's prose prints it:
+    ``"nao · HSV, tungsten 0.41 → 0.52 (+0.11 [+0.03, +0.20])"`` (no light for pooled rows)."""
+    where = f"{row['camera']} · {row['space'].upper() if row['space'] == 'hsv' else 'Lab'}"
+    light = "" if row["lighting"] == "all" else f", {row['lighting']}"
+    return (
+        f"{where}{light} {row['without']:.2f} → {row['with']:.2f} "
+        f"({interval_text(row['difference'], row['ci_low'], row['ci_high'], signed=True)})"
+    )
+
+
+def effects_text(
+    effect: pd.DataFrame,
+    method: str,
+    metric: str,
+    side: str,
+    *,
+    pooled: bool = False,
+    top: int | None = None,
+) -> str:
+    """The cells of :func:`largest_effects` in prose (:func:`effect_text`, joined by "; "),
+    at most ``top`` of them and then "and N more"; ``"none"`` when there is none."""
+    cells = largest_effects(effect, method, metric, side, pooled=pooled)
+    listed = [effect_text(r) for _, r in cells.head(top).iterrows()]
+    if not listed:
+        return "none"
+    more = len(cells) - len(listed)
+    return "; ".join(listed) + (f"; and {more} more" if more > 0 else "")
+
+
+def lights_text(verdicts: pd.DataFrame, method: str, metric: str, side: str) -> str:
+    """The lights of :func:`leaning_lights` in prose, ``"tungsten (3 of 4), led (2 of 4)"``;
+    ``"none of the lights"`` when there is none."""
+    lean = leaning_lights(verdicts, method, metric, side)
+    named = [f"{light} ({n} of {cells})" for light, n, cells in lean.itertuples(index=False)]
+    return ", ".join(named) or "none of the lights"

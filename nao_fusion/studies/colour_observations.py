@@ -27,6 +27,7 @@ import pandas as pd
 from nao_fusion.core import colours, rulebases, threshold
 from nao_fusion.data import registry
 from nao_fusion.evaluation import rates
+from nao_fusion.evaluation.tables import interval_text
 
 __all__ = [
     "OBSERVATION_COLUMNS",
@@ -40,6 +41,7 @@ __all__ = [
     "load_observations",
     "observations_from_balls",
     "single_camera_rates",
+    "wide_rates",
 ]
 
 #: The colour-space columns of an observations table.
@@ -239,3 +241,17 @@ def discount_reliability(
         raise ValueError(f"obs: no rows in the {split!r} split")
     out = threshold.outcomes(sub[ycol].to_numpy(), sub["truth"].to_numpy(), eps)
     return out["reliable"].groupby(sub["camera"].to_numpy()).mean().rename("r")
+
+
+def wide_rates(tidy: pd.DataFrame) -> pd.DataFrame:
+    """Tidy rates with intervals (:func:`single_camera_rates`' ``colour``, ``metric``, ``eps``,
+    ``value``, ``ci_low``, ``ci_high``) as the thesis lays out Tables 2.5–2.6: one row per
+    colour ("all" first), one column per (metric, ε), each cell ``"0.65 [0.61, 0.69]"``."""
+    cell = tidy.assign(
+        text=[
+            interval_text(v, lo, hi)
+            for v, lo, hi in zip(tidy["value"], tidy["ci_low"], tidy["ci_high"], strict=True)
+        ]
+    )
+    table = cell.pivot(index="colour", columns=["metric", "eps"], values="text")
+    return table.reindex(["all", *colours.COLOURS]).sort_index(axis=1, level=[0, 1])

@@ -44,11 +44,13 @@ __all__ = [
     "CONDITION_METHODS",
     "FUSIONS",
     "claims",
+    "condition_rate_text",
     "condition_rates",
     "error_breakdown",
     "learning_cross_validation",
     "learning_cross_validation_rates",
     "method_name",
+    "overall_rate_text",
     "overall_rates",
     "prior_weight_sensitivity",
     "rate_table",
@@ -203,6 +205,39 @@ def overall_rates(
         for col in ("ci_low", "ci_high", "n"):
             out[col] = overall[col].to_numpy()
     return out
+
+
+def overall_rate_text(rates: pd.DataFrame, combination: str, rule: str = "dempster") -> str:
+    """A sensor set's overall rate and interval as prose prints it, ``"0.651 [0.613, 0.691]"``.
+
+    ``rates`` is :func:`overall_rates` with ``n_boot`` > 0; a single sensor is read under rule
+    ``"none"``, a fusion under ``rule``.
+    """
+    combination, rule = _reported_rule(combination, rule)
+    row = rates[(rates["combination"] == combination) & (rates["rule"] == rule)]
+    if row.empty:
+        raise ValueError(f"combination, rule: no rate of {combination!r} under {rule!r}")
+    r = row.iloc[0]
+    return tables.interval_text(r["recognition_rate"], r["ci_low"], r["ci_high"], 3)
+
+
+def condition_rate_text(
+    table: pd.DataFrame, value, method: str, *, with_n: bool = False, **where
+) -> str:
+    """One rate of :func:`condition_rates` or :func:`prior_weight_sensitivity` as prose prints
+    it, ``"0.65 [0.61, 0.69]"`` (``with_n``: followed by ``" (n = 40)"``, its test views): the
+    row of condition ``value`` and sensor set ``method``, and of the columns ``where`` (e.g.
+    ``condition="lighting"``, ``vote_prior_weight=0.0``). ``"(no test view)"`` when no row
+    matches (a quick run may have no view of a condition).
+    """
+    rows = table[(table["value"] == str(value)) & (table["method"] == method)]
+    for column, wanted in where.items():
+        rows = rows[rows[column] == wanted]
+    if rows.empty:
+        return "(no test view)"
+    r = rows.iloc[0]
+    text = tables.interval_text(r["rate"], r["ci_low"], r["ci_high"])
+    return f"{text} (n = {int(r['n'])})" if with_n else text
 
 
 def rates_by_condition(
