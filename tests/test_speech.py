@@ -216,6 +216,35 @@ def test_the_warp_search_keeps_the_warp_whose_phone_loop_scores_best():
 
 
 @needs_espeak
+def test_warp_scores_are_every_warps_phrase_scores_and_phone_loop():
+    rate, samples = synthesis.synthesise("find the purple ball", "en-us+f3", 175)
+    rec = recognition.Recogniser(warps=(0.92, 1.0, 1.08))
+    pcm = rec.decoder_audio(samples, rate)
+    scores, loops, frames = rec.warp_scores(pcm)
+    assert scores.shape == (3, len(rec.phrases)) and loops.shape == (3,) and frames > 0
+    assert rec.warps[int(np.argmax(loops))] == rec.best_warp(pcm)
+    for k, warp in enumerate(rec.warps):
+        recognition._forget()  # a fresh decode at that warp alone
+        fixed = recognition.Recogniser(warps=(warp,))
+        np.testing.assert_array_equal(
+            fixed._aligned(pcm, phone_loop=False, warp=warp)[0], scores[k]
+        )
+    heard = rec.recognise(samples, rate)
+    kept = [p for _, p in rec.phrases].index(heard.text)
+    k = rec.warps.index(heard.warp)
+    assert heard.fit == pytest.approx((scores[k, kept] - loops[k]) / frames)
+
+
+def test_phrase_phones_count_the_dictionary_pronunciations():
+    rec = recognition.Recogniser(recognition.registered_commands(("red", "purple")))
+    phones = dict(zip([p for _, p in rec.phrases], rec.phrase_phones(), strict=True))
+    # F AY N D · DH AH · R EH D · B AO L; "nao" is N AW; purple is P ER P AH L
+    assert phones["find the red ball"] == 12
+    assert phones["nao find the red ball"] == 14
+    assert phones["nao please find the purple ball"] == 20
+
+
+@needs_espeak
 def test_the_warp_search_does_not_depend_on_what_was_heard_before():
     rec = recognition.Recogniser()
     pink = synthesis.synthesise("find the pink ball", "en-us+f3", 175)

@@ -488,6 +488,44 @@ class Recogniser:
                     scores[i] = max(scores[i], logmath.log(hyp.score) * _NATS_PER_SCORE_UNIT)
         return scores, int(decoder.n_frames())
 
+    @property
+    def phrases(self) -> tuple[tuple[str, str], ...]:
+        """Every registered phrase with its colour, ``(colour, phrase)``, in the order of
+        :meth:`phrase_scores` and :meth:`warp_scores`."""
+        return tuple(self._phrases)
+
+    def phrase_phones(self) -> np.ndarray:
+        """Number of phones of every phrase of :attr:`phrases` in the decoder's dictionary
+        (CMUdict and :data:`EXTRA_PRONUNCIATIONS`), shape (n_phrases,)."""
+        decoder = _decoder(True)
+        return np.array(
+            [sum(len(decoder.lookup_word(w).split()) for w in p.split()) for _, p in self._phrases]
+        )
+
+    def warp_scores(self, pcm: bytes) -> tuple[np.ndarray, np.ndarray, int]:
+        """Every phrase's score and the free phone loop's under every factor of :attr:`warps`.
+
+        What :meth:`recognise` computes under the chosen warp only, for every warp: for the
+        comparison of ways of using the warps (``tools/speech_levers.py``). Costs one
+        N-best decode and one phone-loop pass per warp.
+
+        Parameters
+        ----------
+        pcm : bytes
+            16 kHz int16 audio (:meth:`decoder_audio`).
+
+        Returns
+        -------
+        (scores, loops, frames)
+            ``scores`` (n_warps, n_phrases): log-likelihood (nats) of every phrase of
+            :attr:`phrases` (:meth:`phrase_scores`), −inf where absent; ``loops`` (n_warps,):
+            the phone loop's log-likelihood (nats); ``frames``: the utterance's 10 ms frames.
+        """
+        rows = [self._aligned(pcm, phone_loop=True, warp=w) for w in self.warps]
+        scores = np.stack([r[0] for r in rows])
+        loops = np.array([r[1] for r in rows])
+        return scores, loops, rows[0][2]
+
     def best_warp(self, pcm: bytes) -> float:
         """The factor of :attr:`warps` under which the free phone loop scores ``pcm`` (16 kHz
         int16 bytes) best (VTLN by maximum likelihood; ties go to the first listed).
@@ -505,6 +543,34 @@ class Recogniser:
         ]
         return self.warps[int(np.argmax(loops))]
 
+    def decide(self, log_weights) -> tuple[str, int, dict]:
+        """The command kept from the unnormalised log-posteriors ``log_weights`` of the phrases
+        of :attr:`phrases` (shape (n_phrases,); −inf for a phrase ruled out; at least one
+        finite): the phrases' posteriors summed per colour, the colour of highest posterior
+        kept (ties go to the first registered) and, of its phrases, the most probable.
+
+        Returns
+        -------
+        (colour, kept, posteriors)
+            The colour, the index of the kept phrase in :attr:`phrases`, and colour → posterior.
+        """
+        z = np.asarray(log_weights, dtype=np.float64)
+        if z.shape != (len(self._phrases),) or not np.isfinite(z).any():
+            raise ValueError(
+                f"log_weights: expected shape ({len(self._phrases)},) with a finite entry, "
+                f"got shape {z.shape}"
+            )
+        p = np.exp(z - z[np.isfinite(z)].max())
+        p = np.where(np.isfinite(z), p, 0.0)
+        p /= p.sum()
+        terms = [c.colour for c in self.commands]
+        by_colour = {t: 0.0 for t in terms}
+        for (colour, _), pi in zip(self._phrases, p, strict=True):
+            by_colour[colour] += float(pi)
+        colour = max(terms, key=lambda t: (by_colour[t], -terms.index(t)))
+        best = [i for i, (c, _) in enumerate(self._phrases) if c == colour]
+        return colour, max(best, key=lambda i: p[i]), by_colour
+
     def _rescored(self, pcm: bytes) -> Recognition:
         warp = self.best_warp(pcm)
         # the chosen warp's phone loop is remembered from the search
@@ -514,16 +580,7 @@ class Recogniser:
             return Recognition(
                 None, None, 0.0, False, "rescored", dict.fromkeys(terms, 0.0), -np.inf, warp
             )
-        z = scores / ACOUSTIC_SCALE
-        p = np.exp(z - z[np.isfinite(z)].max())
-        p = np.where(np.isfinite(z), p, 0.0)
-        p /= p.sum()
-        by_colour = {t: 0.0 for t in terms}
-        for (colour, _), pi in zip(self._phrases, p, strict=True):
-            by_colour[colour] += float(pi)
-        colour = max(terms, key=lambda t: (by_colour[t], -terms.index(t)))
-        best = [i for i, (c, _) in enumerate(self._phrases) if c == colour]
-        kept = max(best, key=lambda i: p[i])
+        colour, kept, by_colour = self.decide(scores / ACOUSTIC_SCALE)
         confidence = by_colour[colour]
         fit = float((scores[kept] - loop) / max(frames, 1)) if np.isfinite(loop) else -np.inf
         accepted = confidence >= self.threshold and (
