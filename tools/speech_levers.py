@@ -1,4 +1,4 @@
-"""Levers tried against the recogniser's remaining errors, measured on the tuning voices.
+"""Levers tried against the recogniser's remaining errors, measured off the held-out voices.
 
 Every remaining error of the recogniser (notebook 08) is a colour heard as "blue", the
 shortest colour word. Two families of levers, neither adopted (docs/design.md §4.48):
@@ -8,14 +8,19 @@ shortest colour word. Two families of levers, neither adopted (docs/design.md §
 * **other uses of the warps** than aligning under the warp of best phone loop (ours): no
   warp; the best (phrase, warp) pair; the posterior summed over the warps, uniformly or
   weighted by the phone loop's posterior of the warp; the best ratio of phrase to phone loop
-  over the warps.
+  over the warps; ours over a wider range of warps (:data:`DECODED_WARPS`).
 
 Each utterance is decoded under every warp once (``Recogniser.warp_scores``) and every lever
 is a different decision on the same scores. Prints one markdown table per family: commands
 right, accepted and accepted wrong (confidence ≥ ``CONFIDENCE_THRESHOLD``; the out-of-grammar
-fit is not applied), and the errors by voice. Only the tuning grid is measured,
-so that nothing here is chosen on the held-out voices.
-Usage: ``.venv/bin/python tools/speech_levers.py [--jobs N]`` (about 4 min at 2 jobs).
+fit is not applied), the errors by voice, and the paired difference from the recogniser with
+its 95 % interval (``speech_commands.paired_settings``: whole (voice, speed, colour) groups
+resampled).
+
+Two grids: ``tuning`` (notebook 08's tuning voices and speeds) and ``development`` (voices and
+speeds in neither of notebook 08's grids, :data:`DEVELOPMENT_VOICES`). The held-out voices are
+never decoded here, so that nothing is chosen on them.
+Usage: ``.venv/bin/python tools/speech_levers.py [tuning|development] [--jobs N]``.
 """
 
 from __future__ import annotations
@@ -37,16 +42,47 @@ from nao_fusion.studies import speech_commands as sc
 #: Phone-count bonuses tried (nats per phone).
 BONUSES = (-10.0, -5.0, 0.0, 2.0, 5.0, 10.0, 20.0, 40.0)
 
+#: The warp factors decoded: the recogniser's (:data:`recognition.WARPS`) and two more on
+#: each side, to see whether a wider range would change the choice.
+DECODED_WARPS = (0.8, 0.84, *recognition.WARPS, 1.16, 1.2)
+
+#: A development grid: voices and speeds in neither of notebook 08's grids.
+DEVELOPMENT_VOICES = (
+    "en-gb-scotland",
+    "en-gb-x-rp",
+    "en-gb-x-gbclan",
+    "en-029",
+    "en-us+f1",
+    "en-gb+f2",
+)
+DEVELOPMENT_SPEEDS = (150, 205)
+
+GRIDS = {
+    "tuning": (sc.VOICES, sc.SPEEDS),
+    "development": (DEVELOPMENT_VOICES, DEVELOPMENT_SPEEDS),
+}
+
+OURS = "warp of best phone loop (ours)"
+
 
 def _scores_of(item: tuple) -> list[dict]:
-    """Every command of one (voice, speed), decoded under every warp."""
+    """Every command of one (voice, speed), decoded under every warp of :data:`DECODED_WARPS`."""
     voice, speed = item
-    rec = recognition.Recogniser()
+    rec = recognition.Recogniser(warps=DECODED_WARPS)
     rows = []
     for carrier, term in itertools.product(recognition.CARRIERS, colours.COLOURS):
         rate, samples = synthesis.synthesise(carrier.format(colour=term), voice, speed)
         scores, loops, _ = rec.warp_scores(rec.decoder_audio(samples, rate))
-        rows.append({"voice": voice, "colour": term, "scores": scores, "loops": loops})
+        rows.append(
+            {
+                "voice": voice,
+                "speed_wpm": speed,
+                "carrier": carrier,
+                "colour": term,
+                "scores": scores,
+                "loops": loops,
+            }
+        )
     return rows
 
 
@@ -54,85 +90,102 @@ def warp_rules(scores: np.ndarray, loops: np.ndarray) -> dict[str, np.ndarray]:
     """Unnormalised log-posteriors of the phrases under each way of using the warps.
 
     ``scores`` (n_warps, n_phrases) and ``loops`` (n_warps,) as ``Recogniser.warp_scores``
-    returns them, for :data:`recognition.WARPS`.
+    returns them for :data:`DECODED_WARPS`, of which every rule uses the recogniser's
+    :data:`recognition.WARPS` only.
     """
-    z = scores / recognition.ACOUSTIC_SCALE
+    z_all = scores / recognition.ACOUSTIC_SCALE
+    ours = [DECODED_WARPS.index(w) for w in recognition.WARPS]
+    scores, loops, z = scores[ours], loops[ours], z_all[ours]
     warp_prior = loops / recognition.ACOUSTIC_SCALE
     warp_prior = warp_prior - logsumexp(warp_prior)
-    with np.errstate(invalid="ignore"):
-        ratio = (scores - loops[:, None]) / recognition.ACOUSTIC_SCALE
+    finite = np.isfinite(scores) & np.isfinite(loops)[:, None]
+    ratio = np.where(finite, scores - loops[:, None], -np.inf)
     return {
-        "warp of best phone loop (ours)": z[int(np.argmax(loops))],
+        OURS: z[int(np.argmax(loops))],
         "no warp": z[recognition.WARPS.index(1.0)],
         "best (phrase, warp)": z.max(axis=0),
         "summed over warps": logsumexp(z, axis=0),
         "summed, weighted by the phone loop": logsumexp(z + warp_prior[:, None], axis=0),
-        "best ratio to the phone loop": np.nan_to_num(ratio, nan=-np.inf).max(axis=0),
+        "best ratio to the phone loop": ratio.max(axis=0) / recognition.ACOUSTIC_SCALE,
     }
 
 
-def _tally(decisions: list[tuple[str, str, str, float]]) -> dict:
-    """Counts of ``(voice, said, heard, confidence)`` decisions."""
-    wrong = collections.Counter(v for v, said, heard, _ in decisions if heard != said)
-    return {
-        "n": len(decisions),
-        "right": sum(heard == said for _, said, heard, _ in decisions),
-        "accepted": sum(
-            heard == said and c >= recognition.CONFIDENCE_THRESHOLD
-            for _, said, heard, c in decisions
-        ),
-        "accepted_wrong": sum(
-            heard != said and c >= recognition.CONFIDENCE_THRESHOLD
-            for _, said, heard, c in decisions
-        ),
-        "errors_by_voice": ", ".join(f"{v} {k}" for v, k in sorted(wrong.items())) or "none",
-    }
-
-
-def levers(rows: list[dict]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The two tables (bonus, warp rule) over the decoded ``rows``."""
+def lever_trials(rows: list[dict]) -> pd.DataFrame:
+    """One row per (lever, command): what each lever decides on the decoded ``rows``, in the
+    columns of ``speech_commands.recognition_trials`` (``setting`` names the lever)."""
     rec = recognition.Recogniser()
-    phones = rec.phrase_phones()
-
-    def decision(row, z):
-        colour, _, posteriors = rec.decide(z)
-        return row["voice"], row["colour"], colour, posteriors[colour]
-
-    ours = [warp_rules(r["scores"], r["loops"])["warp of best phone loop (ours)"] for r in rows]
-    bonus = pd.DataFrame(
-        [
-            {
-                "bonus_nats_per_phone": beta,
-                **_tally(
-                    [
-                        decision(r, z + beta * phones / recognition.ACOUSTIC_SCALE)
-                        for r, z in zip(rows, ours, strict=True)
-                    ]
-                ),
-            }
-            for beta in BONUSES
+    phones = rec.phrase_phones() / recognition.ACOUSTIC_SCALE
+    ours = [DECODED_WARPS.index(w) for w in recognition.WARPS]
+    out = []
+    for row in rows:
+        loops_all = row["loops"]
+        z_all = row["scores"] / recognition.ACOUSTIC_SCALE
+        levers = warp_rules(row["scores"], loops_all)
+        levers[f"ours over {DECODED_WARPS[0]:g}–{DECODED_WARPS[-1]:g}"] = z_all[
+            int(np.argmax(loops_all))
         ]
-    )
-    by_rule = collections.defaultdict(list)
-    for r in rows:
-        for name, z in warp_rules(r["scores"], r["loops"]).items():
-            by_rule[name].append(decision(r, z))
-    rules = pd.DataFrame([{"rule": name, **_tally(d)} for name, d in by_rule.items()])
-    return bonus, rules
+        z_ours = z_all[ours][int(np.argmax(loops_all[ours]))]
+        for beta in BONUSES:
+            levers[f"bonus {beta:g} nats/phone"] = z_ours + beta * phones
+        for name, z in levers.items():
+            colour, _, posteriors = rec.decide(z)
+            out.append(
+                {
+                    "setting": name,
+                    **{k: row[k] for k in ("voice", "speed_wpm", "carrier", "colour")},
+                    "heard": colour,
+                    "confidence": posteriors[colour],
+                    "correct": colour == row["colour"],
+                }
+            )
+    return pd.DataFrame(out)
+
+
+def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -> pd.DataFrame:
+    """Per lever of ``names``: counts, errors by voice and the paired difference from ours."""
+    threshold = recognition.CONFIDENCE_THRESHOLD
+    rows = []
+    for name in names:
+        t = trials[trials["setting"] == name]
+        sure = t["confidence"] >= threshold
+        wrong = collections.Counter(t.loc[~t["correct"], "voice"])
+        if name == OURS:
+            paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0}
+        else:
+            paired = sc.paired_settings(trials, name, OURS, n_boot=n_boot)
+        rows.append(
+            {
+                "lever": name,
+                "n": len(t),
+                "right": int(t["correct"].sum()),
+                "accepted": int((t["correct"] & sure).sum()),
+                "accepted_wrong": int((~t["correct"] & sure).sum()),
+                "minus_ours": paired["difference"],
+                "ci_low": paired["ci_low"],
+                "ci_high": paired["ci_high"],
+                "errors_by_voice": ", ".join(f"{v} {k}" for v, k in sorted(wrong.items()))
+                or "none",
+            }
+        )
+    return pd.DataFrame(rows)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("grid", nargs="?", default="tuning", choices=sorted(GRIDS))
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
-    items = [(v, int(s)) for v, s in itertools.product(sc.VOICES, sc.SPEEDS)]
+    voices, speeds = GRIDS[args.grid]
+    items = [(v, int(s)) for v, s in itertools.product(voices, speeds)]
     groups = run_jobs(
-        _scores_of, items, jobs=args.jobs, progress=True, desc="tuning voices", unit="voice"
+        _scores_of, items, jobs=args.jobs, progress=True, desc=f"{args.grid} voices", unit="voice"
     )
-    bonus, rules = levers([r for g in groups for r in g])
-    print(markdown_table(bonus, floatfmt="g"))
+    trials = lever_trials([r for g in groups for r in g])
+    names = list(dict.fromkeys(trials["setting"]))
+    bonuses = [n for n in names if n.startswith("bonus ")]
+    print(markdown_table(lever_table(trials, bonuses), floatfmt=".3f"))
     print()
-    print(markdown_table(rules, floatfmt="g"))
+    print(markdown_table(lever_table(trials, [n for n in names if n not in bonuses])))
 
 
 if __name__ == "__main__":
