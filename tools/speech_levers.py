@@ -15,7 +15,7 @@ is a different decision on the same scores. Prints one markdown table per family
 right, accepted and accepted wrong (confidence ≥ ``CONFIDENCE_THRESHOLD``; the out-of-grammar
 fit is not applied), the errors by voice, and the paired difference from the recogniser with
 its 95 % interval (``speech_commands.paired_settings``: whole (voice, speed, colour) groups
-resampled).
+resampled); the rate has its Wilson interval, as notebook 08's rates.
 
 Two grids: ``tuning`` (notebook 08's tuning voices and speeds) and ``development`` (voices and
 speeds in neither of notebook 08's grids, :data:`DEVELOPMENT_VOICES`). The held-out voices are
@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import collections
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -149,6 +150,7 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
         t = trials[trials["setting"] == name]
         sure = t["confidence"] >= threshold
         wrong = collections.Counter(t.loc[~t["correct"], "voice"])
+        low, high = sc.proportion_interval(int(t["correct"].sum()), len(t))  # Wilson, 95 %
         if name == OURS:
             paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0}
         else:
@@ -160,6 +162,9 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
                 "right": int(t["correct"].sum()),
                 "accepted": int((t["correct"] & sure).sum()),
                 "accepted_wrong": int((~t["correct"] & sure).sum()),
+                "rate": float(t["correct"].mean()),
+                "rate_low": low,
+                "rate_high": high,
                 "minus_ours": paired["difference"],
                 "ci_low": paired["ci_low"],
                 "ci_high": paired["ci_high"],
@@ -174,6 +179,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("grid", nargs="?", default="tuning", choices=sorted(GRIDS))
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument(
+        "--save", type=Path, help="also write the table of every lever's decisions (CSV)"
+    )
     args = parser.parse_args()
     voices, speeds = GRIDS[args.grid]
     items = [(v, int(s)) for v, s in itertools.product(voices, speeds)]
@@ -181,6 +189,8 @@ def main() -> None:
         _scores_of, items, jobs=args.jobs, progress=True, desc=f"{args.grid} voices", unit="voice"
     )
     trials = lever_trials([r for g in groups for r in g])
+    if args.save:
+        trials.to_csv(args.save, index=False)
     names = list(dict.fromkeys(trials["setting"]))
     bonuses = [n for n in names if n.startswith("bonus ")]
     print(markdown_table(lever_table(trials, bonuses), floatfmt=".3f"))
