@@ -20,7 +20,9 @@ resampled); the rate has its Wilson interval, as notebook 08's rates.
 Two grids: ``tuning`` (notebook 08's tuning voices and speeds) and ``development`` (voices and
 speeds in neither of notebook 08's grids, :data:`DEVELOPMENT_VOICES`). The held-out voices are
 never decoded here, so that nothing is chosen on them.
-Usage: ``.venv/bin/python tools/speech_levers.py [tuning|development] [--jobs N]``.
+Usage: ``.venv/bin/python tools/speech_levers.py [tuning|development] [--jobs N] [--save CSV]``
+(the development grid: about 12 min at 2 jobs on a machine where ``nao-fusion bench speech``
+times the recogniser at about 1 s per utterance).
 """
 
 from __future__ import annotations
