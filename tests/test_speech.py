@@ -296,3 +296,5 @@ def test_settings_are_compared_paired_with_groups_resampled_whole():
     assert out["ci_low"] <= 0.5 <= out["ci_high"]
     with pytest.raises(ValueError, match="settings"):
         sc.paired_settings(trials, "a", "c")
+    with pytest.raises(ValueError, match="two different settings"):
+        sc.paired_settings(trials, "a", "a")

@@ -342,6 +342,8 @@ def paired_settings(
     from nao_fusion.evaluation.statistics import paired_difference
 
     keys = ["voice", "speed_wpm", "carrier", "colour"]
+    if a == b:
+        raise ValueError(f"a, b: expected two different settings, got {a!r} twice")
     for name in (a, b):
         if name not in set(trials["setting"]):
             raise ValueError(f"a, b: expected settings of the trials, got {name!r}")
