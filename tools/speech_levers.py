@@ -118,18 +118,13 @@ def lever_trials(rows: list[dict]) -> pd.DataFrame:
     columns of ``speech_commands.recognition_trials`` (``setting`` names the lever)."""
     rec = recognition.Recogniser()
     phones = rec.phrase_phones() / recognition.ACOUSTIC_SCALE
-    ours = [DECODED_WARPS.index(w) for w in recognition.WARPS]
+    wider = f"ours over {DECODED_WARPS[0]:g}–{DECODED_WARPS[-1]:g}"
     out = []
     for row in rows:
-        loops_all = row["loops"]
-        z_all = row["scores"] / recognition.ACOUSTIC_SCALE
-        levers = warp_rules(row["scores"], loops_all)
-        levers[f"ours over {DECODED_WARPS[0]:g}–{DECODED_WARPS[-1]:g}"] = z_all[
-            int(np.argmax(loops_all))
-        ]
-        z_ours = z_all[ours][int(np.argmax(loops_all[ours]))]
+        levers = warp_rules(row["scores"], row["loops"])
+        levers[wider] = row["scores"][int(np.argmax(row["loops"]))] / recognition.ACOUSTIC_SCALE
         for beta in BONUSES:
-            levers[f"bonus {beta:g} nats/phone"] = z_ours + beta * phones
+            levers[f"bonus {beta:g} nats/phone"] = levers[OURS] + beta * phones
         for name, z in levers.items():
             colour, _, posteriors = rec.decide(z)
             out.append(
@@ -153,7 +148,7 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
         sure = t["confidence"] >= threshold
         wrong = collections.Counter(t.loc[~t["correct"], "voice"])
         low, high = sc.proportion_interval(int(t["correct"].sum()), len(t))  # Wilson, 95 %
-        if name == OURS:
+        if name == OURS:  # paired_settings refuses a setting paired with itself
             paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0}
         else:
             paired = sc.paired_settings(trials, name, OURS, n_boot=n_boot)
