@@ -238,6 +238,55 @@ def _after_comment(text, marker):
     return [raw[i + 1] for i, line in enumerate(raw) if line.strip().startswith(marker)]
 
 
+def _lab_data(n, seed):
+    rng = np.random.default_rng(seed)
+    x = np.column_stack([rng.uniform(0, 100, n), rng.uniform(-90, 90, n), rng.uniform(-90, 90, n)])
+    return x, rng.integers(0, len(colours.COLOURS), n)
+
+
+def test_merging_along_a_partition_fires_as_the_rules_it_replaces():
+    lab = rulebases.load("lab")  # L is a partition: Σ μ = 1 at every lightness
+    x, truth = _lab_data(400, 0)
+    truth = np.where(x[:, 1] > 20, 3, truth % 4)  # blue … red only; red wherever a* is high
+    plain = rulebases.fit_consequents(lab.variables, x, truth, min_support=0.0)
+    merged = rulebases.fit_consequents(lab.variables, x, truth, min_support=0.0, merge_along="L")
+    assert len(merged) < len(plain)
+    assert any("L is" not in line and line.endswith("-> red") for line in merged)
+    probe, _ = _lab_data(2000, 1)
+    fis_plain = SugenoSystem(lab.variables, plain, space="lab")
+    fis_merged = SugenoSystem(lab.variables, merged, space="lab")
+    np.testing.assert_allclose(
+        fis_merged.firing_strengths(probe).sum(-1), fis_plain.firing_strengths(probe).sum(-1)
+    )
+    # the constants span less than half the colour circle, so no unwrapping can differ
+    np.testing.assert_allclose(fis_merged.evaluate(probe), fis_plain.evaluate(probe), atol=1e-9)
+
+
+def test_merging_covers_thin_cells_but_never_a_skipped_one_nor_a_disagreement():
+    lab = rulebases.load("lab")
+    # names only at mid lightness: the dark and light cells are too thin for a rule
+    x, truth = _lab_data(300, 2)
+    x[:, 0] = 52.0
+    skip = lambda c: c["a"] == "zero" and c["b"] == "zero"  # noqa: E731
+    plain = rulebases.fit_consequents(lab.variables, x, truth, min_support=0.3, skip=skip)
+    merged = rulebases.fit_consequents(
+        lab.variables, x, truth, min_support=0.3, skip=skip, merge_along="L"
+    )
+    assert all("L is mid" in line for line in plain)
+    assert len(merged) == len(plain) and not any("L is" in line for line in merged)
+    assert not any("a is zero and b is zero" in line for line in merged)
+    # a lightness that disagrees keeps its group's rules apart
+    x2 = np.vstack([x, [[10.0, 100.0, 0.0]] * 20])
+    truth2 = np.r_[np.where((x[:, 1] > 40) & (np.abs(x[:, 2]) < 10), 3, truth), [4] * 20]
+    merged2 = rulebases.fit_consequents(
+        lab.variables, x2, truth2, min_support=0.3, skip=skip, merge_along="L"
+    )
+    assert "L is dark and a is red3 and b is zero -> brown" in merged2
+    assert "L is mid and a is red3 and b is zero -> red" in merged2
+    with pytest.raises(ValueError, match="merge_along: expected one of"):
+        rulebases.fit_consequents(lab.variables, x, truth, merge_along="H")
+
+
 def test_fit_consequents_errors():
     hsv = rulebases.load("hsv")
     with pytest.raises(ValueError, match=r"x: expected shape \(N, 3\)"):

@@ -216,6 +216,7 @@ def fit_consequents(
     skip=None,
     weights: str = "one",
     balance: bool = True,
+    merge_along: str | None = None,
 ) -> list[str]:
     """Choose a colour for every premise cell by weighted vote on labelled data (Wang–Mendel).
 
@@ -243,6 +244,18 @@ def fit_consequents(
         Divide each colour's vote by its number of samples (equal prior over the nine
         colours, as for the robot's balls); without it a frequent name (xkcd has 113 blues
         and 6 cyans) wins every shared cell.
+    merge_along : str, optional
+        Name of a variable whose clause a rule drops when it does not matter: the cells
+        that differ only in this variable's label become **one rule without that clause**
+        when every one of them that got a rule concludes the same colour and none of them
+        is skipped. The merged rule also covers the cells of the group too thinly supported
+        for a rule of their own (the evidence around them agrees); its weight (``"purity"``)
+        is the winning colour's share of the group's summed vote. On a partition (Σ μ = 1
+        over the variable's labels) and with weight 1 the merged rule fires as the sum of
+        the rules it replaces, so y is theirs unless the strongest rule, the reference of
+        the colour circle's unwrapping, changes. Rule-base simplification by merging rules of one consequent (Setnes,
+        Babuška, Kaymak & van Nauta Lemke, IEEE SMC-B 28(3), 1998); our use:
+        docs/design.md §4.49.
 
     Returns
     -------
@@ -263,6 +276,9 @@ def fit_consequents(
         raise ValueError(f"x: expected shape (N, {len(variables)}), got {x.shape}")
     if truth.shape != (x.shape[0],):
         raise ValueError(f"truth: expected shape ({x.shape[0]},), got {truth.shape}")
+    names = [v.name for v in variables]
+    if merge_along is not None and merge_along not in names:
+        raise ValueError(f"merge_along: expected one of {names} or None, got {merge_along!r}")
     mus = [v.memberships(x[:, j]) for j, v in enumerate(variables)]
     onehot = np.eye(len(colours.COLOURS))[truth]
     if balance:
@@ -273,19 +289,39 @@ def fit_consequents(
             * counts.sum()
             / max(int((counts > 0).sum()), 1)
         )
-    lines = []
+    # every cell: its labels, whether skipped, its vote (None below min_support)
+    cells = []
     for combo in itertools.product(*[range(len(v.labels)) for v in variables]):
         labels = {v.name: v.labels[k] for v, k in zip(variables, combo, strict=True)}
         if skip is not None and skip(labels):
+            cells.append((labels, True, None))
             continue
         w = np.prod([mus[j][:, k] for j, k in enumerate(combo)], axis=0)
         votes = w @ onehot
-        if votes.sum() < min_support:
-            continue
+        cells.append((labels, False, votes if votes.sum() >= min_support else None))
+
+    def line_of(labels, votes):
         best = int(np.argmax(votes))
         premise = " and ".join(f"{n} is {lab}" for n, lab in labels.items())
         line = f"{premise} -> {colours.COLOURS[best]}"
         if weights == "purity":
             line += f" (weight {votes[best] / votes.sum():.2f})"
-        lines.append(line)
+        return line
+
+    if merge_along is None:
+        return [line_of(labels, votes) for labels, skipped, votes in cells if votes is not None]
+    groups: dict[tuple, list] = {}
+    for cell in cells:
+        rest = tuple((n, lab) for n, lab in cell[0].items() if n != merge_along)
+        groups.setdefault(rest, []).append(cell)
+    lines = []
+    for rest, group in groups.items():  # in the order of each group's first cell
+        ruled = [votes for _, skipped, votes in group if votes is not None]
+        if not ruled:
+            continue
+        skipped_any = any(skipped for _, skipped, _ in group)
+        if not skipped_any and len({int(np.argmax(v)) for v in ruled}) == 1:
+            lines.append(line_of(dict(rest), np.sum(ruled, axis=0)))
+        else:
+            lines += [line_of(labels, votes) for labels, _, votes in group if votes is not None]
     return lines
