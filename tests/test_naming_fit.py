@@ -154,13 +154,33 @@ def test_choose_iterations_scores_inside_the_calibration_half(split):
         naming_fit.choose_iterations("hsv", cal, maxiter=1, repeats=0)
 
 
-def test_choose_balance_keeps_the_setting_of_larger_cross_validated_agreement(split):
+def test_choose_setting_keeps_the_setting_of_largest_cross_validated_agreement(split):
     cal, _ = split
-    balance, table = naming_fit.choose_balance("hsv", cal, maxiter=1, folds=2, repeats=1)
-    best = table.attrs["agreement_by_balance"]
-    assert set(best) == {True, False} and all(0 <= v <= 1 for v in best.values())
-    assert balance == (best[True] >= best[False])
-    assert table["agreement"].max() == best[balance]
+    setting, table = naming_fit.choose_setting("hsv", cal, maxiter=1, folds=2, repeats=1)
+    by_setting = table.attrs["agreement_by_setting"]
+    assert [s for s, _ in by_setting] == naming_fit.settings("hsv")
+    assert all(0 <= v <= 1 for _, v in by_setting)
+    best = max(v for _, v in by_setting)
+    assert setting == next(s for s, v in by_setting if v == best)  # the first of the best
+    assert table["agreement"].max() == best
+
+
+def test_settings_merge_along_lightness_in_lab_only(split):
+    cal, _ = split
+    assert naming_fit.settings("hsv") == [
+        {"balance": True, "merge": False},
+        {"balance": False, "merge": False},
+    ]
+    assert len(naming_fit.settings("lab")) == 4
+    with pytest.raises(ValueError, match="space"):
+        naming_fit.settings("rgb")
+    theta = naming_fit._theta_start(rulebases.load("lab"))
+    plain = naming_fit.system_at("lab", theta, cal, balance=False)
+    merged = naming_fit.system_at("lab", theta, cal, balance=False, merge=True)
+    assert len(merged.rules) < len(plain.rules)
+    assert any(all(v != "L" for v, _ in r.premise) for r in merged.rules)
+    with pytest.raises(ValueError, match="merge: the hsv rule base"):
+        naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal, merge=True)
 
 
 def test_the_per_name_surrogate_counts_every_name_alike():

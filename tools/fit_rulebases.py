@@ -23,33 +23,38 @@ rulebases.load("{space}_fitted"); the default rule base stays {space}.toml).
 Written by tools/fit_rulebases.py, never by hand: nao_fusion.studies.naming_fit.fit_rule_base
 fitted the breakpoints (every variable a partition of the shipped labels: crossovers and
 ramp half-widths) and, for each trial, the rule conclusions and weights ({vote}
-Wang-Mendel vote, achromatic cells without rules), maximising a logistic surrogate of
-agreement ({vote}) by Powell's method, on the CALIBRATION half of the xkcd names only
+Wang-Mendel vote, achromatic cells without rules{merged}), maximising a logistic surrogate
+of agreement ({vote}) by Powell's method, on the CALIBRATION half of the xkcd names only
 (nao_fusion.data.naming.split(), seed 0), stopped after {n_iter} Powell iterations. The
-vote and the iteration count (at most 10) are those of best agreement in a stratified 5-fold
-cross-validation repeated 5 times inside the calibration half (naming_fit.choose_balance:
-class-balanced {cv_true:.3f}, per name {cv_false:.3f}). Breakpoints rounded to 4 decimals.
+setting and the iteration count (at most 10) are those of best agreement in a stratified
+5-fold cross-validation repeated 5 times inside the calibration half
+(naming_fit.choose_setting: {by_setting}). Breakpoints rounded to 4 decimals.
 Agreement (nearest constant, eps = 0.5): calibration {cal:.3f}; evaluation {ev:.3f}.
 Thesis: the membership functions and rules are not available (docs/thesis.md 2.4.2-2.4.3)."""
+
+
+def _describe(setting: dict) -> str:
+    vote = "class-balanced" if setting["balance"] else "per name"
+    return f"{vote}, merged along L" if setting["merge"] else vote
 
 
 def main(spaces: list[str]) -> None:
     cal, ev = naming.split()
     for space in spaces:
-        balance, cv = naming_fit.choose_balance(space, cal, jobs=2)
+        setting, cv = naming_fit.choose_setting(space, cal, jobs=2)
         n_iter = cv.attrs["chosen"]
-        by_balance = cv.attrs["agreement_by_balance"]
-        print(space, "balanced" if balance else "per name", by_balance)
+        by_setting = "; ".join(
+            f"{_describe(s)} {agreement:.3f}" for s, agreement in cv.attrs["agreement_by_setting"]
+        )
+        print(space, _describe(setting), "|", by_setting)
         print(space, "cross-validated agreement by Powell iterations:")
         print(cv.round(3).to_string(index=False), flush=True)
         if n_iter == 0:
             shipped = rulebases.load(space)
-            fis = naming_fit.system_at(
-                space, naming_fit._theta_start(shipped), cal, balance=balance
-            )
+            fis = naming_fit.system_at(space, naming_fit._theta_start(shipped), cal, **setting)
             info = {"surrogate_start": float("nan"), "surrogate": float("nan")}
         else:
-            fis, info = naming_fit.fit_rule_base(space, cal, maxiter=n_iter, balance=balance)
+            fis, info = naming_fit.fit_rule_base(space, cal, maxiter=n_iter, **setting)
         path = OUT / f"{space}_fitted.toml"
         path.write_text(naming_fit.to_toml(fis, "probe"), encoding="utf-8")
         loaded = rulebases.load(path)
@@ -60,9 +65,13 @@ def main(spaces: list[str]) -> None:
             cal=row["calibration"],
             ev=row["agreement"],
             n_iter=n_iter,
-            vote="class-balanced" if balance else "per-name",
-            cv_true=by_balance[True],
-            cv_false=by_balance[False],
+            vote="class-balanced" if setting["balance"] else "per-name",
+            merged=(
+                "; rules concluding one colour at every lightness merged without an L clause"
+                if setting["merge"]
+                else ""
+            ),
+            by_setting=by_setting,
         )
         path.write_text(naming_fit.to_toml(loaded, header), encoding="utf-8")
         print(

@@ -24,7 +24,9 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
   (:func:`choose_iterations`);
 * the vote and the surrogate are either class-balanced (each colour counts alike: the
   surrogate averaged half per name and half per colour) or per name (each name counts
-  alike, as agreement does), whichever that cross-validation prefers (:func:`choose_balance`).
+  alike, as agreement does), and (Lab) with the rules that conclude one colour at every
+  lightness merged into one rule without an L clause or not, whichever that
+  cross-validation prefers (:func:`choose_setting`).
 
 Baselines on the same split: the **ceiling**, k nearest neighbours in CIE Lab fitted on the
 calibration names (k = 9), and the **floor**, a nine-line hue partition (each name takes the
@@ -44,16 +46,18 @@ from nao_fusion.data import naming
 from nao_fusion.evaluation.statistics import bootstrap_interval
 
 __all__ = [
+    "MERGE_ALONG",
     "TAU",
     "agreement_table",
     "ball_tables",
-    "choose_balance",
     "choose_iterations",
+    "choose_setting",
     "fit_rule_base",
     "hue_partition_predict",
     "knn_predict",
     "partition_variables",
     "predicted_colour",
+    "settings",
     "soft_agreement",
     "stratified_folds",
     "system_at",
@@ -68,6 +72,10 @@ _SKIP = {
     "lab": lambda lab: lab["a"] == "zero" and lab["b"] == "zero",
 }
 _MIN_SUPPORT = {"hsv": 0.3, "lab": 0.3}
+#: The variable whose clause a rule may drop (``merge=True``): Lab's lightness. HSV has none:
+#: its achromatic cells are set by S and V, which a merged rule would cover, and no H
+#: clause is ever irrelevant.
+MERGE_ALONG = {"hsv": None, "lab": "L"}
 
 
 def predicted_colour(y) -> np.ndarray:
@@ -147,7 +155,11 @@ def partition_variables(system: SugenoSystem, theta) -> list[LinguisticVariable]
     return out
 
 
-def _system(space: str, variables, x, truth, balance: bool = True) -> SugenoSystem:
+def _system(
+    space: str, variables, x, truth, balance: bool = True, merge: bool = False
+) -> SugenoSystem:
+    if merge and MERGE_ALONG[space] is None:
+        raise ValueError(f"merge: the {space} rule base has no variable to merge along")
     lines = rulebases.fit_consequents(
         variables,
         x,
@@ -156,6 +168,7 @@ def _system(space: str, variables, x, truth, balance: bool = True) -> SugenoSyst
         weights="purity",
         balance=balance,
         skip=_SKIP[space],
+        merge_along=MERGE_ALONG[space] if merge else None,
     )
     return SugenoSystem(variables, lines, name=f"{space}_fitted", space=space)
 
@@ -181,6 +194,7 @@ def fit_rule_base(
     max_rules: int | None = None,
     maxiter: int = 20,
     balance: bool = True,
+    merge: bool = False,
 ) -> tuple[SugenoSystem, dict]:
     """Fit the breakpoints and conclusions of the ``space`` rule base on calibration names.
 
@@ -197,7 +211,11 @@ def fit_rule_base(
         Powell iterations.
     balance : bool
         Class-balanced conclusions and surrogate (each colour counts alike), or per name (each
-        name counts alike, as agreement does); :func:`choose_balance` picks one.
+        name counts alike, as agreement does); :func:`choose_setting` picks one.
+    merge : bool
+        Lab only: rules that conclude the same colour at every lightness drop their L
+        clause (:data:`MERGE_ALONG`, ``rulebases.fit_consequents(merge_along=...)``); the
+        rule count that ``max_rules`` bounds is that of the merged rules.
 
     Returns
     -------
@@ -217,7 +235,7 @@ def fit_rule_base(
 
     def loss(theta):
         try:
-            fis = _system(space, partition_variables(shipped, theta), x, truth, balance)
+            fis = _system(space, partition_variables(shipped, theta), x, truth, balance, merge)
         except ValueError:
             return 0.0
         if len(fis.rules) > max_rules:
@@ -233,7 +251,7 @@ def fit_rule_base(
         options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5},
         callback=lambda xk: history.append(np.array(xk, dtype=np.float64)),
     )
-    fis = _system(space, partition_variables(shipped, res.x), x, truth, balance)
+    fis = _system(space, partition_variables(shipped, res.x), x, truth, balance, merge)
     info = {
         "theta": res.x,
         "surrogate_start": -loss(theta0),
@@ -246,13 +264,13 @@ def fit_rule_base(
 
 
 def system_at(
-    space: str, theta, calibration: pd.DataFrame, *, balance: bool = True
+    space: str, theta, calibration: pd.DataFrame, *, balance: bool = True, merge: bool = False
 ) -> SugenoSystem:
     """The rule base of breakpoints ``theta``, conclusions voted on ``calibration``."""
     shipped = rulebases.load(space)
     x = shipped.inputs_from_rgb(naming.rgb_array(calibration))
     truth = calibration["truth"].to_numpy()
-    return _system(space, partition_variables(shipped, theta), x, truth, balance)
+    return _system(space, partition_variables(shipped, theta), x, truth, balance, merge)
 
 
 def stratified_folds(truth, folds: int, seed: int) -> np.ndarray:
@@ -279,14 +297,17 @@ def _fold_scores(item: tuple) -> np.ndarray:
     """One fold of :func:`choose_iterations`: fit on the other folds, then whether each name of
     the fold is named right after each Powell iteration: ``correct[iteration, name]`` (row 0:
     the shipped breakpoints)."""
-    space, cal, in_fold, maxiter, balance = item
+    space, cal, in_fold, maxiter, balance, merge = item
     fit_part, score_part = cal[~in_fold], cal[in_fold]
-    _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance)
+    _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance, merge=merge)
     thetas = [_theta_start(rulebases.load(space)), *info["history"]]
     truth = score_part["truth"].to_numpy()
     rgb = naming.rgb_array(score_part)
     correct = [
-        predicted_colour(system_at(space, t, fit_part, balance=balance).evaluate_rgb(rgb)) == truth
+        predicted_colour(
+            system_at(space, t, fit_part, balance=balance, merge=merge).evaluate_rgb(rgb)
+        )
+        == truth
         for t in thetas
     ]
     return np.array(correct)
@@ -299,6 +320,7 @@ def choose_iterations(
     maxiter: int = 10,
     seed: int = 1,
     balance: bool = True,
+    merge: bool = False,
     folds: int = 5,
     repeats: int = 5,
     jobs: int | None = 1,
@@ -332,7 +354,7 @@ def choose_iterations(
     truth = cal["truth"].to_numpy()
     assignments = [stratified_folds(truth, folds, seed + r) for r in range(repeats)]
     items = [
-        (space, cal, assignment == f, maxiter, balance)
+        (space, cal, assignment == f, maxiter, balance, merge)
         for assignment in assignments
         for f in range(folds)
     ]
@@ -351,23 +373,35 @@ def choose_iterations(
     return table
 
 
-def choose_balance(
-    space: str, calibration: pd.DataFrame | None = None, **cv
-) -> tuple[bool, pd.DataFrame]:
-    """Class-balanced or per-name fitting, chosen inside the calibration half.
+def settings(space: str) -> list[dict]:
+    """The fitting settings :func:`choose_setting` compares for ``space``: class-balanced or
+    per-name vote and surrogate, and (Lab) rules merged along lightness or not."""
+    if space not in _SKIP:
+        raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
+    merges = (False, True) if MERGE_ALONG[space] else (False,)
+    return [{"balance": b, "merge": m} for b in (True, False) for m in merges]
 
-    :func:`choose_iterations` (keyword arguments ``cv``) with each; the one of larger best
-    cross-validated agreement is kept (ties: balanced, the earlier choice). Returns
-    ``(balance, table)``: the chosen setting and its :func:`choose_iterations` table
-    (``attrs["chosen"]`` its iterations, ``attrs["agreement_by_balance"]`` the best agreement
-    of each). The evaluation half is never used.
+
+def choose_setting(
+    space: str, calibration: pd.DataFrame | None = None, **cv
+) -> tuple[dict, pd.DataFrame]:
+    """The fitting setting of :func:`settings`, chosen inside the calibration half.
+
+    :func:`choose_iterations` (keyword arguments ``cv``) with each setting; the one of
+    largest best cross-validated agreement is kept, ties going to the earlier in
+    :func:`settings` order (balanced before per name, unmerged before merged: the earlier
+    choices). Every setting sees the same folds. Returns ``(setting, table)``: the chosen
+    setting (``{"balance": bool, "merge": bool}``) and its :func:`choose_iterations` table
+    (``attrs["chosen"]`` its iterations; ``attrs["agreement_by_setting"]`` a list of
+    ``(setting, best agreement)``). The evaluation half is never used.
     """
-    tables = {b: choose_iterations(space, calibration, balance=b, **cv) for b in (True, False)}
-    best = {b: float(t["agreement"].max()) for b, t in tables.items()}
-    chosen = best[True] >= best[False]
-    table = tables[chosen]
-    table.attrs["agreement_by_balance"] = best
-    return chosen, table
+    candidates = settings(space)
+    tables = [choose_iterations(space, calibration, **setting, **cv) for setting in candidates]
+    best = [float(t["agreement"].max()) for t in tables]
+    k = int(np.argmax(best))  # the first of the largest
+    table = tables[k]
+    table.attrs["agreement_by_setting"] = list(zip(candidates, best, strict=True))
+    return candidates[k], table
 
 
 # ------------------------------------------------------------------ baselines
