@@ -181,6 +181,8 @@ def test_settings_merge_along_lightness_in_lab_only(split):
     assert any(all(v != "L" for v, _ in r.premise) for r in merged.rules)
     with pytest.raises(ValueError, match="merge: the hsv rule base"):
         naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal, merge=True)
+    with pytest.raises(ValueError, match="merge: the hsv rule base"):
+        naming_fit.fit_rule_base("hsv", cal, maxiter=1, merge=True)
 
 
 def test_the_per_name_surrogate_counts_every_name_alike():

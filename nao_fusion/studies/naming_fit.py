@@ -227,6 +227,8 @@ def fit_rule_base(
 
     if space not in _SKIP:
         raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
+    if merge and MERGE_ALONG[space] is None:  # before the search, whose loss hides errors
+        raise ValueError(f"merge: the {space} rule base has no variable to merge along")
     max_rules = max_rules or {"hsv": 40, "lab": 80}[space]
     cal = naming.split()[0] if calibration is None else calibration
     shipped = rulebases.load(space)
