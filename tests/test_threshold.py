@@ -31,6 +31,29 @@ def test_cyan_blue_seam_hesitation():
     assert ok.tolist() == [False, False, False, False, True]
 
 
+def test_a_constant_up_to_rounding_is_certain_at_eps_zero():
+    # one ulp either side of red, as Σwz/Σw gives when every fired rule concludes red
+    y = np.array([4.0, np.nextafter(4.0, 5.0), np.nextafter(4.0, 3.0), 4.0 + 4 * 2.0**-50])
+    assert decide(y, 0.0)[2].all()
+    assert not decide([4.0 + 1e-6, 4.0 - 1e-6], 0.0)[2].any()
+    assert decide(4.25 + 1e-12, 0.25)[2] and not decide(4.25 + 1e-6, 0.25)[2]
+    from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+
+    a = LinguisticVariable(
+        "a",
+        {
+            "low": MembershipFunction("trapezoid", (-np.inf, -np.inf, 0.0, 1.0)),
+            "high": MembershipFunction("trapezoid", (0.0, 1.0, np.inf, np.inf)),
+        },
+        "unit",
+        (0.0, 1.0),
+    )
+    fis = SugenoSystem([a], ["a is low -> brown (weight 0.3)", "a is high -> brown (weight 0.7)"])
+    y = fis.evaluate(np.linspace(0, 1, 1001)[:, None])
+    assert (y != 5.0).any()  # the sum rounds off brown's 5 for some inputs ...
+    assert decide(y, 0.0)[2].all()  # ... and brown is certain everywhere all the same
+
+
 def test_nan_is_no_colour_and_shape_kept():
     y = np.array([[np.nan, 2.0], [7.0, np.nan]])
     lo, up, ok = decide(y, 0.3)

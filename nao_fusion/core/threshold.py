@@ -24,6 +24,7 @@ import pandas as pd
 from nao_fusion.core import colours
 
 __all__ = [
+    "DECISION_TOLERANCE",
     "METRICS",
     "NO_COLOUR",
     "Y_RANGE",
@@ -63,6 +64,15 @@ def check_eps(eps) -> float:
     if not (0.0 <= eps <= 0.5):
         raise ValueError(f"eps: expected a number in [0, 0.5], got {eps}")
     return eps
+
+
+#: Rounding allowed in "y within ε of a constant" (scale units). A y that is a constant in
+#: exact arithmetic (every rule that fired concludes the same colour) comes out of the
+#: weighted average Σwz/Σw up to a few ulps away from it, and which side depends on the
+#: order in which numpy's SIMD summation adds, which differs between CPUs: without this,
+#: the decision at ε = 0 differed between machines (docs/design.md §4.50). 1e-9 is far
+#: below any ε anyone would choose and far above float64 rounding on the scale (≈ 1e-15).
+DECISION_TOLERANCE: float = 1e-9
 
 
 #: Range of a Sugeno output on the colour scale: the constants 1…9 ± 0.5 (the output is
@@ -113,7 +123,8 @@ def decide(y, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     y : array_like, any shape
         Sugeno outputs on the colour scale (NaN = no rule fired).
     eps : float
-        Certainty threshold in [0, 0.5] (scale units).
+        Certainty threshold in [0, 0.5] (scale units): certain where y lies within ε of a
+        colour constant, up to :data:`DECISION_TOLERANCE` of rounding.
 
     Returns
     -------
@@ -141,7 +152,7 @@ def decide(y, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     k = np.argmin(dist, axis=-1)
     d = np.take_along_axis(dist, k[..., None], -1)[..., 0]
     s = np.take_along_axis(signed, k[..., None], -1)[..., 0]
-    certain = (d <= eps) & ~nan
+    certain = (d <= eps + DECISION_TOLERANCE) & ~nan
     # neighbours on the circle, by position of the constants around it
     order = np.argsort(np.mod(c - c[0], period), kind="stable")
     rank = np.empty_like(order)
