@@ -69,8 +69,8 @@ def check_eps(eps) -> float:
 #: Rounding allowed in "y within ε of a constant" (scale units). A y that is a constant in
 #: exact arithmetic (every rule that fired concludes the same colour) comes out of the
 #: weighted average Σwz/Σw up to a few ulps away from it, and which side depends on the
-#: order in which numpy's SIMD summation adds, which differs between CPUs: without this,
-#: the decision at ε = 0 differed between machines (docs/design.md §4.50). 1e-9 is far
+#: order of the sums (likely numpy's SIMD kernels, chosen by CPU): without this, the
+#: decision at ε = 0 differed between machines (docs/design.md §4.50). 1e-9 is far
 #: below any ε anyone would choose and far above float64 rounding on the scale (≈ 1e-15).
 DECISION_TOLERANCE: float = 1e-9
 
