@@ -155,11 +155,16 @@ def partition_variables(system: SugenoSystem, theta) -> list[LinguisticVariable]
     return out
 
 
+def _merge_along(space: str, merge: bool) -> str | None:
+    """The variable ``merge`` merges rules along in ``space`` (None without ``merge``)."""
+    if merge and MERGE_ALONG[space] is None:
+        raise ValueError(f"merge: the {space} rule base has no variable to merge along")
+    return MERGE_ALONG[space] if merge else None
+
+
 def _system(
     space: str, variables, x, truth, balance: bool = True, merge: bool = False
 ) -> SugenoSystem:
-    if merge and MERGE_ALONG[space] is None:
-        raise ValueError(f"merge: the {space} rule base has no variable to merge along")
     lines = rulebases.fit_consequents(
         variables,
         x,
@@ -168,7 +173,7 @@ def _system(
         weights="purity",
         balance=balance,
         skip=_SKIP[space],
-        merge_along=MERGE_ALONG[space] if merge else None,
+        merge_along=_merge_along(space, merge),
     )
     return SugenoSystem(variables, lines, name=f"{space}_fitted", space=space)
 
@@ -227,8 +232,7 @@ def fit_rule_base(
 
     if space not in _SKIP:
         raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
-    if merge and MERGE_ALONG[space] is None:  # before the search, whose loss hides errors
-        raise ValueError(f"merge: the {space} rule base has no variable to merge along")
+    _merge_along(space, merge)  # refused before the search, whose loss hides errors
     max_rules = max_rules or {"hsv": 40, "lab": 80}[space]
     cal = naming.split()[0] if calibration is None else calibration
     shipped = rulebases.load(space)
