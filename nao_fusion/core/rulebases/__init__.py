@@ -253,9 +253,9 @@ def fit_consequents(
         is the winning colour's share of the group's summed vote. On a partition (Σ μ = 1
         over the variable's labels) and with weight 1 the merged rule fires as the sum of
         the rules it replaces, so y is theirs unless the strongest rule, the reference of
-        the colour circle's unwrapping, changes. Rule-base simplification by merging rules of one consequent (Setnes,
-        Babuška, Kaymak & van Nauta Lemke, IEEE SMC-B 28(3), 1998); our use:
-        docs/design.md §4.49.
+        the colour circle's unwrapping, changes. Rule-base simplification by merging rules
+        of one consequent (Setnes, Babuška, Kaymak & van Nauta Lemke, IEEE SMC-B 28(3),
+        1998); our use: docs/design.md §4.49.
 
     Returns
     -------
