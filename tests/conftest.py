@@ -17,9 +17,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import settings
 
 from nao_fusion.core import colours, masses
 from nao_fusion.studies.colour_observations import add_fuzzy_outputs
+
+# The property tests draw the same examples on every run (hypothesis seeds each test from its
+# name): the verdict depends on the code, never on the draw. Loaded before the test modules
+# build their settings, which inherit it.
+settings.register_profile("deterministic", derandomize=True)
+settings.load_profile("deterministic")
 
 #: Colour noise (sRGB standard deviation) of each synthetic camera: ip < nao < web.
 CAMERA_NOISE = {"nao": 0.08, "ip": 0.05, "web": 0.12}

@@ -171,6 +171,9 @@ def test_bad_input_is_named():
         mean_colour(img, (1000, 50, 10))
     with pytest.raises(ValueError, match="ball: expected finite"):
         mean_colour(img, (50, 50, -1))
+    # a radius whose square overflows a float (found by tests/test_robustness_properties.py)
+    with pytest.raises(ValueError, match="ball: expected \\|x\\|, \\|y\\| and r at most"):
+        mean_colour(img[:1, :1], (0.0, 0.0, 1.6759759912428246e154))
     with pytest.raises(TypeError, match="ball: expected"):
         mean_colour(img, "ball")
 

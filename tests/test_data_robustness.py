@@ -34,7 +34,7 @@ colours = {colours}
 balls_per_scene = 1
 lightings = ["daylight"]
 distances_m = [1.4]
-replicates = 1
+replicates = {replicates}
 n_distractors = 0
 
 [split]
@@ -56,9 +56,10 @@ except registry.DatasetBusyError as exc:
 """
 
 
-def _manifest(folder: Path, name: str = "tiny", colours=("red",)) -> Path:
+def _manifest(folder: Path, name: str = "tiny", colours=("red",), replicates: int = 1) -> Path:
     path = folder / f"{name}.toml"
-    path.write_text(ONE_SCENE.format(name=name, colours=list(colours)).replace("'", '"'))
+    text = ONE_SCENE.format(name=name, colours=list(colours), replicates=replicates)
+    path.write_text(text.replace("'", '"'))
     return path
 
 
@@ -190,7 +191,9 @@ def test_verify_reports_leftovers_and_a_plain_file_in_place_of_the_dataset(tmp_p
 
 def test_ctrl_c_stops_the_workers_and_installs_nothing(tmp_path):
     """SIGINT to the process group (as Ctrl-C in a terminal) of a build with two workers."""
-    _manifest(tmp_path, colours=("red", "blue", "green", "yellow", "cyan", "pink"))
+    # 36 scenes: enough that the build is still running when the signal comes, on a loaded
+    # machine too (with 6 it had once finished first)
+    _manifest(tmp_path, colours=("red", "blue", "green", "yellow", "cyan", "pink"), replicates=6)
     before = (tmp_path / "tiny.toml").read_text()
     data = tmp_path / "data"
     log = tmp_path / "build.log"
@@ -212,7 +215,8 @@ def test_ctrl_c_stops_the_workers_and_installs_nothing(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode != 0 and "KeyboardInterrupt" in log.read_text()
+    assert proc.returncode != 0, "the build finished before the SIGINT: give it more scenes"
+    assert "KeyboardInterrupt" in log.read_text()
     assert left == []  # no worker outlives the build (they were terminated, not waited for)
     print(f"build stopped {stopped:.2f} s after SIGINT")
     assert not (data / "tiny").exists() and not (data / "tiny.partial").exists()
@@ -267,7 +271,7 @@ def test_a_mismatch_says_build_again_then_record_and_force_replaces_a_plain_file
 # Malformed manifests
 # --------------------------------------------------------------------------------------------
 
-GOOD = ONE_SCENE.format(name="bad", colours=["red"]).replace("'", '"')
+GOOD = ONE_SCENE.format(name="bad", colours=["red"], replicates=1).replace("'", '"')
 OBJECTS = TINY_OBJECTS_MANIFEST.replace('name = "tiny"', 'name = "bad"')
 
 

@@ -330,6 +330,10 @@ def hough_circles(chan: np.ndarray, params: Mapping, offset=(0, 0)) -> Detection
     return Detections(c[:, :2] + np.asarray(offset, dtype=np.float64), c[:, 2].copy())
 
 
+#: Largest |x|, |y| or r of a ball, in pixels (OpenCV's int range; no image is larger).
+_MAX_BALL_PX = 2.0**31
+
+
 def _as_ball(ball) -> Ball:
     try:
         x, y, r = (float(v) for v in ball)
@@ -337,6 +341,9 @@ def _as_ball(ball) -> Ball:
         raise TypeError(f"ball: expected (x, y, r) in pixels, got {ball!r}") from None
     if not (np.isfinite([x, y, r]).all() and r > 0):
         raise ValueError(f"ball: expected finite (x, y) and r > 0, got {(x, y, r)}")
+    if max(abs(x), abs(y), r) > _MAX_BALL_PX:
+        # squared distances of larger ones overflow a float (OverflowError, or inf)
+        raise ValueError(f"ball: expected |x|, |y| and r at most 2**31 pixels, got {(x, y, r)}")
     return Ball(x, y, r)
 
 
