@@ -133,10 +133,10 @@ def test_discount_reliability_matches_the_balls_dataset():
     from nao_fusion.data import registry
     from nao_fusion.studies import colour_observations
 
-    try:
-        obs = colour_observations.load_observations("balls")
-    except (registry.DatasetError, FileNotFoundError, AttributeError) as error:
-        pytest.skip(f"the balls dataset is not built here ({error})")
+    # never built here: the full set takes minutes (make reproduce builds it)
+    if not registry.dataset_dir("balls").exists():
+        pytest.skip("the balls dataset is not built here (make reproduce builds it)")
+    obs = colour_observations.load_observations("balls")
     r = colour_observations.discount_reliability(obs, "hsv", fb.EPSILON)
     for camera, value in fb.DISCOUNT_RELIABILITY.items():
         assert r[camera] == pytest.approx(value, abs=5e-5)
