@@ -34,7 +34,7 @@ colours = {colours}
 balls_per_scene = 1
 lightings = ["daylight"]
 distances_m = [1.4]
-replicates = {replicates}
+replicates = 1
 n_distractors = 0
 
 [split]
@@ -43,8 +43,13 @@ calibration_replicates = 0
 """
 
 # A build in a fresh process (the kind's code, the lock and the workers are the real ones).
+# SIGINT as in a terminal: a shell starts background jobs with SIGINT ignored, and a child
+# inherits that, so a test run started that way would otherwise send Ctrl-C to a deaf build.
 _BUILD = """
+import signal
 import sys
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from nao_fusion.data import registry
 wait = None if sys.argv[4] == "none" else float(sys.argv[4])
 try:
@@ -56,10 +61,9 @@ except registry.DatasetBusyError as exc:
 """
 
 
-def _manifest(folder: Path, name: str = "tiny", colours=("red",), replicates: int = 1) -> Path:
+def _manifest(folder: Path, name: str = "tiny", colours=("red",)) -> Path:
     path = folder / f"{name}.toml"
-    text = ONE_SCENE.format(name=name, colours=list(colours), replicates=replicates)
-    path.write_text(text.replace("'", '"'))
+    path.write_text(ONE_SCENE.format(name=name, colours=list(colours)).replace("'", '"'))
     return path
 
 
@@ -191,9 +195,7 @@ def test_verify_reports_leftovers_and_a_plain_file_in_place_of_the_dataset(tmp_p
 
 def test_ctrl_c_stops_the_workers_and_installs_nothing(tmp_path):
     """SIGINT to the process group (as Ctrl-C in a terminal) of a build with two workers."""
-    # 36 scenes: enough that the build is still running when the signal comes, on a loaded
-    # machine too (with 6 it had once finished first)
-    _manifest(tmp_path, colours=("red", "blue", "green", "yellow", "cyan", "pink"), replicates=6)
+    _manifest(tmp_path, colours=("red", "blue", "green", "yellow", "cyan", "pink"))
     before = (tmp_path / "tiny.toml").read_text()
     data = tmp_path / "data"
     log = tmp_path / "build.log"
@@ -215,7 +217,7 @@ def test_ctrl_c_stops_the_workers_and_installs_nothing(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode != 0, "the build finished before the SIGINT: give it more scenes"
+    assert proc.returncode != 0, "the build ran to its end: the SIGINT did not stop it"
     assert "KeyboardInterrupt" in log.read_text()
     assert left == []  # no worker outlives the build (they were terminated, not waited for)
     print(f"build stopped {stopped:.2f} s after SIGINT")
@@ -271,7 +273,7 @@ def test_a_mismatch_says_build_again_then_record_and_force_replaces_a_plain_file
 # Malformed manifests
 # --------------------------------------------------------------------------------------------
 
-GOOD = ONE_SCENE.format(name="bad", colours=["red"], replicates=1).replace("'", '"')
+GOOD = ONE_SCENE.format(name="bad", colours=["red"]).replace("'", '"')
 OBJECTS = TINY_OBJECTS_MANIFEST.replace('name = "tiny"', 'name = "bad"')
 
 
