@@ -148,6 +148,9 @@ def test_choose_iterations_scores_inside_the_calibration_half(split):
     assert list(table["iterations"]) == [0, 1]
     assert table["agreement"].between(0, 1).all()
     assert table.attrs["chosen"] in (0, 1)
+    by_repeat = np.array(table.attrs["by_repeat"])
+    assert by_repeat.shape == (2, 2)
+    np.testing.assert_allclose(by_repeat.mean(axis=0), table["agreement"])
     start = naming_fit.system_at("hsv", naming_fit._theta_start(rulebases.load("hsv")), cal)
     assert len(start.rules) <= 40
     with pytest.raises(ValueError, match="repeats"):
@@ -193,3 +196,65 @@ def test_the_per_name_surrogate_counts_every_name_alike():
     assert per_name == pytest.approx(3 * right / 4, abs=1e-4)
     balanced = naming_fit.soft_agreement(y, truth)  # half per name, half per colour
     assert balanced == pytest.approx(0.5 * 3 * right / 4 + 0.5 * right / 2, abs=1e-4)
+
+
+def test_linear_partition_is_a_partition_with_its_crossovers_at_one_half():
+    var = naming_fit.linear_partition(
+        "a", ["green1", "zero", "red1"], [-10.0, 10.0], [4.0, 2.0], unit="CIE a*"
+    )
+    assert var.labels == ("green1", "zero", "red1") and var.unit == "CIE a*"
+    x = np.linspace(-60, 60, 2401)
+    mu = var.memberships(x)
+    np.testing.assert_allclose(mu.sum(axis=1), 1.0, atol=1e-9)
+    np.testing.assert_allclose(var.memberships(np.array([-10.0, 10.0]))[:, 1], 0.5)
+    assert var.terms["zero"].params == pytest.approx((-14.0, -6.0, 8.0, 12.0), abs=1e-5)
+    for args, match in [
+        ((["a"], [], 1.0), "K ≥ 2 distinct labels"),
+        ((["a", "a"], [0.0], 1.0), "K ≥ 2 distinct labels"),
+        ((["a", "b", "c"], [0.0], 1.0), "K − 1 crossovers"),
+        ((["a", "b", "c"], [1.0, 0.0], 1.0), "crossovers: expected finite and increasing"),
+        ((["a", "b"], [np.nan], 1.0), "crossovers: expected finite"),
+        ((["a", "b"], [0.0], 0.0), "half_widths: expected finite and > 0"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            naming_fit.linear_partition("a", *args)
+
+
+def test_a_fit_starts_from_the_variables_it_is_given(split):
+    cal, _ = split
+    shipped = rulebases.load("lab")
+    assert naming_fit.start_variables("lab") == list(shipped.variables)
+    fis, info = naming_fit.fit_rule_base("lab", cal, maxiter=1, balance=False)
+    same, same_info = naming_fit.fit_rule_base(
+        "lab", cal, maxiter=1, balance=False, start=shipped.variables
+    )
+    np.testing.assert_array_equal(info["theta"], same_info["theta"])
+    assert [str(r) for r in fis.rules] == [str(r) for r in same.rules]
+    # a finer a* grid: the fit keeps its labels
+    labels = ["green3", "green2", "green1", "zero", "red1", "red2", "red3", "red4"]
+    finer = naming_fit.linear_partition(
+        "a", labels, [-45, -25, -12, -4, 8, 25, 50], 3.0, value_range=(-128, 128)
+    )
+    start = [shipped.variables[0], finer, shipped.variables[2]]
+    fitted, _ = naming_fit.fit_rule_base("lab", cal, maxiter=1, balance=False, start=start)
+    assert fitted.variables[1].labels == tuple(labels)
+    at_start = naming_fit.system_at("lab", naming_fit._theta_start(start), cal, start=start)
+    assert at_start.variables[1].labels == tuple(labels)
+
+
+def test_a_bad_start_is_named_before_any_fit(split):
+    cal, _ = split
+    shipped = rulebases.load("lab")
+    L, a, b = shipped.variables
+    no_zero = naming_fit.linear_partition("a", ["g", "r"], [0.0], 5.0)
+    for start, error, match in [
+        ([L, a], ValueError, r"start: expected the lab variables \['L', 'a', 'b'\]"),
+        ([L, no_zero, b], ValueError, "variable 'a' needs the label 'zero'"),
+        ([L, a, "b"], TypeError, "start: expected a SugenoSystem or a sequence"),
+        (rulebases.load("hsv"), ValueError, "start: expected the lab variables"),
+    ]:
+        with pytest.raises(error, match=match):
+            naming_fit.choose_iterations("lab", cal, maxiter=1, start=start)
+    flat = naming_fit.linear_partition("H", ["red", "green"], [120.0], 5.0)
+    with pytest.raises(ValueError, match="variable 'H' must be circular=True"):
+        naming_fit.fit_rule_base("hsv", cal, start=[flat, *rulebases.load("hsv").variables[1:]])

@@ -6,8 +6,9 @@ are not available, docs/thesis.md §2.4.2–2.4.3). The shipped rule bases
 only the rule conclusions. Here the breakpoints are fitted too, on the xkcd **calibration**
 half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4.32):
 
-* every input variable keeps the labels of its shipped rule base and becomes a *partition*:
-  consecutive labels meet at a crossover x_k with a half-width w_k (label k rises on
+* every input variable keeps the labels of its shipped rule base (or of another start,
+  :func:`start_variables`, e.g. a finer grid built with :func:`linear_partition`) and
+  becomes a *partition*: consecutive labels meet at a crossover x_k with a half-width w_k (label k rises on
   [x_{k−1} − w_{k−1}, x_{k−1} + w_{k−1}] and falls on [x_k − w_k, x_k + w_k]; the end labels
   are open shoulders, hue's labels go round the circle). Parametrised by the first crossover,
   the positive gaps between crossovers and the half-widths, every trapezoid stays ordered
@@ -55,10 +56,12 @@ __all__ = [
     "fit_rule_base",
     "hue_partition_predict",
     "knn_predict",
+    "linear_partition",
     "partition_variables",
     "predicted_colour",
     "settings",
     "soft_agreement",
+    "start_variables",
     "stratified_folds",
     "system_at",
     "to_toml",
@@ -103,9 +106,13 @@ def _variable_start(var: LinguisticVariable) -> tuple[np.ndarray, np.ndarray]:
     return np.array(xs), np.array(ws)
 
 
-def _theta_start(system: SugenoSystem) -> np.ndarray:
+def _variables_of(system) -> list[LinguisticVariable]:
+    return list(system.variables if isinstance(system, SugenoSystem) else system)
+
+
+def _theta_start(system) -> np.ndarray:
     parts = []
-    for var in system.variables:
+    for var in _variables_of(system):
         xs, ws = _variable_start(var)
         if var.circular:
             xs = np.rad2deg(np.unwrap(np.deg2rad(xs)))
@@ -113,11 +120,12 @@ def _theta_start(system: SugenoSystem) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def partition_variables(system: SugenoSystem, theta) -> list[LinguisticVariable]:
-    """The variables of ``system`` with the partition breakpoints ``theta`` (see module)."""
+def partition_variables(system, theta) -> list[LinguisticVariable]:
+    """The variables of ``system`` (a rule base or a sequence of variables) with the
+    partition breakpoints ``theta`` (see module)."""
     theta = np.asarray(theta, dtype=np.float64)
     out, pos = [], 0
-    for var in system.variables:
+    for var in _variables_of(system):
         labels = var.labels
         n_cross = len(labels) if var.circular else len(labels) - 1
         first, gaps = theta[pos], np.abs(theta[pos + 1 : pos + n_cross])
@@ -162,6 +170,86 @@ def _merge_along(space: str, merge: bool) -> str | None:
     return MERGE_ALONG[space] if merge else None
 
 
+#: The labels the achromatic test (:data:`_SKIP`) reads, by variable: a start must have them.
+_SKIP_LABELS = {"hsv": {"S": "low", "V": "dark"}, "lab": {"a": "zero", "b": "zero"}}
+
+
+def start_variables(space: str, start=None) -> list[LinguisticVariable]:
+    """The input variables a fit of ``space`` starts from: ``start``'s, checked, or the
+    shipped base's.
+
+    ``start`` is a sequence of :class:`~nao_fusion.core.fuzzy.LinguisticVariable` (for
+    example from :func:`linear_partition`) or a rule base, of which only the variables are
+    used (labels and breakpoints, never its rules). It must have the shipped base's
+    variables in the same order (HSV: H, S, V; Lab: L, a, b) and the labels that mark the
+    achromatic cells (HSV: S ``low``, V ``dark``; Lab: a and b ``zero``); any other labels,
+    as many as wanted, may be used.
+    """
+    if space not in _SKIP:
+        raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
+    shipped = rulebases.load(space).variables
+    if start is None:
+        return list(shipped)
+    variables = list(start.variables if isinstance(start, SugenoSystem) else start)
+    if not all(isinstance(v, LinguisticVariable) for v in variables):
+        raise TypeError("start: expected a SugenoSystem or a sequence of LinguisticVariable")
+    names = [v.name for v in shipped]
+    if [v.name for v in variables] != names:
+        raise ValueError(
+            f"start: expected the {space} variables {names}, got {[v.name for v in variables]}"
+        )
+    for var, ship in zip(variables, shipped, strict=True):
+        if var.circular != ship.circular:
+            raise ValueError(f"start: variable {var.name!r} must be circular={ship.circular}")
+        label = _SKIP_LABELS[space].get(var.name)
+        if label is not None and label not in var.labels:
+            raise ValueError(
+                f"start: variable {var.name!r} needs the label {label!r} (the achromatic "
+                f"cells), got {var.labels}"
+            )
+    return variables
+
+
+def linear_partition(
+    name: str,
+    labels,
+    crossovers,
+    half_widths,
+    *,
+    unit: str = "",
+    value_range: tuple[float, float] = (0.0, 1.0),
+) -> LinguisticVariable:
+    """A linear variable whose labels form a partition (module docstring), for a ``start``.
+
+    Parameters
+    ----------
+    name : str
+        Variable name ("a").
+    labels : sequence of str
+        The K labels, lowest first.
+    crossovers : sequence of float
+        The K − 1 increasing crossovers, in the variable's unit.
+    half_widths : float or sequence of float
+        Ramp half-widths (one for all, or K − 1), > 0; where two ramps would cross they meet
+        at their midpoint.
+    """
+    labels = [str(label) for label in labels]
+    xs = np.asarray(crossovers, dtype=np.float64).ravel()
+    if len(labels) < 2 or len(set(labels)) != len(labels) or xs.size != len(labels) - 1:
+        raise ValueError(
+            f"labels, crossovers: expected K ≥ 2 distinct labels and K − 1 crossovers, got "
+            f"{len(labels)} labels and {xs.size} crossovers"
+        )
+    if not (np.isfinite(xs).all() and (np.diff(xs) > 0).all()):
+        raise ValueError(f"crossovers: expected finite and increasing, got {xs.tolist()}")
+    ws = np.broadcast_to(np.asarray(half_widths, dtype=np.float64), xs.shape)
+    if not (np.isfinite(ws).all() and (ws > 0).all()):
+        raise ValueError(f"half_widths: expected finite and > 0, got {np.asarray(half_widths)}")
+    placeholder = MembershipFunction("trapezoid", (0.0, 0.0, 1.0, 1.0))
+    var = LinguisticVariable(name, dict.fromkeys(labels, placeholder), unit, value_range)
+    return partition_variables([var], np.r_[xs[0], np.diff(xs), ws])[0]
+
+
 def _system(
     space: str, variables, x, truth, balance: bool = True, merge: bool = False
 ) -> SugenoSystem:
@@ -200,13 +288,15 @@ def fit_rule_base(
     maxiter: int = 20,
     balance: bool = True,
     merge: bool = False,
+    start=None,
 ) -> tuple[SugenoSystem, dict]:
     """Fit the breakpoints and conclusions of the ``space`` rule base on calibration names.
 
     Parameters
     ----------
     space : {"hsv", "lab"}
-        Start from the shipped rule base of that space (its labels and breakpoints).
+        Start from the shipped rule base of that space (its labels and breakpoints), unless
+        ``start`` is given.
     calibration : DataFrame, optional
         Labelled names (default the calibration half of :func:`naming.split`).
     max_rules : int, optional
@@ -221,6 +311,9 @@ def fit_rule_base(
         Lab only: rules that conclude the same colour at every lightness drop their L
         clause (:data:`MERGE_ALONG`, ``rulebases.fit_consequents(merge_along=...)``); the
         rule count that ``max_rules`` bounds is that of the merged rules.
+    start : sequence of LinguisticVariable or SugenoSystem, optional
+        Start from these variables' labels and breakpoints instead of the shipped ones (see
+        :func:`start_variables`); the fitted variables keep their labels.
 
     Returns
     -------
@@ -230,25 +323,24 @@ def fit_rule_base(
     """
     from scipy import optimize
 
-    if space not in _SKIP:
-        raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
+    first = start_variables(space, start)
     _merge_along(space, merge)  # refused before the search, whose loss hides errors
     max_rules = max_rules or {"hsv": 40, "lab": 80}[space]
     cal = naming.split()[0] if calibration is None else calibration
-    shipped = rulebases.load(space)
+    shipped = rulebases.load(space)  # its inputs_from_rgb: the same inputs, in the same order
     x = shipped.inputs_from_rgb(naming.rgb_array(cal))
     truth = cal["truth"].to_numpy()
 
     def loss(theta):
         try:
-            fis = _system(space, partition_variables(shipped, theta), x, truth, balance, merge)
+            fis = _system(space, partition_variables(first, theta), x, truth, balance, merge)
         except ValueError:
             return 0.0
         if len(fis.rules) > max_rules:
             return 0.0
         return -soft_agreement(fis.evaluate(x), truth, balance=balance)
 
-    theta0 = _theta_start(shipped)
+    theta0 = _theta_start(first)
     history: list[np.ndarray] = []
     res = optimize.minimize(
         loss,
@@ -257,7 +349,7 @@ def fit_rule_base(
         options={"maxiter": maxiter, "xtol": 1e-3, "ftol": 1e-5},
         callback=lambda xk: history.append(np.array(xk, dtype=np.float64)),
     )
-    fis = _system(space, partition_variables(shipped, res.x), x, truth, balance, merge)
+    fis = _system(space, partition_variables(first, res.x), x, truth, balance, merge)
     info = {
         "theta": res.x,
         "surrogate_start": -loss(theta0),
@@ -270,13 +362,20 @@ def fit_rule_base(
 
 
 def system_at(
-    space: str, theta, calibration: pd.DataFrame, *, balance: bool = True, merge: bool = False
+    space: str,
+    theta,
+    calibration: pd.DataFrame,
+    *,
+    balance: bool = True,
+    merge: bool = False,
+    start=None,
 ) -> SugenoSystem:
-    """The rule base of breakpoints ``theta``, conclusions voted on ``calibration``."""
-    shipped = rulebases.load(space)
-    x = shipped.inputs_from_rgb(naming.rgb_array(calibration))
+    """The rule base of breakpoints ``theta`` (on the labels of ``start``, default the
+    shipped base's; :func:`start_variables`), conclusions voted on ``calibration``."""
+    first = start_variables(space, start)
+    x = rulebases.load(space).inputs_from_rgb(naming.rgb_array(calibration))
     truth = calibration["truth"].to_numpy()
-    return _system(space, partition_variables(shipped, theta), x, truth, balance, merge)
+    return _system(space, partition_variables(first, theta), x, truth, balance, merge)
 
 
 def stratified_folds(truth, folds: int, seed: int) -> np.ndarray:
@@ -302,18 +401,16 @@ def stratified_folds(truth, folds: int, seed: int) -> np.ndarray:
 def _fold_scores(item: tuple) -> np.ndarray:
     """One fold of :func:`choose_iterations`: fit on the other folds, then whether each name of
     the fold is named right after each Powell iteration: ``correct[iteration, name]`` (row 0:
-    the shipped breakpoints)."""
-    space, cal, in_fold, maxiter, balance, merge = item
+    the starting breakpoints)."""
+    space, cal, in_fold, maxiter, balance, merge, start = item
     fit_part, score_part = cal[~in_fold], cal[in_fold]
-    _, info = fit_rule_base(space, fit_part, maxiter=maxiter, balance=balance, merge=merge)
-    thetas = [_theta_start(rulebases.load(space)), *info["history"]]
+    setting = {"balance": balance, "merge": merge, "start": start}
+    _, info = fit_rule_base(space, fit_part, maxiter=maxiter, **setting)
+    thetas = [_theta_start(start_variables(space, start)), *info["history"]]
     truth = score_part["truth"].to_numpy()
     rgb = naming.rgb_array(score_part)
     correct = [
-        predicted_colour(
-            system_at(space, t, fit_part, balance=balance, merge=merge).evaluate_rgb(rgb)
-        )
-        == truth
+        predicted_colour(system_at(space, t, fit_part, **setting).evaluate_rgb(rgb)) == truth
         for t in thetas
     ]
     return np.array(correct)
@@ -330,6 +427,7 @@ def choose_iterations(
     folds: int = 5,
     repeats: int = 5,
     jobs: int | None = 1,
+    start=None,
 ) -> pd.DataFrame:
     """Early stopping chosen inside the calibration half: agreement against Powell iterations,
     by repeated stratified k-fold cross-validation.
@@ -343,24 +441,29 @@ def choose_iterations(
     score varies more from one split to the next than the differences it must tell apart
     (repeated k-fold: Kohavi, IJCAI 1995; Kim, Comput. Stat. Data Anal. 53, 2009).
 
+    ``start``: the variables whose labels and breakpoints every fit starts from
+    (:func:`start_variables`; default the shipped base's).
+
     Returns
     -------
     DataFrame
-        One row per iteration count (0 = the shipped breakpoints, conclusions re-voted):
+        One row per iteration count (0 = the starting breakpoints, conclusions re-voted):
         ``iterations``, ``agreement``; ``attrs["chosen"]`` is the count of largest agreement
-        (the smallest on ties). A fold whose fit stopped early keeps its last iterate. The
+        (the smallest on ties); ``attrs["by_repeat"]`` each repeat's agreement (a list per
+        repeat, by iteration count). A fold whose fit stopped early keeps its last iterate. The
         evaluation half is never used. The result does not depend on ``jobs``.
     """
     from nao_fusion.data.registry import run_jobs
 
     if not (isinstance(repeats, int | np.integer) and repeats >= 1):
         raise ValueError(f"repeats: expected an integer ≥ 1, got {repeats!r}")
+    start_variables(space, start)  # a bad start is named here, not inside a worker
     cal = naming.split()[0] if calibration is None else calibration
     cal = cal.reset_index(drop=True)
     truth = cal["truth"].to_numpy()
     assignments = [stratified_folds(truth, folds, seed + r) for r in range(repeats)]
     items = [
-        (space, cal, assignment == f, maxiter, balance, merge)
+        (space, cal, assignment == f, maxiter, balance, merge, start)
         for assignment in assignments
         for f in range(folds)
     ]
@@ -376,6 +479,7 @@ def choose_iterations(
     )
     best = table["agreement"].max()
     table.attrs["chosen"] = int(table.loc[table["agreement"] == best, "iterations"].min())
+    table.attrs["by_repeat"] = agreement.tolist()  # [repeat][iterations]: the spread
     return table
 
 
