@@ -50,11 +50,17 @@ system-deps:
 	  fi; \
 	fi
 
-$(STAMP): environment.lock pyproject.toml | system-deps
+# Bytecode is compiled once, here: where PYTHONDONTWRITEBYTECODE is set (as on the machines
+# this project runs on) Python never caches it, and every process (test workers, Dask workers,
+# kernels) compiled pandas and the rest again (measured: `import pandas` 4.8 s -> 1.4 s, a
+# two-worker Dask cluster 8.6 s -> 3.8 s). The package's own modules too; a module edited
+# later is compiled in memory, as before.
+$(STAMP): environment.lock pyproject.toml Makefile | system-deps
 	@$(PYTHON) -m uv --version >/dev/null 2>&1 || $(PYTHON) -m pip install -q uv
 	$(UV) venv -q --allow-existing --python $(PYTHON) $(VENV)
-	$(UV) pip sync -q --require-hashes --python $(PY) environment.lock
+	$(UV) pip sync -q --require-hashes --compile-bytecode --python $(PY) environment.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
+	$(PY) -m compileall -q -j 0 nao_fusion >/dev/null
 	@touch $(STAMP)
 
 # The kernel every notebook declares (metadata.kernelspec): this venv's Python, registered inside
