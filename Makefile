@@ -1,5 +1,5 @@
 # The README's two commands: `make reproduce` and `make test`.
-# Both create .venv from environment.lock when it is missing or older than the lock.
+# Both create .venv from environment.lock when it is missing or older than the lock or this file.
 SHELL := /bin/bash
 .SHELLFLAGS := -euo pipefail -c
 PYTHON ?= python3
