@@ -214,7 +214,8 @@ def test_linear_partition_is_a_partition_with_its_crossovers_at_one_half():
         ((["a", "b", "c"], [0.0], 1.0), "K − 1 crossovers"),
         ((["a", "b", "c"], [1.0, 0.0], 1.0), "crossovers: expected finite and increasing"),
         ((["a", "b"], [np.nan], 1.0), "crossovers: expected finite"),
-        ((["a", "b"], [0.0], 0.0), "half_widths: expected finite and > 0"),
+        ((["a", "b"], [0.0], 0.0), "half_widths: expected one or 1 finite values > 0"),
+        ((["a", "b", "c"], [0.0, 1.0], [1.0, 2.0, 3.0]), "half_widths: expected one or 2"),
     ]:
         with pytest.raises(ValueError, match=match):
             naming_fit.linear_partition("a", *args)

@@ -8,9 +8,9 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
 
 * every input variable keeps the labels of its shipped rule base (or of another start,
   :func:`start_variables`, e.g. a finer grid built with :func:`linear_partition`) and
-  becomes a *partition*: consecutive labels meet at a crossover x_k with a half-width w_k (label k rises on
-  [x_{k−1} − w_{k−1}, x_{k−1} + w_{k−1}] and falls on [x_k − w_k, x_k + w_k]; the end labels
-  are open shoulders, hue's labels go round the circle). Parametrised by the first crossover,
+  becomes a *partition*: consecutive labels meet at a crossover x_k with a half-width w_k
+  (label k rises on [x_{k−1} − w_{k−1}, x_{k−1} + w_{k−1}] and falls on [x_k − w_k,
+  x_k + w_k]; the end labels are open shoulders, hue's labels go round the circle). Parametrised by the first crossover,
   the positive gaps between crossovers and the half-widths, every trapezoid stays ordered
   and valid whatever the optimiser tries (where two ramps would cross they meet at their
   midpoint), and the circular hue stays circular;
@@ -242,9 +242,12 @@ def linear_partition(
         )
     if not (np.isfinite(xs).all() and (np.diff(xs) > 0).all()):
         raise ValueError(f"crossovers: expected finite and increasing, got {xs.tolist()}")
-    ws = np.broadcast_to(np.asarray(half_widths, dtype=np.float64), xs.shape)
-    if not (np.isfinite(ws).all() and (ws > 0).all()):
-        raise ValueError(f"half_widths: expected finite and > 0, got {np.asarray(half_widths)}")
+    ws = np.asarray(half_widths, dtype=np.float64)
+    if ws.ndim > 1 or ws.size not in (1, xs.size) or not (np.isfinite(ws).all() and (ws > 0).all()):
+        raise ValueError(
+            f"half_widths: expected one or {xs.size} finite values > 0, got {ws.tolist()}"
+        )
+    ws = np.broadcast_to(ws.ravel(), xs.shape)
     placeholder = MembershipFunction("trapezoid", (0.0, 0.0, 1.0, 1.0))
     var = LinguisticVariable(name, dict.fromkeys(labels, placeholder), unit, value_range)
     return partition_variables([var], np.r_[xs[0], np.diff(xs), ws])[0]
