@@ -133,7 +133,7 @@ def test_discount_reliability_matches_the_balls_dataset():
     from nao_fusion.data import registry
     from nao_fusion.studies import colour_observations
 
-    # never built here: the full set takes minutes (make reproduce builds it)
+    # not built by make test: the full set takes minutes to render
     if not registry.dataset_dir("balls").exists():
         pytest.skip("the balls dataset is not built here (make reproduce builds it)")
     obs = colour_observations.load_observations("balls")
