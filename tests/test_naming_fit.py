@@ -252,6 +252,7 @@ def test_a_bad_start_is_named_before_any_fit(split):
         ([L, a], ValueError, r"start: expected the lab variables \['L', 'a', 'b'\]"),
         ([L, no_zero, b], ValueError, "variable 'a' needs the label 'zero'"),
         ([L, a, "b"], TypeError, "start: expected a SugenoSystem or a sequence"),
+        (5, TypeError, "start: expected a SugenoSystem or a sequence"),
         (rulebases.load("hsv"), ValueError, "start: expected the lab variables"),
     ]:
         with pytest.raises(error, match=match):

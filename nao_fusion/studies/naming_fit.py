@@ -10,10 +10,10 @@ half only (:func:`nao_fusion.data.naming.split`), our choice (docs/design.md §4
   :func:`start_variables`, e.g. a finer grid built with :func:`linear_partition`) and
   becomes a *partition*: consecutive labels meet at a crossover x_k with a half-width w_k
   (label k rises on [x_{k−1} − w_{k−1}, x_{k−1} + w_{k−1}] and falls on [x_k − w_k,
-  x_k + w_k]; the end labels are open shoulders, hue's labels go round the circle). Parametrised by the first crossover,
-  the positive gaps between crossovers and the half-widths, every trapezoid stays ordered
-  and valid whatever the optimiser tries (where two ramps would cross they meet at their
-  midpoint), and the circular hue stays circular;
+  x_k + w_k]; the end labels are open shoulders, hue's labels go round the circle).
+  Parametrised by the first crossover, the positive gaps between crossovers and the
+  half-widths, every trapezoid stays ordered and valid whatever the optimiser tries (where
+  two ramps would cross they meet at their midpoint), and the circular hue stays circular;
 * the conclusions and weights are re-chosen for each trial by the Wang–Mendel vote of
   :func:`nao_fusion.core.rulebases.fit_consequents`, the achromatic cells (HSV: S low or V
   dark; Lab: a and b both zero) keeping no rule;
@@ -185,12 +185,22 @@ def start_variables(space: str, start=None) -> list[LinguisticVariable]:
     achromatic cells (HSV: S ``low``, V ``dark``; Lab: a and b ``zero``); any other labels,
     as many as wanted, may be used.
     """
+    return _start(space, start)[1]
+
+
+def _start(space: str, start) -> tuple[SugenoSystem, list[LinguisticVariable]]:
+    """The shipped rule base of ``space`` (read once: its ``inputs_from_rgb`` gives the fit's
+    inputs) and the checked variables of ``start`` (see :func:`start_variables`)."""
     if space not in _SKIP:
         raise ValueError(f"space: expected 'hsv' or 'lab', got {space!r}")
-    shipped = rulebases.load(space).variables
+    system = rulebases.load(space)
+    shipped = system.variables
     if start is None:
-        return list(shipped)
-    variables = list(start.variables if isinstance(start, SugenoSystem) else start)
+        return system, list(shipped)
+    try:
+        variables = _variables_of(start)
+    except TypeError:  # not iterable
+        variables = [start]
     if not all(isinstance(v, LinguisticVariable) for v in variables):
         raise TypeError("start: expected a SugenoSystem or a sequence of LinguisticVariable")
     names = [v.name for v in shipped]
@@ -207,7 +217,7 @@ def start_variables(space: str, start=None) -> list[LinguisticVariable]:
                 f"start: variable {var.name!r} needs the label {label!r} (the achromatic "
                 f"cells), got {var.labels}"
             )
-    return variables
+    return system, variables
 
 
 def linear_partition(
@@ -326,11 +336,10 @@ def fit_rule_base(
     """
     from scipy import optimize
 
-    first = start_variables(space, start)
+    shipped, first = _start(space, start)
     _merge_along(space, merge)  # refused before the search, whose loss hides errors
     max_rules = max_rules or {"hsv": 40, "lab": 80}[space]
     cal = naming.split()[0] if calibration is None else calibration
-    shipped = rulebases.load(space)  # its inputs_from_rgb: the same inputs, in the same order
     x = shipped.inputs_from_rgb(naming.rgb_array(cal))
     truth = cal["truth"].to_numpy()
 
@@ -375,8 +384,8 @@ def system_at(
 ) -> SugenoSystem:
     """The rule base of breakpoints ``theta`` (on the labels of ``start``, default the
     shipped base's; :func:`start_variables`), conclusions voted on ``calibration``."""
-    first = start_variables(space, start)
-    x = rulebases.load(space).inputs_from_rgb(naming.rgb_array(calibration))
+    shipped, first = _start(space, start)
+    x = shipped.inputs_from_rgb(naming.rgb_array(calibration))
     truth = calibration["truth"].to_numpy()
     return _system(space, partition_variables(first, theta), x, truth, balance, merge)
 
