@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_fusion.core import colours, threshold
+from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
 from nao_fusion.core.threshold import NO_COLOUR, decide, outcomes
 from nao_fusion.evaluation.rates import detection_rates, risk_coverage
 from nao_fusion.evaluation.statistics import bootstrap_interval
@@ -37,8 +38,6 @@ def test_a_constant_up_to_rounding_is_certain_at_eps_zero():
     assert decide(y, 0.0)[2].all()
     assert not decide([4.0 + 1e-6, 4.0 - 1e-6], 0.0)[2].any()
     assert decide(4.25 + 1e-12, 0.25)[2] and not decide(4.25 + 1e-6, 0.25)[2]
-    from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
-
     a = LinguisticVariable(
         "a",
         {
