@@ -56,10 +56,11 @@ pytestmark = [
 
 # What a user has settled once and for all, kept out of the page: no autosave (the test must
 # not write), every cell rendered (JupyterLab's windowing would leave off-screen figures out),
-# no news or update toast over the page.
+# a notebook's kernel shut down when its tab closes (the next notebook's test starts with none
+# running), no news or update toast over the page.
 LAB_SETTINGS = {
     "@jupyterlab/docmanager-extension/plugin": {"autosave": False},
-    "@jupyterlab/notebook-extension/tracker": {"windowingMode": "none"},
+    "@jupyterlab/notebook-extension/tracker": {"windowingMode": "none", "kernelShutdown": True},
     "@jupyterlab/apputils-extension/notification": {
         "fetchNews": "false",
         "checkForUpdates": False,
@@ -160,9 +161,45 @@ def _open(browser, lab, name: str):
     # ?reset: a fresh workspace, not the tabs (and consoles) the previous page left open
     page.goto(f"{lab['url']}/lab/tree/notebooks/{name}?reset&token={lab['token']}")
     page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=KERNEL_START_MS)
+    _wait_idle(page)
+    return page
+
+
+def _wait_idle(page) -> None:
     # The status bar reads "<kernel display name> | Idle" once the kernel has started.
     page.get_by_text(f"{KERNEL_DISPLAY} | Idle").wait_for(timeout=KERNEL_START_MS)
-    return page
+
+
+def _reset(page, lab) -> None:
+    """Load JupyterLab in ``page`` on the notebooks' folder, with a fresh workspace."""
+    page.goto(f"{lab['url']}/lab/tree/notebooks?reset&token={lab['token']}")
+    page.locator(".jp-DirListing-item").first.wait_for(timeout=KERNEL_START_MS)
+
+
+@pytest.fixture(scope="module")
+def workspace(browser, lab):
+    """One page of JupyterLab for the per-notebook test: each notebook is opened from the file
+    browser in it and closed after, as a user goes from one to the next. Loading the app once
+    instead of once per notebook saves about 6 s a notebook."""
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.errors = []
+    page.on("pageerror", lambda error: page.errors.append(str(error)))
+    _reset(page, lab)
+    try:
+        yield page
+    finally:
+        page.close()
+
+
+def _close_notebook(page, lab) -> None:
+    """Close the open notebook's tab (its kernel shuts down, LAB_SETTINGS); if that does not
+    leave the page without a notebook (a failed test may have left a dialog up), reload it."""
+    page.keyboard.press("Escape")
+    page.keyboard.press("Alt+W")  # JupyterLab's "Close Tab"
+    try:
+        page.locator(".jp-NotebookPanel").wait_for(state="detached", timeout=10_000)
+    except Exception:
+        _reset(page, lab)
 
 
 def _image_outputs(notebook: Path) -> int:
@@ -193,11 +230,16 @@ def _run_in_console(page, code: str) -> str:
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=[n.stem for n in NOTEBOOKS])
 def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
-    browser, lab, notebook
+    workspace, lab, notebook
 ):
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    page = _open(browser, lab, notebook.name)
+    page = workspace
+    page.errors.clear()
     try:
+        assert page.locator(".jp-NotebookPanel").count() == 0, "a notebook was left open"
+        page.locator(".jp-DirListing-item", has_text=notebook.name).dblclick()
+        page.locator(".jp-NotebookPanel .jp-Cell").first.wait_for(timeout=KERNEL_START_MS)
+        _wait_idle(page)
         page.wait_for_timeout(1000)  # a dialog (kernel choice, lab build) would be up by now
         dialogs = page.locator(".jp-Dialog")
         assert dialogs.count() == 0, f"{notebook.name}: a dialog blocks the page: " + (
@@ -237,7 +279,7 @@ def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
         assert saved == committed, f"saving changed {notebook.name}"
         assert not page.errors, f"{notebook.name}: errors in the page: {page.errors}"
     finally:
-        page.close()
+        _close_notebook(page, lab)
 
 
 def test_the_project_kernel_imports_the_package_from_the_venv(browser, lab):
