@@ -153,19 +153,12 @@ def browser():
             chromium.close()
 
 
-def _open(browser, lab, name: str):
-    """A fresh page on notebook ``name``, once its kernel is idle; page errors are collected."""
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    page.errors = []
-    page.on("pageerror", lambda error: page.errors.append(str(error)))
-    # ?reset: a fresh workspace, not the tabs (and consoles) the previous page left open
-    page.goto(f"{lab['url']}/lab/tree/notebooks/{name}?reset&token={lab['token']}")
-    page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=KERNEL_START_MS)
-    _wait_idle(page)
-    return page
-
-
-def _wait_idle(page) -> None:
+def _open(page, name: str) -> None:
+    """Open notebook ``name`` from the file browser of ``page`` (double-click, as a user does)
+    and wait until its kernel is idle."""
+    assert page.locator(".jp-NotebookPanel").count() == 0, "a notebook was left open"
+    page.locator(".jp-DirListing-item", has_text=name).dblclick()
+    page.locator(".jp-NotebookPanel .jp-Cell").first.wait_for(timeout=KERNEL_START_MS)
     # The status bar reads "<kernel display name> | Idle" once the kernel has started.
     page.get_by_text(f"{KERNEL_DISPLAY} | Idle").wait_for(timeout=KERNEL_START_MS)
 
@@ -178,9 +171,9 @@ def _reset(page, lab) -> None:
 
 @pytest.fixture(scope="module")
 def workspace(browser, lab):
-    """One page of JupyterLab for the per-notebook test: each notebook is opened from the file
-    browser in it and closed after, as a user goes from one to the next. Loading the app once
-    instead of once per notebook saves about 6 s a notebook."""
+    """One page of JupyterLab for every test: each opens its notebook from the file browser and
+    closes its tabs after, as a user goes from one notebook to the next. Loading the app once
+    instead of once per notebook saves about 6 s a notebook. Page errors are collected."""
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     page.errors = []
     page.on("pageerror", lambda error: page.errors.append(str(error)))
@@ -191,15 +184,22 @@ def workspace(browser, lab):
         page.close()
 
 
-def _close_notebook(page, lab) -> None:
-    """Close the open notebook's tab (its kernel shuts down, LAB_SETTINGS); if that does not
-    leave the page without a notebook (a failed test may have left a dialog up), reload it."""
+def _close_all(page, lab) -> None:
+    """Close every tab, discarding unsaved changes (a notebook's kernel shuts down with it,
+    LAB_SETTINGS); if that does not leave the page without a notebook or console within 10 s
+    (a failed test may have left something else up), reload it."""
     page.keyboard.press("Escape")
-    page.keyboard.press("Alt+W")  # JupyterLab's "Close Tab"
-    try:
-        page.locator(".jp-NotebookPanel").wait_for(state="detached", timeout=10_000)
-    except Exception:
-        _reset(page, lab)
+    _palette(page, "Close All Tabs")
+    tabs = page.locator(".jp-NotebookPanel, .jp-ConsolePanel")
+    discard = page.locator(".jp-Dialog").get_by_role("button", name="Discard")
+    deadline = time.monotonic() + 10
+    while tabs.count():
+        if time.monotonic() > deadline:
+            _reset(page, lab)
+            return
+        if discard.count():
+            discard.click()
+        time.sleep(0.1)
 
 
 def _image_outputs(notebook: Path) -> int:
@@ -236,10 +236,7 @@ def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
     page = workspace
     page.errors.clear()
     try:
-        assert page.locator(".jp-NotebookPanel").count() == 0, "a notebook was left open"
-        page.locator(".jp-DirListing-item", has_text=notebook.name).dblclick()
-        page.locator(".jp-NotebookPanel .jp-Cell").first.wait_for(timeout=KERNEL_START_MS)
-        _wait_idle(page)
+        _open(page, notebook.name)
         page.wait_for_timeout(1000)  # a dialog (kernel choice, lab build) would be up by now
         dialogs = page.locator(".jp-Dialog")
         assert dialogs.count() == 0, f"{notebook.name}: a dialog blocks the page: " + (
@@ -279,14 +276,16 @@ def test_a_notebook_opens_on_the_project_kernel_and_shows_its_committed_outputs(
         assert saved == committed, f"saving changed {notebook.name}"
         assert not page.errors, f"{notebook.name}: errors in the page: {page.errors}"
     finally:
-        _close_notebook(page, lab)
+        _close_all(page, lab)
 
 
-def test_the_project_kernel_imports_the_package_from_the_venv(browser, lab):
+def test_the_project_kernel_imports_the_package_from_the_venv(workspace, lab):
     """Once, not per notebook: every notebook declares the same kernel (checked above by name)."""
     notebook = NOTEBOOKS[0].name
-    page = _open(browser, lab, notebook)
+    page = workspace
+    page.errors.clear()
     try:
+        _open(page, notebook)
         said = _run_in_console(
             page,
             "import nao_fusion, sys; print(nao_fusion.__name__, sys.prefix == sys.base_prefix)",
@@ -294,7 +293,7 @@ def test_the_project_kernel_imports_the_package_from_the_venv(browser, lab):
         assert said.strip() == "nao_fusion False", f"{notebook}: the console said {said!r}"
         assert not page.errors, f"{notebook}: errors in the page: {page.errors}"
     finally:
-        page.close()
+        _close_all(page, lab)
 
 
 def _palette(page, command: str) -> None:
@@ -304,14 +303,16 @@ def _palette(page, command: str) -> None:
     page.keyboard.press("Enter")
 
 
-def test_the_explorer_runs_live_and_a_control_changes_its_output(browser, lab):
+def test_the_explorer_runs_live_and_a_control_changes_its_output(workspace, lab):
     """Quick mode: notebook 10's explorer cell run live, then its colour space switched to Lab."""
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     notebook = "10_explorer.ipynb"
     source = nbformat.read(ROOT / "notebooks" / notebook, as_version=4)
     index = next(i for i, c in enumerate(source.cells) if "explorer(data, START" in c.source)
-    page = _open(browser, lab, notebook)
+    page = workspace
+    page.errors.clear()
     try:
+        _open(page, notebook)
         cell = page.locator(".jp-NotebookPanel .jp-Notebook .jp-Cell").nth(index)
         cell.locator(".jp-InputPrompt").click()  # select it, in command mode
         _palette(page, "Run All Above Selected Cell")
@@ -340,4 +341,4 @@ def test_the_explorer_runs_live_and_a_control_changes_its_output(browser, lab):
         page.screenshot(path=SCREENSHOTS / "10_explorer_live_lab.png")
         assert not page.errors, f"errors in the page: {page.errors}"
     finally:
-        page.close()
+        _close_all(page, lab)

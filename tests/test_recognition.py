@@ -217,7 +217,7 @@ def rec_key(combination):
 
 @pytest.fixture(scope="module")
 def quick():
-    return rec.run("objects_quick", workers=2, progress=False)
+    return rec.run("objects_quick", workers=1, progress=False)  # xdist fills the other core
 
 
 @pytest.mark.slow
