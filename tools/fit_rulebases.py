@@ -9,6 +9,7 @@ Usage: ``.venv/bin/python tools/fit_rulebases.py [hsv] [lab]``.
 from __future__ import annotations
 
 import sys
+import textwrap
 from pathlib import Path
 
 from nao_fusion.core import rulebases
@@ -29,8 +30,20 @@ of agreement ({vote}) by Powell's method, on the CALIBRATION half of the xkcd na
 setting and the iteration count (at most 10) are those of best agreement in a stratified
 5-fold cross-validation repeated 5 times inside the calibration half
 (naming_fit.choose_setting: {by_setting}). Breakpoints rounded to 4 decimals.
+
 Agreement (nearest constant, eps = 0.5): calibration {cal:.3f}; evaluation {ev:.3f}.
+
 Thesis: the membership functions and rules are not available (docs/thesis.md 2.4.2-2.4.3)."""
+
+
+def wrapped(text: str, width: int = 98) -> str:
+    """``text`` with each paragraph (paragraphs are separated by a blank line) wrapped to
+    ``width`` columns: a header line, after its ``"# "``, stays within the 100 columns of the
+    code."""
+    return "\n\n".join(
+        textwrap.fill(" ".join(p.split()), width, break_on_hyphens=False, break_long_words=False)
+        for p in text.split("\n\n")
+    )
 
 
 def _describe(setting: dict) -> str:
@@ -60,18 +73,20 @@ def main(spaces: list[str]) -> None:
         loaded = rulebases.load(path)
         table = naming_fit.agreement_table({space: loaded}, cal, ev, n_boot=0)
         row = table.set_index("method").loc[space]
-        header = HEADER.format(
-            space=space,
-            cal=row["calibration"],
-            ev=row["agreement"],
-            n_iter=n_iter,
-            vote="class-balanced" if setting["balance"] else "per-name",
-            merged=(
-                "; rules concluding one colour at every lightness merged without an L clause"
-                if setting["merge"]
-                else ""
-            ),
-            by_setting=by_setting,
+        header = wrapped(
+            HEADER.format(
+                space=space,
+                cal=row["calibration"],
+                ev=row["agreement"],
+                n_iter=n_iter,
+                vote="class-balanced" if setting["balance"] else "per-name",
+                merged=(
+                    "; rules concluding one colour at every lightness merged without an L clause"
+                    if setting["merge"]
+                    else ""
+                ),
+                by_setting=by_setting,
+            )
         )
         path.write_text(naming_fit.to_toml(loaded, header), encoding="utf-8")
         print(
