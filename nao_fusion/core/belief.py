@@ -1507,17 +1507,19 @@ def conflict(masses: Sequence[MassFunction]) -> Any:
 
 
 def _check_reliability(reliability: Any, what: str = "reliability") -> np.ndarray:
-    expected = f"{what}: expected a number or an array of numbers in [0, 1], got {reliability!r}"
+    def expected() -> str:  # built only on failure: the repr of a large array is not free
+        return f"{what}: expected a number or an array of numbers in [0, 1], got {reliability!r}"
+
     if isinstance(reliability, str | bytes):  # "0.5" is not a reliability
-        raise TypeError(expected)
+        raise TypeError(expected())
     try:
         r = np.asarray(reliability)
     except (TypeError, ValueError):
-        raise TypeError(expected) from None
+        raise TypeError(expected()) from None
     if r.dtype == bool or not (
         np.issubdtype(r.dtype, np.floating) or np.issubdtype(r.dtype, np.integer)
     ):
-        raise TypeError(expected)
+        raise TypeError(expected())
     r = r.astype(np.float64)
     if not np.all(np.isfinite(r)) or (r < 0).any() or (r > 1).any():
         bad = r[~(np.isfinite(r) & (r >= 0) & (r <= 1))]
