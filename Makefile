@@ -124,10 +124,10 @@ bench: venv $(GPL_BENCH)/.installed
 
 # Regenerate the hashed lock after editing pyproject.toml.
 # rfc3987-syntax (and lark, which only it needs) is left out: jsonschema's format-nongpl extra
-# pulls it in, and it builds ~35 Earley parsers when imported, ~4 s in every process that
+# pulls it in, and it builds 39 Earley parsers when imported, ~4 s in every process that
 # imports nbformat or jupyter_events (each pytest process, through nbmake; papermill;
-# JupyterLab). jsonschema skips the iri checks without it, and no schema of this stack uses
-# them (docs/design.md §4.51).
+# JupyterLab). jsonschema skips the iri checks without it, and no schema installed in .venv
+# uses them (docs/design.md §4.51).
 lock:
 	$(UV) pip compile pyproject.toml --extra test --extra bench --generate-hashes \
 	  --python-version 3.11 --no-emit-package rfc3987-syntax --no-emit-package lark \
