@@ -1,7 +1,8 @@
 """The ``nao-fusion`` command line.
 
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
-``nao-fusion reproduce [--quick] [--only …] [--out DIR]`` · ``nao-fusion bench [--quick] [--save] [NAME ...]`` ·
+``nao-fusion reproduce [--quick] [--only …] [--out DIR] [--jobs N]`` ·
+``nao-fusion bench [--quick] [--save] [NAME ...]`` ·
 ``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] --out DIR`` ·
 ``nao-fusion demo find-ball [--colour C | --speech WAV [--speech WAV …]] [--seed N] [--quick] --out DIR``
 """
@@ -73,7 +74,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from nao_fusion.data import registry
 
     try:
-        reproduce.reproduce(quick=args.quick, only=args.only, out=args.out)
+        reproduce.reproduce(quick=args.quick, only=args.only, out=args.out, jobs=args.jobs)
     except (reproduce.ReproduceError, registry.DatasetError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
@@ -325,6 +326,13 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="*",
         default=None,
         help="run only notebooks whose name contains one of these",
+    )
+    rep.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        help="notebooks executed side by side, longest first (default: one per core; 1: one "
+        "after the other); the outputs are the same",
     )
     rep.set_defaults(func=_reproduce)
 

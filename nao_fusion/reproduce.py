@@ -50,6 +50,7 @@ __all__ = [
     "notebook_paths",
     "reproduce",
     "select_notebooks",
+    "start_order",
     "strip_run_metadata",
 ]
 
@@ -479,8 +480,128 @@ def _run_one(path: Path, outputs, width: int) -> None:
     print(f"{time.perf_counter() - began:6.1f} s", flush=True)
 
 
+#: Wall time of a full run of each notebook run alone on the project's two-core machine (s,
+#: measured on 2026-12-24), by name prefix. Only the order in which notebooks start side by
+#: side (:func:`_run_side_by_side`) reads it: the longest first, so that no long notebook starts
+#: last and runs alone at the end. A notebook missing here starts after these.
+FULL_RUN_SECONDS = {
+    "08_": 820,
+    "07_": 290,
+    "03_": 130,
+    "10_": 100,
+    "09_": 74,
+    "06_": 54,
+    "01_": 42,
+    "02_": 30,
+    "05_": 18,
+    "04_": 11,
+}
+
+
+def start_order(paths: Sequence[Path]) -> list[Path]:
+    """``paths`` in the order they start when run side by side: longest full run first
+    (:data:`FULL_RUN_SECONDS`), then the others by name."""
+
+    def expected(path: Path) -> float:
+        return next((s for key, s in FULL_RUN_SECONDS.items() if path.name.startswith(key)), 0)
+
+    return sorted(paths, key=lambda p: (-expected(p), p.name))
+
+
+def _execute_in_worker(path: Path, output: Path, results) -> None:
+    """:func:`execute_notebook` in a worker process; sends ``(error or None, seconds)``."""
+    began = time.perf_counter()
+    error: BaseException | None = None
+    try:
+        execute_notebook(path, output)
+    except BaseException as raised:  # sent to the parent, which raises it
+        error = raised
+    try:
+        results.send((error, time.perf_counter() - began))
+    except Exception:  # an error that does not pickle: its text still reaches the parent
+        results.send((ReproduceError(f"{type(error).__name__}: {error}"), 0.0))
+    results.close()
+
+
+#: Seconds a worker is given to end by itself after Ctrl-C (the terminal's SIGINT reaches it
+#: too) before it is interrupted, and then to shut its kernel down before it is terminated.
+_INTERRUPT_GRACE_S = 30
+
+
+def _run_side_by_side(paths: Sequence[Path], outputs, width: int, jobs: int) -> None:
+    """Execute ``paths`` into ``outputs.notebooks``, ``jobs`` at a time, longest first.
+
+    Each notebook runs in a worker process of its own (spawned, so it shares no state with
+    this one; its kernel is a process of its own anyway), so the outputs are those of a run
+    one at a time: the notebooks share nothing they write but the caches, which are written
+    atomically. A line is printed as each notebook ends.
+
+    Raises
+    ------
+    The first notebook's error, once the notebooks already running have ended (none is cut off
+    half-written) and those not started are dropped. ``KeyboardInterrupt``: the workers are
+    interrupted, so that papermill shuts their kernels down and keeps what ran.
+    """
+    import multiprocessing
+    import signal
+    from multiprocessing.connection import wait
+
+    context = multiprocessing.get_context("spawn")
+    waiting = start_order(paths)
+    print(f"reproduce: {len(waiting)} notebooks, {jobs} at a time, longest first", flush=True)
+    running: dict = {}  # receiving end of a worker's pipe -> (process, notebook)
+    failure: BaseException | None = None
+    try:
+        while waiting or running:
+            while waiting and failure is None and len(running) < jobs:
+                path = waiting.pop(0)
+                receive, send = context.Pipe(duplex=False)
+                output = outputs.notebooks / path.name
+                worker = context.Process(target=_execute_in_worker, args=(path, output, send))
+                worker.start()
+                send.close()  # this process only receives, so a dead worker reads as EOF
+                running[receive] = (worker, path)
+            if failure is not None:
+                waiting.clear()
+            for receive in wait(list(running)):
+                worker, path = running.pop(receive)
+                try:
+                    error, seconds = receive.recv()
+                except EOFError:
+                    error, seconds = None, None
+                receive.close()
+                worker.join()
+                if seconds is None:
+                    error = ReproduceError(
+                        f"{path.name}: its worker process ended without a result "
+                        f"(exit code {worker.exitcode})"
+                    )
+                label = f"reproduce: {path.name:<{width}} "
+                if error is None:
+                    print(f"{label}{seconds:6.1f} s", flush=True)
+                else:
+                    ran = f" after {seconds:.1f} s" if seconds else ""
+                    print(f"{label}failed{ran}", flush=True)
+                    failure = failure or error
+    except KeyboardInterrupt:
+        workers = [worker for worker, _ in running.values()]
+        for step in (None, signal.SIGINT, signal.SIGTERM):
+            for worker in workers:
+                if step is not None and worker.is_alive():
+                    os.kill(worker.pid, step)
+            for worker in workers:
+                worker.join(_INTERRUPT_GRACE_S)
+        raise
+    if failure is not None:
+        raise failure
+
+
 def reproduce(
-    *, quick: bool = False, only: Sequence[str] | None = None, out: Path | None = None
+    *,
+    quick: bool = False,
+    only: Sequence[str] | None = None,
+    out: Path | None = None,
+    jobs: int | None = None,
 ) -> Path:
     """Build the datasets, execute the notebooks in order, merge the claims.
 
@@ -497,6 +618,10 @@ def reproduce(
         Directory receiving ``notebooks/`` (the executed notebooks) and ``figures/``. Default:
         the repository itself for a full run, a fresh temporary directory for a quick run (the
         committed outputs are never overwritten by a quick run).
+    jobs : int, optional
+        Notebooks executed side by side (None: one per core; 1: one after the other, in
+        order). The outputs are the same either way; side by side, the longest start first
+        (:func:`start_order`). The overview always runs alone, last.
 
     Returns
     -------
@@ -508,6 +633,8 @@ def reproduce(
     ReproduceError
         ``only`` matches no notebook, ``out`` is not a directory, or the notebooks' kernel
         (:data:`KERNEL_NAME`) is not registered.
+    ValueError
+        ``jobs`` is not a positive whole number or None.
     nao_fusion.data.registry.DatasetError
         A dataset cannot be built or does not verify.
     papermill.PapermillExecutionError
@@ -515,6 +642,7 @@ def reproduce(
     """
     from nao_fusion.data import registry
 
+    jobs = registry.check_jobs(jobs)
     paths = select_notebooks(only)
     check_kernel()
     outputs = _outputs(out, quick)
@@ -533,8 +661,11 @@ def reproduce(
     overview = [p for p in paths if p.name.startswith(OVERVIEW_PREFIX)]
     chapters = [p for p in paths if p not in overview]
     with _environment(kernel_environment):
-        for path in chapters:
-            _run_one(path, outputs, width)
+        if jobs > 1 and len(chapters) > 1:
+            _run_side_by_side(chapters, outputs, width, min(jobs, len(chapters)))
+        else:
+            for path in chapters:
+                _run_one(path, outputs, width)
     if only is None:
         from nao_fusion.evaluation import claims
 

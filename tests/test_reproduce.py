@@ -151,6 +151,61 @@ def test_notebooks_in_order():
     assert names[1].startswith("01_")
 
 
+def test_side_by_side_the_longest_notebooks_start_first():
+    paths = reproduce.notebook_paths()
+    chapters = [p for p in paths if not p.name.startswith(reproduce.OVERVIEW_PREFIX)]
+    order = [p.name[:2] for p in reproduce.start_order(chapters)]
+    assert sorted(order) == sorted(p.name[:2] for p in chapters)
+    assert order[:2] == ["08", "07"]
+    # every chapter has its measured time, so none starts last by accident of being new
+    assert all(any(p.name.startswith(k) for k in reproduce.FULL_RUN_SECONDS) for p in chapters)
+    assert [p.name for p in reproduce.start_order([Path("b.ipynb"), Path("a.ipynb")])] == [
+        "a.ipynb",
+        "b.ipynb",
+    ]
+
+
+def test_jobs_must_be_a_positive_whole_number(capsys):
+    for jobs in ("0", "-1", "two"):
+        with pytest.raises(SystemExit):
+            cli.main(["reproduce", "--quick", "--only", "04", "--jobs", jobs])
+        assert "--jobs" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="jobs: expected a positive number"):
+        reproduce.reproduce(quick=True, only=["04"], jobs=0)
+
+
+def _tiny_notebook(path: Path, source: str) -> Path:
+    nb = nbformat.v4.new_notebook()
+    nb.cells.append(nbformat.v4.new_code_cell(source))
+    nb.metadata["kernelspec"] = dict(reproduce.KERNELSPEC)
+    nbformat.write(nb, path)
+    return path
+
+
+@pytest.mark.slow
+def test_side_by_side_a_failure_lets_the_running_notebook_end_and_starts_no_other(tmp_path, capsys):
+    import papermill
+
+    ran = _tiny_notebook(tmp_path / "a_runs.ipynb", "import time\ntime.sleep(6)\nprint('done')")
+    fails = _tiny_notebook(tmp_path / "b_fails.ipynb", "1 / 0")
+    waits = _tiny_notebook(tmp_path / "c_waits.ipynb", "print('started')")
+    out = tmp_path / "out"
+    out.mkdir()
+    with pytest.raises(papermill.PapermillExecutionError) as raised:
+        reproduce._run_side_by_side(
+            [waits, fails, ran], reproduce._Outputs(out, out), width=15, jobs=2
+        )
+    assert raised.value.ename == "ZeroDivisionError"
+    finished = nbformat.read(out / ran.name, as_version=4)
+    assert finished.cells[0].outputs[0]["text"] == "done\n"  # not cut off by the failure
+    assert not (out / waits.name).exists()  # never started
+    assert TIMESTAMP.search((out / fails.name).read_text(encoding="utf-8")) is None
+    printed = capsys.readouterr().out
+    assert "3 notebooks, 2 at a time" in printed
+    assert re.search(r"b_fails\.ipynb +failed after", printed)
+    assert re.search(r"a_runs\.ipynb +\d+\.\d s", printed)
+
+
 def test_datasets_needed_follow_the_notebooks_and_the_mode():
     by_name = {p.name[:2]: p for p in reproduce.notebook_paths()}
     assert reproduce.datasets_needed([by_name["04"]], quick=True) == []
