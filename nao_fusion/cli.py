@@ -330,9 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--jobs",
         type=_positive_int,
-        default=None,
-        help="notebooks executed side by side, longest first (default: one per core; 1: one "
-        "after the other); the outputs are the same",
+        default=1,
+        help="notebooks executed side by side, the longest first (default 1: one after the "
+        "other, in order); the outputs are the same",
     )
     rep.set_defaults(func=_reproduce)
 

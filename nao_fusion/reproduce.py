@@ -1,8 +1,8 @@
 """``nao-fusion reproduce``: build the datasets, execute the notebooks, leave no trace.
 
-A full run executes every notebook of ``notebooks/`` in order, in place, and writes the
-figures and tables into ``figures/``; run on a clean clone it must leave ``git status`` clean.
-Hence:
+A full run executes every notebook of ``notebooks/`` in place, in order (or ``--jobs N`` side by
+side, the longest first; the overview last, alone either way), and writes the figures and tables
+into ``figures/``; run on a clean clone it must leave ``git status`` clean. Hence:
 
 * the datasets the chosen notebooks load are built (or verified as already built) first, in
   the terminal, with a progress bar and an estimate of the time left;
@@ -10,9 +10,9 @@ Hence:
   transport encryption (no "running over TCP without encryption" warning on the terminal);
 * after execution the run metadata — papermill's times, durations, environment, input and
   output paths, and every cell's ``execution`` timestamps — is removed
-  (:func:`strip_run_metadata`), and widget models get ids in order of appearance instead of
-  random UUIDs; what remains (outputs, execution counts, papermill's status and version) is
-  the same run after run;
+  (:func:`strip_run_metadata`), widget models get ids in order of appearance instead of
+  random UUIDs, and prints split by the kernel's timing are joined; what remains (outputs,
+  execution counts, papermill's status and version) is the same run after run;
 * the package itself keeps native noise out of the outputs: pybullet's banners
   (:mod:`nao_fusion.sim.scenes`), Open3D's WebVisualizer announcement
   (:mod:`nao_fusion.vision.pointcloud`), and messages print repository-relative paths
@@ -241,6 +241,30 @@ def _canonical_widgets(nb) -> None:
     }
 
 
+def _join_consecutive_streams(cell) -> None:
+    """Join, in place, each run of consecutive stream outputs of one name into one output.
+
+    How a kernel's prints reach the notebook in messages depends on timing: under load a
+    flush falls between two lines of one print block, and the same output is saved as two
+    outputs instead of one (seen when notebooks ran side by side). A frontend shows both the
+    same; joined, they are saved the same. Outputs of another kind between two prints keep
+    them apart, so the order of what a cell shows never changes.
+    """
+    outputs = cell.get("outputs")
+    if not outputs:
+        return
+    joined = [outputs[0]]
+    for output in outputs[1:]:
+        last = joined[-1]
+        if output.get("output_type") == "stream" == last.get("output_type") and output.get(
+            "name"
+        ) == last.get("name"):
+            last["text"] += output["text"]
+        else:
+            joined.append(output)
+    cell["outputs"] = joined
+
+
 def strip_run_metadata(nb):
     """Remove, in place, the metadata that changes from one execution to the next.
 
@@ -254,8 +278,9 @@ def strip_run_metadata(nb):
     nbformat.NotebookNode
         ``nb`` itself, without papermill's start and end times, durations, environment and
         input/output paths, and without any cell's ``execution`` timestamps; widget models
-        renamed in order of appearance (:func:`_canonical_widgets`). Stripping twice changes
-        nothing more.
+        renamed in order of appearance (:func:`_canonical_widgets`); consecutive prints to
+        one stream joined into one output (:func:`_join_consecutive_streams`). Stripping twice
+        changes nothing more.
     """
     _canonical_widgets(nb)
     papermill = nb.metadata.get("papermill")
@@ -263,6 +288,7 @@ def strip_run_metadata(nb):
         for key in RUN_METADATA_NOTEBOOK:
             papermill.pop(key, None)
     for cell in nb.cells:
+        _join_consecutive_streams(cell)
         cell.metadata.pop("execution", None)
         papermill = cell.metadata.get("papermill")
         if papermill is not None:
@@ -601,9 +627,9 @@ def reproduce(
     quick: bool = False,
     only: Sequence[str] | None = None,
     out: Path | None = None,
-    jobs: int | None = None,
+    jobs: int = 1,
 ) -> Path:
-    """Build the datasets, execute the notebooks in order, merge the claims.
+    """Build the datasets, execute the notebooks, merge the claims.
 
     The overview (``00_…``) runs last, after the merge, because it renders ``claims.csv``.
 
@@ -618,10 +644,11 @@ def reproduce(
         Directory receiving ``notebooks/`` (the executed notebooks) and ``figures/``. Default:
         the repository itself for a full run, a fresh temporary directory for a quick run (the
         committed outputs are never overwritten by a quick run).
-    jobs : int, optional
-        Notebooks executed side by side (None: one per core; 1: one after the other, in
-        order). The outputs are the same either way; side by side, the longest start first
-        (:func:`start_order`). The overview always runs alone, last.
+    jobs : int
+        Notebooks executed side by side, the longest first (:func:`start_order`); 1 (default):
+        one after the other, in order. The outputs are the same either way. The overview always
+        runs alone, last. On two cores, side by side saves little (docs/design.md §4.52):
+        the long notebooks already use both.
 
     Returns
     -------
@@ -634,7 +661,7 @@ def reproduce(
         ``only`` matches no notebook, ``out`` is not a directory, or the notebooks' kernel
         (:data:`KERNEL_NAME`) is not registered.
     ValueError
-        ``jobs`` is not a positive whole number or None.
+        ``jobs`` is not a positive whole number.
     nao_fusion.data.registry.DatasetError
         A dataset cannot be built or does not verify.
     papermill.PapermillExecutionError

@@ -78,6 +78,53 @@ def test_strip_run_metadata_removes_timestamps_and_paths_and_is_idempotent():
     assert nbformat.writes(again) == text
 
 
+def _split_prints(path: Path) -> tuple[nbformat.NotebookNode, int]:
+    """A committed notebook with every multi-line print cut in two at its first line break, as
+    a flush under load cuts it; and how many prints were cut."""
+    nb = nbformat.read(path, as_version=4)
+    cut = 0
+    for cell in nb.cells:
+        outputs = []
+        for output in cell.get("outputs", []):
+            text = output.get("text", "")
+            if output.get("output_type") == "stream" and "\n" in text.rstrip("\n"):
+                head, tail = text.split("\n", 1)
+                outputs.append(nbformat.v4.new_output("stream", name=output.name, text=head + "\n"))
+                outputs.append(nbformat.v4.new_output("stream", name=output.name, text=tail))
+                cut += 1
+            else:
+                outputs.append(output)
+        if "outputs" in cell:
+            cell.outputs = outputs
+    return nb, cut
+
+
+@pytest.mark.parametrize(
+    "name", ["01_colour_spaces.ipynb", "07_heterogeneous_object_recognition.ipynb"]
+)
+def test_prints_cut_by_the_kernels_timing_are_joined_again(name):
+    from nbconvert.preprocessors import CoalesceStreamsPreprocessor  # the oracle
+
+    path = config.REPO_ROOT / "notebooks" / name
+    nb, cut = _split_prints(path)
+    assert cut >= 1
+    oracle, _ = CoalesceStreamsPreprocessor().preprocess(copy.deepcopy(nb), {})
+    joined = reproduce.strip_run_metadata(nb)
+    assert nbformat.writes(joined) == nbformat.writes(oracle)
+    committed = reproduce.strip_run_metadata(nbformat.read(path, as_version=4))
+    assert [c.get("outputs") for c in joined.cells] == [c.get("outputs") for c in committed.cells]
+    # a print on each side of a figure stays on its side
+    cell = nbformat.v4.new_code_cell("print(1); display(fig); print(2)")
+    cell.outputs = [
+        nbformat.v4.new_output("stream", name="stdout", text="1\n"),
+        nbformat.v4.new_output("display_data", data={"text/plain": "<Figure>"}),
+        nbformat.v4.new_output("stream", name="stdout", text="2\n"),
+        nbformat.v4.new_output("stream", name="stderr", text="warning\n"),
+    ]
+    lone = nbformat.v4.new_notebook(cells=[cell])
+    assert len(reproduce.strip_run_metadata(lone).cells[0].outputs) == 4
+
+
 def _notebook_with_widgets(slider: str, layout: str, stale: str) -> nbformat.NotebookNode:
     """An executed notebook showing one slider (with its layout), plus a stale model."""
     nb = nbformat.v4.new_notebook()
