@@ -3,6 +3,7 @@ a real scheduler and real worker processes on 127.0.0.1: results in item order, 
 one worker, two workers and an external cluster, and clear errors."""
 
 import hashlib
+import os
 import sys
 import tomllib
 from pathlib import Path
@@ -49,6 +50,18 @@ def test_a_failed_task_is_named(cluster):
         engine.map_tasks(tasks.fail_on_three, range(6), scheduler=cluster.scheduler_address)
     with pytest.raises(ValueError, match="three"):  # in this process: the task's own error
         engine.map_tasks(tasks.fail_on_three, range(6), workers=1)
+
+
+def test_local_workers_keep_glibc_trimming_and_leave_this_process_environment(monkeypatch):
+    """Workers start without Dask's MALLOC_TRIM_THRESHOLD_ (docs/design.md §4.53) but with its
+    other settings, and the nanny's variables do not stay in this process's environment."""
+    for name in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "PYTHONHASHSEED"):
+        monkeypatch.delenv(name, raising=False)
+    before = dict(os.environ)
+    names = ["MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "PYTHONHASHSEED"]
+    seen = engine.map_tasks(os.getenv, names, workers=2)
+    assert seen[0] is None and seen[1] == "1" and seen[2] is not None
+    assert dict(os.environ) == before
 
 
 def test_bad_arguments_and_an_unreachable_scheduler_are_named():

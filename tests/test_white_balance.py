@@ -178,7 +178,7 @@ def test_recognise_frame_refuses_bad_workers_and_methods(frame):
 
 @pytest.fixture(scope="module")
 def quick_observations():
-    return cc.white_balanced_observations("balls_quick")
+    return cc.white_balanced_observations("balls_quick", jobs=1)  # xdist fills the other core
 
 
 def test_no_white_balance_re_measures_the_dataset(quick_observations):

@@ -127,16 +127,49 @@ def cluster_client(
             yield client
         return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=":0",  # any free port: two clusters never fight over 8787
-        silence_logs=logging.CRITICAL,  # a failed task is reported once, by map_tasks
-    )
+    with _worker_environment():
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",  # any free port: two clusters never fight over 8787
+            silence_logs=logging.CRITICAL,  # a failed task is reported once, by map_tasks
+        )
     with cluster, Client(cluster) as client:
         yield client
+
+
+#: Variables of Dask's ``distributed.nanny.pre-spawn-environ`` that a local cluster's workers
+#: start without (None unsets one). ``MALLOC_TRIM_THRESHOLD_=65536`` makes glibc hand freed
+#: memory back to the system at once; our tasks allocate and free whole images, which it then
+#: maps again page by page: building the white-balanced observations of ``balls`` on two
+#: workers took 74 s and 145 s of CPU with it, 50 s and 98 s without (docs/design.md §4.53).
+WORKER_ENVIRONMENT = {"MALLOC_TRIM_THRESHOLD_": None}
+
+
+@contextlib.contextmanager
+def _worker_environment() -> Iterator[None]:
+    """Start workers with :data:`WORKER_ENVIRONMENT`, and leave this process's environment as
+    it was: the nanny writes its pre-spawn variables into ``os.environ`` for good, whence
+    every process started afterwards (a notebook's kernel, a later cluster) would inherit them.
+    """
+    import dask
+
+    saved = dict(os.environ)
+    settings = {
+        f"distributed.nanny.pre-spawn-environ.{name}": value
+        for name, value in WORKER_ENVIRONMENT.items()
+    }
+    try:
+        with dask.config.set(settings):
+            yield
+    finally:
+        for name in set(os.environ) - set(saved):
+            del os.environ[name]
+        for name, value in saved.items():
+            if os.environ.get(name) != value:
+                os.environ[name] = value
 
 
 def map_tasks(

@@ -111,7 +111,12 @@ def estimate_white_balance(image, method: str, circles=None) -> wb.WhiteBalance 
 
 
 def white_balanced_observations(
-    name: str, methods: Sequence[str] = METHODS, spaces: Sequence[str] = ("hsv", "lab")
+    name: str,
+    methods: Sequence[str] = METHODS,
+    spaces: Sequence[str] = ("hsv", "lab"),
+    *,
+    jobs: int | None = None,
+    progress: bool = False,
 ) -> dict[str, pd.DataFrame]:
     """The observations of a balls dataset with every ball's colour measured after each method.
 
@@ -130,6 +135,11 @@ def white_balanced_observations(
     methods : sequence of {"none", "grey_world", "floor"}
     spaces : sequence of {"hsv", "lab"}
         Sugeno outputs to add.
+    jobs : int or None
+        Worker processes over the images (None: all cores; 1: in this process); each image
+        is measured on its own, so the result does not depend on it.
+    progress : bool
+        Show a progress bar over the images.
 
     Returns
     -------
@@ -145,24 +155,41 @@ def white_balanced_observations(
     values = {m: table[columns].to_numpy(dtype=float, copy=True) for m in methods}
     found = table["found"].astype(bool).to_numpy()
     hough = _hough(name)
-    for _, rows in table[found].groupby("image", sort=True):
-        image = registry.load_image(name, rows["image"].iloc[0])
-        detections = vision_balls.find_balls(image, **hough)
+    groups = list(table[found].groupby("image", sort=True))
+    items = [
+        (name, image, rows[["det_x", "det_y", "det_r"]].to_numpy(dtype=float), methods, hough)
+        for image, rows in groups
+    ]
+    measured = registry.run_jobs(
+        _measure_image, items, jobs=jobs, progress=progress, desc="white balances", unit="image"
+    )
+    for (_, rows), colours_of_image in zip(groups, measured, strict=True):
         where = table.index.get_indexer(rows.index)
-        circles = rows[["det_x", "det_y", "det_r"]].to_numpy(dtype=float)
-        for method in methods:
-            balance = estimate_white_balance(image, method, detections)
-            for i, circle in zip(where, circles, strict=True):
-                for space, part in (("hsv", slice(0, 3)), ("lab", slice(3, 6))):
-                    values[method][i, part] = vision_balls.mean_colour(
-                        image, circle, space, white_balance=balance
-                    )
+        for method, block in zip(methods, colours_of_image, strict=True):
+            values[method][where] = block
     out = {}
     for method in methods:
         obs = observations_from_balls(
             table.assign(**dict(zip(columns, values[method].T, strict=True)))
         )
         out[method] = add_fuzzy_outputs(obs, spaces).assign(white_balance=method)
+    return out
+
+
+def _measure_image(item: tuple) -> np.ndarray:
+    """One image of :func:`white_balanced_observations`: ``(dataset, image, circles (n, 3) px,
+    methods, hough)`` → the mean colours (methods, n, 6): HSV then Lab, per found ball."""
+    name, image_name, circles, methods, hough = item
+    image = registry.load_image(name, image_name)
+    detections = vision_balls.find_balls(image, **hough)
+    out = np.empty((len(methods), len(circles), 6))
+    for m, method in enumerate(methods):
+        balance = estimate_white_balance(image, method, detections)
+        for i, circle in enumerate(circles):
+            for space, part in (("hsv", slice(0, 3)), ("lab", slice(3, 6))):
+                out[m, i, part] = vision_balls.mean_colour(
+                    image, circle, space, white_balance=balance
+                )
     return out
 
 
