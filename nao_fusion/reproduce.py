@@ -256,9 +256,12 @@ def _join_consecutive_streams(cell) -> None:
     joined = [outputs[0]]
     for output in outputs[1:]:
         last = joined[-1]
-        if output.get("output_type") == "stream" == last.get("output_type") and output.get(
-            "name"
-        ) == last.get("name"):
+        same_stream = (
+            output.get("output_type") == "stream"
+            and last.get("output_type") == "stream"
+            and output.get("name") == last.get("name")
+        )
+        if same_stream:
             last["text"] += output["text"]
         else:
             joined.append(output)
@@ -627,7 +630,7 @@ def reproduce(
     quick: bool = False,
     only: Sequence[str] | None = None,
     out: Path | None = None,
-    jobs: int = 1,
+    jobs: int | None = 1,
 ) -> Path:
     """Build the datasets, execute the notebooks, merge the claims.
 
@@ -644,9 +647,9 @@ def reproduce(
         Directory receiving ``notebooks/`` (the executed notebooks) and ``figures/``. Default:
         the repository itself for a full run, a fresh temporary directory for a quick run (the
         committed outputs are never overwritten by a quick run).
-    jobs : int
+    jobs : int or None
         Notebooks executed side by side, the longest first (:func:`start_order`); 1 (default):
-        one after the other, in order. The outputs are the same either way. The overview always
+        one after the other, in order; None: one per core. The outputs are the same either way. The overview always
         runs alone, last. On two cores, side by side saves little (docs/design.md §4.52):
         the long notebooks already use both.
 
