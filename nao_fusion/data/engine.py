@@ -143,8 +143,8 @@ def cluster_client(
 #: Variables of Dask's ``distributed.nanny.pre-spawn-environ`` that a local cluster's workers
 #: start without (None unsets one). ``MALLOC_TRIM_THRESHOLD_=65536`` makes glibc hand freed
 #: memory back to the system at once; our tasks allocate and free whole images, which it then
-#: maps again page by page: building the white-balanced observations of ``balls`` on two
-#: workers took 74 s and 145 s of CPU with it, 50 s and 98 s without (docs/design.md §4.53).
+#: maps again page by page: measuring the white-balanced observations of ``balls`` on two
+#: workers took 25 and 29 s of system CPU with it, 6 and 5 s without (docs/design.md §4.53).
 WORKER_ENVIRONMENT = {"MALLOC_TRIM_THRESHOLD_": None}
 
 
