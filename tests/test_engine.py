@@ -55,10 +55,10 @@ def test_a_failed_task_is_named(cluster):
 def test_local_workers_keep_glibc_trimming_and_leave_this_process_environment(monkeypatch):
     """Workers start without Dask's MALLOC_TRIM_THRESHOLD_ (docs/design.md §4.53) but with its
     other settings, and the nanny's variables do not stay in this process's environment."""
-    for name in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "PYTHONHASHSEED"):
+    names = ["MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "PYTHONHASHSEED"]
+    for name in names:
         monkeypatch.delenv(name, raising=False)
     before = dict(os.environ)
-    names = ["MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "PYTHONHASHSEED"]
     seen = engine.map_tasks(os.getenv, names, workers=2)
     assert seen[0] is None and seen[1] == "1" and seen[2] is not None
     assert dict(os.environ) == before
