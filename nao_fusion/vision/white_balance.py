@@ -227,7 +227,8 @@ def _usable(image: np.ndarray, mask: np.ndarray | None, argument: str, minimum: 
     keep = np.maximum(np.maximum(image[..., 0], image[..., 1]), image[..., 2]) < _CLIPPED
     if mask is not None:
         keep &= _check_mask(mask, image.shape[:2], argument)
-    px = image[keep]
+    # the same rows, in the same order, as image[keep], in about half the time
+    px = image.reshape(-1, 3)[np.flatnonzero(keep)]
     if px.shape[0] < minimum:
         raise ValueError(
             f"{argument}: {px.shape[0]} unclipped pixels, fewer than the {minimum} "
