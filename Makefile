@@ -108,9 +108,10 @@ notebooks: venv
 
 # One pytest session for all three: the browser tests (an xdist group, so they share one worker,
 # one server and one browser) mostly wait on JupyterLab and Chromium, and the other worker runs
-# unit tests and notebooks meanwhile (docs/design.md §4.54); the notebooks, the longest single
-# tests, are handed out first, so that none is left running alone at the end. The quick-mode variables reach the
-# unit tests too, which set or clear them themselves where they matter.
+# unit tests and notebooks meanwhile (docs/design.md §4.54). The notebooks, the longest single
+# tests, are named first, so that xdist hands them out first and none is left running alone at
+# the end. The quick-mode variables reach the unit tests too, which set or clear them
+# themselves where they matter.
 test: lint quick-data
 	NAO_FUSION_QUICK=1 NAO_FUSION_BATCH=1 $(PY) -m pytest -n $(PYTEST_WORKERS) --dist loadgroup \
 	  --doctest-modules --nbmake --nbmake-timeout=1200 notebooks nao_fusion tests

@@ -47,7 +47,7 @@ EXPLORER_MS = 180_000
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.xdist_group("browser"),  # one worker: one server and one browser (§4.54)
+    pytest.mark.xdist_group("browser"),  # one worker, one server, one browser (design §4.54)
     pytest.mark.skipif(
         CHROMIUM is None,
         reason="Chromium is not installed (Debian package `chromium`; `make system-deps` "
