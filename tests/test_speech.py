@@ -178,6 +178,22 @@ def test_recognition_does_not_depend_on_what_was_heard_before():
 
 
 @needs_espeak
+def test_a_pass_does_not_depend_on_the_utterance_heard_before():
+    # one priming pass did not always wash out what the utterance before left in the front
+    # end (seen: this phone loop's score moved by 0.1 nats); each utterance starts afresh
+    rec = recognition.Recogniser()
+    command = rec.decoder_audio(*reversed(synthesis.synthesise("find the red ball", "en-us", 175)))
+    before = synthesis.synthesise("nao please find the purple ball", "en-us+f3", 140)
+    other = rec.decoder_audio(*reversed(before))
+    decoder = recognition._decoder(True, 1.12)
+    recognition._prime(decoder, command)
+    first = recognition._phone_loop_score(decoder, command)
+    recognition._prime(decoder, other)
+    recognition._prime(decoder, command)
+    assert recognition._phone_loop_score(decoder, command) == first
+
+
+@needs_espeak
 def test_trials_do_not_depend_on_the_number_of_workers():
     from nao_fusion.studies import speech_commands as sc
 

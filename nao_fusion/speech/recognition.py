@@ -267,7 +267,14 @@ def _decode(decoder, pcm: bytes, grammar: str) -> None:
 
 def _prime(decoder, pcm: bytes) -> None:
     """The first, priming pass of :func:`_decode`: a one-word search over ``pcm``, after which
-    the decoder's cepstral-mean estimate is that of ``pcm`` alone."""
+    the decoder's cepstral-mean estimate is that of ``pcm`` alone.
+
+    The front end is first reset to its state in a new decoder (``reinit_feat``, 0.2 ms): one
+    pass does not always wash out what the utterance before left in it (seen: a phone loop's
+    score 0.1 nats off after another utterance), so without the reset a result could depend
+    on the utterances a process had heard before (docs/design.md §4.45).
+    """
+    decoder.reinit_feat()
     if decoder.get_fsg("priming") is None:
         decoder.add_jsgf_string("priming", _PRIMING_GRAMMAR)
     decoder.activate_search("priming")
