@@ -182,9 +182,10 @@ def test_a_pass_does_not_depend_on_the_utterance_heard_before():
     # one priming pass did not always wash out what the utterance before left in the front
     # end (seen: this phone loop's score moved by 0.1 nats); each utterance starts afresh
     rec = recognition.Recogniser()
-    command = rec.decoder_audio(*reversed(synthesis.synthesise("find the red ball", "en-us", 175)))
-    before = synthesis.synthesise("nao please find the purple ball", "en-us+f3", 140)
-    other = rec.decoder_audio(*reversed(before))
+    rate, samples = synthesis.synthesise("find the red ball", "en-us", 175)
+    command = rec.decoder_audio(samples, rate)
+    rate, samples = synthesis.synthesise("nao please find the purple ball", "en-us+f3", 140)
+    other = rec.decoder_audio(samples, rate)
     decoder = recognition._decoder(True, 1.12)
     recognition._prime(decoder, command)
     first = recognition._phone_loop_score(decoder, command)

@@ -254,9 +254,10 @@ def _decode(decoder, pcm: bytes, grammar: str) -> None:
     before it and on the order of a batch. The first pass starts from a reset front end
     (:func:`_prime`), so the estimate after it is a function of that utterance only; the
     second pass, the one kept, is therefore a pure function of the audio — the utterance's
-    own cepstral mean, as batch CMN intends (docs/design.md §4.45). The first pass runs a one-word grammar: the estimate is the
-    acoustic front end's, whatever the search (the kept pass is the same, byte for byte, as
-    after a first pass with the full grammar), and the small search costs less.
+    own cepstral mean, as batch CMN intends (docs/design.md §4.45). The first pass runs a
+    one-word grammar: the estimate is the acoustic front end's, whatever the search (the
+    kept pass is the same, byte for byte, as after a first pass with the full grammar), and
+    the small search costs less.
     """
     _prime(decoder, pcm)
     _search(decoder, grammar)
