@@ -86,14 +86,12 @@ def main() -> None:
             print(row + "| – | – | – |")
             continue
         heard_words = alignment(pcm, heard, e["warp"])
-        (s0, e0), (s1, e1) = (
-            colour_span(true_words, colour_words),
-            colour_span(heard_words, colour_words),
-        )
-        shift = max(abs(s0 - s1), abs(e0 - e1))
+        said_start, said_end = colour_span(true_words, colour_words)
+        heard_start, heard_end = colour_span(heard_words, colour_words)
+        shift = max(abs(said_start - heard_start), abs(said_end - heard_end))
         print(
             row + f"| {frames(true_words, 'the')} / {frames(heard_words, 'the')} "
-            f"| {e0 - s0 + 1} / {e1 - s1 + 1} | {shift} |",
+            f"| {said_end - said_start + 1} / {heard_end - heard_start + 1} | {shift} |",
             flush=True,
         )
 
