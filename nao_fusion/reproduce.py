@@ -335,6 +335,10 @@ def _environment(values: dict[str, str | None]) -> Iterator[None]:
 #: kernel that hangs (seen once on an interactive-widget cell under load) fails the run
 #: instead of stalling it.
 CELL_TIMEOUT_S = 900
+#: What nbclient raises when a kernel exits before its first reply, the port race of Jupyter's
+#: kernel start (docs/design.md §4.55), and how many times such a kernel is started again.
+KERNEL_DIED_AT_START = "Kernel died before replying to kernel_info"
+KERNEL_START_RETRIES = 2
 
 
 def execute_notebook(path: Path, output: Path) -> None:
@@ -344,10 +348,16 @@ def execute_notebook(path: Path, output: Path) -> None:
     output is stripped (:func:`strip_run_metadata`) whether execution succeeds or fails, so a
     failed notebook can be read at ``output``.
 
+    A kernel that dies before it replies (:data:`KERNEL_DIED_AT_START`: it lost the race for
+    its ports to another process, docs/design.md §4.55) is started again, at most
+    :data:`KERNEL_START_RETRIES` times; no cell has run then, so nothing runs twice.
+
     Raises
     ------
     papermill.PapermillExecutionError
         A cell raised; ``output`` holds the notebook up to and including that cell.
+    RuntimeError
+        The kernel died at start every time.
     """
     import nbformat
     import papermill
@@ -361,15 +371,21 @@ def execute_notebook(path: Path, output: Path) -> None:
     no_dash = _NoDashComm()
     papermill_log.addFilter(no_dash)
     try:
-        papermill.execute_notebook(
-            str(path),
-            str(output),
-            cwd=str(Path(path).parent),
-            progress_bar=False,
-            kernel_name=KERNEL_NAME,
-            config=kernel_config,
-            execution_timeout=CELL_TIMEOUT_S,
-        )
+        for attempt in range(KERNEL_START_RETRIES + 1):
+            try:
+                papermill.execute_notebook(
+                    str(path),
+                    str(output),
+                    cwd=str(Path(path).parent),
+                    progress_bar=False,
+                    kernel_name=KERNEL_NAME,
+                    config=kernel_config,
+                    execution_timeout=CELL_TIMEOUT_S,
+                )
+                break
+            except RuntimeError as error:
+                if KERNEL_DIED_AT_START not in str(error) or attempt == KERNEL_START_RETRIES:
+                    raise
     finally:
         papermill_log.removeFilter(no_dash)
         if output.exists():
