@@ -9,38 +9,23 @@ docs/design.md §4.55.
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
 
-import nbformat
 import pytest
+from _kernels import kernel_that_dies_at_start, one_cell_notebook
 
 from nao_fusion import config
 
 pytestmark = pytest.mark.slow
 
 
-def _notebook(path, source: str, kernel: str) -> None:
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(source)]
-    nb.metadata["kernelspec"] = {"name": kernel, "display_name": kernel, "language": "python"}
-    nbformat.write(nb, path)
-
-
 def test_a_kernel_that_dies_at_start_is_run_again_and_a_failing_cell_is_not(tmp_path):
-    spec = tmp_path / "share" / "kernels" / "dies-at-start"
-    spec.mkdir(parents=True)
-    argv = [sys.executable, "-c", "raise SystemExit(1)", "{connection_file}"]
-    (spec / "kernel.json").write_text(
-        json.dumps({"argv": argv, "display_name": "dies at start", "language": "python"})
-    )
-    _notebook(tmp_path / "dies.ipynb", "1 + 1", "dies-at-start")
-    _notebook(tmp_path / "raises.ipynb", "raise ValueError('a real error')", "nao-fusion")
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
-    jupyter_path = [str(tmp_path / "share"), os.environ.get("JUPYTER_PATH", "")]
-    env["JUPYTER_PATH"] = os.pathsep.join(p for p in jupyter_path if p)
+    env["JUPYTER_PATH"] = kernel_that_dies_at_start(tmp_path)
+    one_cell_notebook(tmp_path / "dies.ipynb", "1 + 1", "dies-at-start")
+    one_cell_notebook(tmp_path / "raises.ipynb", "raise ValueError('a real error')", "nao-fusion")
     settings = str(config.REPO_ROOT / "pyproject.toml")
     notebooks = [str(tmp_path / "dies.ipynb"), str(tmp_path / "raises.ipynb")]
     plain = ["-p", "no:cacheprovider", "-p", "no:xdist", "-q", "-rR"]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from _kernels import kernel_that_dies_at_start, one_cell_notebook
 
 from nao_fusion import cli, config, reproduce
 
@@ -510,29 +511,14 @@ def test_every_notebook_is_in_the_readme_map_and_the_overview():
         assert in_overview[name] == in_readme[name], f"{name}: notebook 00 and README differ"
 
 
-def _counting_notebook(path: Path, source: str, kernel: str) -> None:
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(source)]
-    nb.metadata["kernelspec"] = {"name": kernel, "display_name": kernel, "language": "python"}
-    nbformat.write(nb, path)
-
-
 @pytest.mark.slow
 def test_a_kernel_that_dies_at_start_is_started_again_and_a_failing_cell_is_not_run_again(
     tmp_path, monkeypatch
 ):
     starts, cells = tmp_path / "starts.txt", tmp_path / "cells.txt"
-    spec = tmp_path / "share" / "kernels" / "dies-at-start"
-    spec.mkdir(parents=True)
-    dies = f"open({str(starts)!r}, 'a').write('x'); raise SystemExit(1)"
-    (spec / "kernel.json").write_text(
-        json.dumps(
-            {"argv": [sys.executable, "-c", dies, "{connection_file}"], "language": "python"}
-        )
-    )
-    jupyter_path = [str(tmp_path / "share"), os.environ.get("JUPYTER_PATH", "")]
-    monkeypatch.setenv("JUPYTER_PATH", os.pathsep.join(p for p in jupyter_path if p))
-    _counting_notebook(tmp_path / "dies.ipynb", "1 + 1", "dies-at-start")
+    count_start = f"open({str(starts)!r}, 'a').write('x')"
+    monkeypatch.setenv("JUPYTER_PATH", kernel_that_dies_at_start(tmp_path, count_start))
+    one_cell_notebook(tmp_path / "dies.ipynb", "1 + 1", "dies-at-start")
     monkeypatch.setattr(reproduce, "KERNEL_NAME", "dies-at-start")
     with pytest.raises(RuntimeError, match=reproduce.KERNEL_DIED_AT_START):
         reproduce.execute_notebook(tmp_path / "dies.ipynb", tmp_path / "out_dies.ipynb")
@@ -543,7 +529,7 @@ def test_a_kernel_that_dies_at_start_is_started_again_and_a_failing_cell_is_not_
 
     monkeypatch.setattr(reproduce, "KERNEL_NAME", "nao-fusion")
     raises = f"open({str(cells)!r}, 'a').write('x'); raise ValueError('a real error')"
-    _counting_notebook(tmp_path / "raises.ipynb", raises, "nao-fusion")
+    one_cell_notebook(tmp_path / "raises.ipynb", raises, "nao-fusion")
     with pytest.raises(papermill.PapermillExecutionError, match="a real error"):
         reproduce.execute_notebook(tmp_path / "raises.ipynb", tmp_path / "out_raises.ipynb")
     assert cells.read_text() == "x"  # one run, not three
