@@ -666,8 +666,8 @@ def reproduce(
     jobs : int or None
         Notebooks executed side by side, the longest first (:func:`start_order`); 1 (default):
         one after the other, in order; None: one per core. The outputs are the same either
-        way. The overview always runs alone, last. On two cores, side by side saves little (docs/design.md §4.52):
-        the long notebooks already use both.
+        way. The overview always runs alone, last. On two cores, side by side saves little
+        (docs/design.md §4.52): the long notebooks already use both.
 
     Returns
     -------
