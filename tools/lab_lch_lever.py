@@ -38,7 +38,7 @@ import colorsys
 import numpy as np
 
 from nao_fusion.core import colours, rulebases
-from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+from nao_fusion.core.fuzzy import LinguisticVariable, SugenoSystem
 from nao_fusion.data import naming
 from nao_fusion.studies import naming_fit
 
@@ -48,6 +48,8 @@ LIGHTNESS = {"crossovers": (15.0, 55.0), "half_widths": (5.0, 12.0)}
 #: Calibration colour whose names place each hue label (the "from the names" start).
 HUE_LABEL_COLOUR = {"magenta": "pink"}
 MAX_ITERATIONS = 6
+#: The shipped HSV base's hue variable: the labels every LCh start keeps.
+HSV_HUE = rulebases.load("hsv").variables[0]
 
 
 def to_lch(image, *, order: str = "rgb") -> np.ndarray:
@@ -74,7 +76,7 @@ def _register_lch() -> None:
     naming_fit._MIN_SUPPORT[SPACE] = naming_fit._MIN_SUPPORT["lab"]
     naming_fit.MERGE_ALONG[SPACE] = None
     load, fit = rulebases.load, naming_fit.fit_rule_base
-    reader = SugenoSystem(_start_mapped(), ["h is red -> red"], name=SPACE, space=SPACE)
+    reader = SugenoSystem(_start_mapped(), ["H is red -> red"], name=SPACE, space=SPACE)
     naming_fit.rulebases.load = lambda name: reader if name == SPACE else load(name)
 
     def fit_rule_base(space, calibration=None, **kw):
@@ -86,19 +88,11 @@ def _register_lch() -> None:
 
 
 def _hue_variable(crossovers, half_widths) -> LinguisticVariable:
-    labels = rulebases.load("hsv").variables[0].labels
-    terms = {}
-    for k, label in enumerate(labels):
-        ends = (
-            crossovers[k - 1] - half_widths[k - 1],
-            crossovers[k - 1] + half_widths[k - 1],
-            crossovers[k] - half_widths[k],
-            crossovers[k] + half_widths[k],
-        )
-        terms[label] = MembershipFunction(
-            "circular_trapezoid", tuple(float(v % 360.0) for v in ends), 360.0
-        )
-    return LinguisticVariable("h", terms, "degree", (0.0, 360.0), True)
+    """HSV's hue labels as a circular partition with these crossovers (in order round the
+    circle from the first) and ramp half-widths, built as the fit builds its variables."""
+    unwrapped = np.rad2deg(np.unwrap(np.deg2rad(crossovers)))
+    theta = np.r_[unwrapped[0], np.diff(unwrapped), half_widths]
+    return naming_fit.partition_variables([HSV_HUE], theta)[0]
 
 
 def _chroma_lightness() -> list[LinguisticVariable]:
@@ -119,8 +113,7 @@ def _lch_hue_of_hsv_hue(hue_deg: float) -> float:
 
 def _start_mapped() -> list[LinguisticVariable]:
     """HSV's hue crossovers, each ramp end mapped to LCh hue."""
-    hsv_hue = rulebases.load("hsv").variables[0]
-    crossovers, half_widths = naming_fit._variable_start(hsv_hue)
+    crossovers, half_widths = naming_fit._variable_start(HSV_HUE)
     xs, ws = [], []
     for x, w in zip(crossovers, half_widths, strict=True):
         low, high = _lch_hue_of_hsv_hue(x - w), _lch_hue_of_hsv_hue(x + w)
@@ -132,7 +125,7 @@ def _start_mapped() -> list[LinguisticVariable]:
 
 def _start_from_names(calibration) -> list[LinguisticVariable]:
     """Crossovers halfway between adjacent colours' circular median hues."""
-    labels = rulebases.load("hsv").variables[0].labels
+    labels = HSV_HUE.labels
     hue = np.deg2rad(to_lch(naming.rgb_array(calibration))[:, 0])
     truth = calibration["truth"].to_numpy()
     medians = []
