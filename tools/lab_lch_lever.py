@@ -38,7 +38,7 @@ import colorsys
 import numpy as np
 
 from nao_fusion.core import colours, rulebases
-from nao_fusion.core.fuzzy import LinguisticVariable, SugenoSystem
+from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
 from nao_fusion.data import naming
 from nao_fusion.studies import naming_fit
 
@@ -76,7 +76,7 @@ def _register_lch() -> None:
     naming_fit._MIN_SUPPORT[SPACE] = naming_fit._MIN_SUPPORT["lab"]
     naming_fit.MERGE_ALONG[SPACE] = None
     load, fit = rulebases.load, naming_fit.fit_rule_base
-    reader = SugenoSystem(_start_mapped(), ["H is red -> red"], name=SPACE, space=SPACE)
+    reader = SugenoSystem(_start_mapped(), ["h is red -> red"], name=SPACE, space=SPACE)
     naming_fit.rulebases.load = lambda name: reader if name == SPACE else load(name)
 
     def fit_rule_base(space, calibration=None, **kw):
@@ -88,11 +88,24 @@ def _register_lch() -> None:
 
 
 def _hue_variable(crossovers, half_widths) -> LinguisticVariable:
-    """HSV's hue labels as a circular partition with these crossovers (in order round the
-    circle from the first) and ramp half-widths, built as the fit builds its variables."""
-    unwrapped = np.rad2deg(np.unwrap(np.deg2rad(crossovers)))
-    theta = np.r_[unwrapped[0], np.diff(unwrapped), half_widths]
-    return naming_fit.partition_variables([HSV_HUE], theta)[0]
+    """HSV's hue labels as circular trapezoids with these crossovers and ramp half-widths.
+
+    Built directly, not through ``naming_fit.partition_variables``: that one rebuilds the
+    crossovers by a cumulative sum, whose last-digit differences move Powell's path enough to
+    change the table (0.804 became 0.805 when tried)."""
+    labels = HSV_HUE.labels
+    terms = {}
+    for k, label in enumerate(labels):
+        ends = (
+            crossovers[k - 1] - half_widths[k - 1],
+            crossovers[k - 1] + half_widths[k - 1],
+            crossovers[k] - half_widths[k],
+            crossovers[k] + half_widths[k],
+        )
+        terms[label] = MembershipFunction(
+            "circular_trapezoid", tuple(float(v % 360.0) for v in ends), 360.0
+        )
+    return LinguisticVariable("h", terms, "degree", (0.0, 360.0), True)
 
 
 def _chroma_lightness() -> list[LinguisticVariable]:
