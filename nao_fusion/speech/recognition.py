@@ -57,7 +57,9 @@ import collections
 import functools
 import hashlib
 import itertools
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -222,9 +224,10 @@ _PHONE_LOOP = "phone_loop"
 
 
 @functools.cache
-def _decoder(wide: bool, warp: float = 1.0):
-    """One PocketSphinx decoder per process, beam setting and frequency-warp factor (loading
-    the model takes ~0.3 s)."""
+def _decoder(wide: bool, warp: float = 1.0, mllr: tuple[str, str] | None = None):
+    """One PocketSphinx decoder per process, beam setting, frequency-warp factor and MLLR
+    transform (``(path, digest of its content)``, so that a rewritten file gets a new
+    decoder; loading the model takes ~0.3 s)."""
     import pocketsphinx
 
     kwargs = {"lm": None, "loglevel": "FATAL", "bestpath": True}
@@ -232,6 +235,8 @@ def _decoder(wide: bool, warp: float = 1.0):
         kwargs.update(_WIDE_BEAMS)
     if warp != 1.0:
         kwargs.update(warp_type="inverse_linear", warp_params=repr(float(warp)))
+    if mllr is not None:
+        kwargs["mllr"] = mllr[0]
     decoder = pocketsphinx.Decoder(**kwargs)
     for word, phones in EXTRA_PRONUNCIATIONS.items():
         decoder.add_word(word, phones)
@@ -302,11 +307,11 @@ def _phone_loop_score(decoder, pcm: bytes) -> float:
     return decoder.get_logmath().log(hyp.score) * _NATS_PER_SCORE_UNIT
 
 
-#: The results of the last decoding passes, by (pass, warp factor, [grammar,] audio digest).
-#: Every pass is a function of its audio alone (:func:`_decode`), so settings that share one
-#: (the unwarped N-best posterior and the warp search at α = 1 decode the same utterance
-#: alike) compute it once per process. A few entries: the settings of one utterance run
-#: one after the other.
+#: The results of the last decoding passes, by (pass, warp factor, MLLR transform, [grammar,]
+#: audio digest). Every pass is a function of its audio alone (:func:`_decode`), so settings
+#: that share one (the unwarped N-best posterior and the warp search at α = 1 decode the same
+#: utterance alike) compute it once per process. A few entries: the settings of one
+#: utterance run one after the other.
 _PASSES: collections.OrderedDict = collections.OrderedDict()
 _PASSES_KEPT = 32
 
@@ -366,6 +371,11 @@ class Recogniser:
         ``"rescored"`` only: the frequency-warp factors searched per utterance (VTLN, see the
         module docstring), each in [0.5, 2]; ``(1.0,)`` decodes unwarped (no VTLN). Default
         :data:`WARPS`.
+    mllr : path or None
+        ``"rescored"`` only: a speaker's MLLR transform of the acoustic model
+        (:mod:`nao_fusion.speech.adaptation`) that every pass decodes with; None (the
+        default) decodes with the model as shipped. Measured, not adopted (docs/design.md
+        §4.56).
     """
 
     def __init__(
@@ -378,6 +388,7 @@ class Recogniser:
         seed: int = 0,
         out_of_grammar_fit: float | None = OUT_OF_GRAMMAR_FIT,
         warps: tuple[float, ...] = WARPS,
+        mllr: str | os.PathLike | None = None,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
@@ -400,6 +411,21 @@ class Recogniser:
                 f"warps: expected distinct warp factors in [0.5, 2] (1.0: no warp), got {warps!r}"
             )
         self.warps = warps
+        self._mllr = None
+        if mllr is not None:
+            if method != "rescored":
+                raise ValueError(f"mllr: only the 'rescored' method adapts, got {method!r}")
+            from nao_fusion.speech import adaptation
+
+            path = Path(mllr)
+            try:
+                content = path.read_bytes()
+                adaptation.MllrTransform.parse(content.decode())
+            except (OSError, UnicodeDecodeError, ValueError) as error:
+                raise ValueError(
+                    f"mllr: expected an MLLR transform file, got {str(mllr)!r} ({error})"
+                ) from None
+            self._mllr = (str(path.resolve()), hashlib.sha256(content).hexdigest())
         self.commands = registered_commands() if commands is None else tuple(commands)
         if not self.commands or not all(isinstance(c, Command) for c in self.commands):
             raise TypeError("commands: expected a non-empty tuple of Command")
@@ -468,16 +494,16 @@ class Recogniser:
         """:meth:`phrase_scores` under the frequency warp ``warp``, then (``phone_loop``) the
         free phone loop's log-likelihood (nats; :func:`_phone_loop_score`; NaN otherwise)
         and the utterance's frames."""
-        decoder = _decoder(True, warp)
+        decoder = _decoder(True, warp, self._mllr)
         digest = hashlib.sha256(pcm).digest()
-        key = ("aligned", warp, self.grammar, digest)
+        key = ("aligned", warp, self._mllr, self.grammar, digest)
         decoded_now = key not in _PASSES
         scores, frames = _remembered(key, lambda: self._nbest_scores(decoder, pcm))
         if not phone_loop:
             return scores.copy(), np.nan, frames
         # right after this decode the decoder needs no priming pass
         score_loop = _phone_loop_score if decoded_now else _primed_loop_score
-        loop = _remembered(("loop", warp, digest), lambda: score_loop(decoder, pcm))
+        loop = _remembered(("loop", warp, self._mllr, digest), lambda: score_loop(decoder, pcm))
         return scores.copy(), loop, frames
 
     def _nbest_scores(self, decoder, pcm: bytes) -> tuple[np.ndarray, int]:
@@ -545,7 +571,8 @@ class Recogniser:
         digest = hashlib.sha256(pcm).digest()
         loops = [
             _remembered(
-                ("loop", warp, digest), lambda w=warp: _primed_loop_score(_decoder(True, w), pcm)
+                ("loop", warp, self._mllr, digest),
+                lambda w=warp: _primed_loop_score(_decoder(True, w, self._mllr), pcm),
             )
             for warp in self.warps
         ]

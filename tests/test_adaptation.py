@@ -1,0 +1,191 @@
+"""Tests of nao_fusion.speech.adaptation: the model as read, the features and senone scores
+against PocketSphinx's own (its ``senlogdir`` scores are the oracle), and MLLR estimation
+(the identity changes nothing; an estimate raises PocketSphinx's own likelihood of the
+adaptation utterances)."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+
+from nao_fusion.speech import adaptation as ad
+from nao_fusion.speech import recognition, synthesis
+
+pytest.importorskip("pocketsphinx")
+
+VOICE, SPEED = "en-gb-x-gbclan", 150  # a development voice whose brown is heard as blue
+
+
+@pytest.fixture(scope="module")
+def model():
+    return ad.AcousticModel.load()
+
+
+@pytest.fixture(scope="module")
+def utterances():
+    rec = recognition.Recogniser(warps=(1.0,))
+    out = {}
+    for text in (
+        "nao please find the red ball",
+        "find the green ball",
+        "nao find the purple ball",
+        "nao please find the brown ball",
+    ):
+        rate, samples = synthesis.synthesise(text, VOICE, SPEED)
+        out[text] = rec.decoder_audio(samples, rate)
+    return out
+
+
+def test_the_model_is_the_wheels_ptm_model(model):
+    assert model.means.shape == (42, 3, 128, 13)
+    assert model.variances.shape == model.means.shape and model.variances.min() >= 1e-4
+    assert model.log_weights.shape == (3, 128, model.senone_codebook.size)
+    # every senone's weights are a distribution over its codebook, less what the 8-bit
+    # quantisation rounds away
+    total = np.exp(model.log_weights).sum(axis=1)
+    assert total.min() > 0.9 and total.max() < 1.01
+    # the context-independent senones come first, three per base phone
+    ci = np.arange(126)
+    assert np.array_equal(model.senone_codebook[ci], ci // 3)
+
+
+def test_features_are_pocketsphinx_deltas_after_live_cmn():
+    t = np.arange(20.0)
+    cep = np.tile(t[:, None], (1, 13)) + 1.0
+    cep[5, 0] = -1.0  # a frame of negative c0 is left as it is by live CMN
+    mean = np.full(13, 1.0)
+    f = ad.features(cep, mean)
+    assert f.shape == (20, 3, 13)
+    assert np.array_equal(f[:, 0][[4, 6]], cep[[4, 6]] - 1.0)
+    assert np.array_equal(f[5, 0], cep[5])
+    assert np.all(f[10:14, 1, 1] == 4.0)  # c_{t+2} − c_{t−2} on a ramp
+    assert np.all(f[10:14, 2, 1] == 0.0)  # and no curvature
+    assert f[0, 1, 1] == 2.0  # the first frame repeated at the edge: c_2 − c_0
+    with pytest.raises(ValueError, match="cepstra"):
+        ad.features(np.zeros((5, 12)), mean)
+    with pytest.raises(ValueError, match="cmn_mean"):
+        ad.features(cep, np.zeros(12))
+
+
+def _pocketsphinx_senone_scores(pcm: bytes, text: str, tmp_path) -> np.ndarray:
+    """PocketSphinx's own senone scores (every senone, every frame) of ``pcm`` decoded after a
+    priming pass, as ``align`` reads it: (T, n_senone), its units, 0 = the frame's best."""
+    import pocketsphinx
+
+    decoder = pocketsphinx.Decoder(
+        lm=None, loglevel="FATAL", senlogdir=str(tmp_path), compallsen=True
+    )
+    for word, phones in recognition.EXTRA_PRONUNCIATIONS.items():
+        decoder.add_word(word, phones)
+    recognition._prime(decoder, pcm)
+    for old in tmp_path.glob("*.sen"):
+        old.unlink()
+    decoder.set_align_text(text)
+    decoder.start_utt()
+    decoder.process_raw(pcm, full_utt=True)
+    decoder.end_utt()
+    (log,) = tmp_path.glob("*.sen")
+    data = log.read_bytes()
+    offset = data.index(b"endhdr\n") + len(b"endhdr\n") + 4
+    frames = []
+    while offset < len(data):
+        (n,) = struct.unpack_from("<h", data, offset)
+        frames.append(np.frombuffer(data, "<i2", n, offset + 2))
+        offset += 2 + 2 * n
+    return np.array(frames, dtype=np.float64)
+
+
+def test_senone_scores_agree_with_pocketsphinx(model, utterances, tmp_path):
+    """The oracle: PocketSphinx's scores of the same frames. Ours use its features (read back
+    by ``align``) and its top-4 densities; its weights are 8-bit and its sums integer, so
+    agreement is to a few of its units (0.1 nats each), and only if the frames line up."""
+    text = "nao please find the red ball"
+    pcm = utterances[text]
+    feats = ad.align(pcm, text).features
+    theirs = _pocketsphinx_senone_scores(pcm, text, tmp_path)
+    frames = [30, 100, 150, 200]
+
+    def gaps(shift: int) -> np.ndarray:
+        out = []
+        for t in frames:
+            ours = model.senone_log_likelihoods(feats[t + shift][None], top_n=4)[0]
+            ours = (ours.max() - ours) / ad.NATS_PER_SENONE_UNIT
+            best = np.argsort(theirs[t])[:50]  # the senones that matter to the search
+            out.append(np.abs(ours[best] - theirs[t][best]))
+        return np.concatenate(out)
+
+    aligned = gaps(0)
+    assert np.median(aligned) < 1.5 and aligned.max() < 8
+    assert np.median(gaps(1)) > 5 * np.median(aligned)  # a frame off is seen
+
+
+def test_mllr_file_round_trip_and_errors(tmp_path):
+    rng = np.random.default_rng(3)
+    t = ad.MllrTransform(rng.normal(size=(3, 13, 13)), rng.normal(size=(3, 13)))
+    back = ad.MllrTransform.parse(t.write(tmp_path / "t.mllr").read_text())
+    assert np.array_equal(back.A, t.A) and np.array_equal(back.b, t.b)
+    assert not (tmp_path / "t.mllr.partial").exists()
+    means = rng.normal(size=(2, 3, 4, 13))
+    expected = np.einsum("fij,cfkj->cfki", t.A, means) + t.b[None, :, None, :]
+    assert np.allclose(t.apply(means), expected)
+    with pytest.raises(ValueError, match="one class"):
+        ad.MllrTransform.parse("2 3 13")
+    with pytest.raises(ValueError, match="numbers"):
+        ad.MllrTransform.parse("1 3 x")
+
+
+def test_identity_transform_changes_no_recognition(utterances, tmp_path):
+    path = ad.MllrTransform.identity().write(tmp_path / "identity.mllr")
+    pcm = utterances["nao please find the brown ball"]
+    plain = recognition.Recogniser(warps=(1.0,)).phrase_scores(pcm)
+    same = recognition.Recogniser(warps=(1.0,), mllr=path).phrase_scores(pcm)
+    assert np.array_equal(plain, same)
+
+
+def test_estimated_transform_raises_pocketsphinx_likelihood(model, utterances, tmp_path):
+    """Estimated on three utterances of a voice, the transform makes their own phrases more
+    likely to PocketSphinx (its N-best scores, not ours), and mends this voice's brown, heard
+    as blue without it."""
+    adapt = ["nao please find the red ball", "find the green ball", "nao find the purple ball"]
+    stats = ad.MllrStatistics.zeros(model)
+    for text in adapt:
+        stats = stats + ad.MllrStatistics.of_alignment(ad.align(utterances[text], text), model)
+    assert stats.frames > 600
+    path = stats.transform(model).write(tmp_path / "voice.mllr")
+    plain = recognition.Recogniser(warps=(1.0,))
+    adapted = recognition.Recogniser(warps=(1.0,), mllr=path)
+    phrases = [p for _, p in plain.phrases]
+    for text in adapt:
+        i = phrases.index(text)
+        assert adapted.phrase_scores(utterances[text])[i] > plain.phrase_scores(utterances[text])[i]
+    rate_pcm = utterances["nao please find the brown ball"]
+    assert plain._rescored(rate_pcm).colour == "blue"
+    assert adapted._rescored(rate_pcm).colour == "brown"
+
+
+def test_statistics_are_additive_and_need_data(model, utterances):
+    text = "find the green ball"
+    one = ad.MllrStatistics.of_alignment(ad.align(utterances[text], text), model)
+    two = one + one
+    assert two.frames == 2 * one.frames
+    assert np.allclose((two - one).first_order, one.first_order)
+    # each frame's posterior sums to 1 in each of the three streams
+    assert np.isclose(one.occupancy.sum(), 3 * one.frames)
+    with pytest.raises(ValueError, match="too little adaptation data"):
+        ad.MllrStatistics.zeros(model).transform(model)
+
+
+def test_bad_input_is_named(utterances, tmp_path):
+    pcm = utterances["find the green ball"]
+    with pytest.raises(ValueError, match="text"):
+        ad.align(pcm, "find the zzqx ball")
+    with pytest.raises(ValueError, match="mllr"):
+        recognition.Recogniser(mllr=tmp_path / "missing.mllr")
+    (tmp_path / "bad.mllr").write_text("1 3 13 0.5")
+    with pytest.raises(ValueError, match="mllr"):
+        recognition.Recogniser(mllr=tmp_path / "bad.mllr")
+    path = ad.MllrTransform.identity().write(tmp_path / "identity.mllr")
+    with pytest.raises(ValueError, match="mllr"):
+        recognition.Recogniser(method="grammar", mllr=path)
