@@ -48,8 +48,9 @@ def test_read_wav_any_format_to_mono_float(tmp_path):
 
 
 def test_bad_wav_files_are_typed_errors(tmp_path):
-    with pytest.raises(audio.WavError, match="no file"):
+    with pytest.raises(audio.WavError, match="no file") as missing:
         audio.read_wav(tmp_path / "missing.wav")
+    assert str(tmp_path / "missing.wav") in str(missing.value)  # the path as typed
     (tmp_path / "text.wav").write_text("not a wav file")
     with pytest.raises(audio.WavError, match="not a readable WAV"):
         audio.read_wav(tmp_path / "text.wav")

@@ -60,18 +60,18 @@ def read_wav(path) -> tuple[int, np.ndarray]:
     ------
     WavError
         The file is missing, not a WAV file, empty, shorter than 0.2 s, or its rate is below
-        8 kHz; the message names the file and the problem.
+        8 kHz; the message names the file as given and the problem.
     """
     from scipy.io import wavfile
 
     path = Path(path)
     if not path.is_file():
-        raise WavError(f"wav: no file {path.name!r} (expected a WAV file of a spoken command)")
+        raise WavError(f"wav: no file {str(path)!r} (expected a WAV file of a spoken command)")
     try:
         rate, data = wavfile.read(path)
     except (ValueError, OSError, EOFError) as error:
-        raise WavError(f"wav: {path.name!r} is not a readable WAV file ({error})") from None
-    return int(rate), _as_mono_float(data, rate, path.name)
+        raise WavError(f"wav: {str(path)!r} is not a readable WAV file ({error})") from None
+    return int(rate), _as_mono_float(data, rate, str(path))
 
 
 def _as_mono_float(data: np.ndarray, rate: int, name: str) -> np.ndarray:
