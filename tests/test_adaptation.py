@@ -189,3 +189,40 @@ def test_bad_input_is_named(utterances, tmp_path):
     path = ad.MllrTransform.identity().write(tmp_path / "identity.mllr")
     with pytest.raises(ValueError, match="mllr"):
         recognition.Recogniser(method="grammar", mllr=path)
+
+
+def test_adapted_trials_leave_each_command_out():
+    """The adapted protocol: one row per command of the recogniser, in its order; a command's
+    transform comes from its voice's other commands only (changing one command's transcript
+    changes the others' transforms, not its own). One task per voice: the table cannot depend
+    on ``jobs`` more than ``recognition_trials`` can (tests/test_speech.py)."""
+    from nao_fusion.studies import speech_commands as sc
+
+    grid = dict(voices=("en-us",), speeds=(175,), terms=("red", "purple", "brown"))
+    grid["carriers"] = recognition.CARRIERS[:1]
+    grid["settings"] = {sc.OURS: sc.SETTINGS[sc.OURS]}
+    trials = sc.recognition_trials(**grid)
+    one = sc.adapted_trials(trials)
+    assert list(one.columns) == list(trials.columns) and set(one["setting"]) == {sc.ADAPTED}
+    keys = ["voice", "speed_wpm", "carrier", "colour"]
+    assert one[keys].equals(trials[keys].reset_index(drop=True))
+    assert set(one["warp"]) == {1.0} and one["fit"].notna().all()
+    # the red command's own transcript does not enter its own transform
+    wrong = trials.copy()
+    red = (wrong["colour"] == "red").to_numpy()
+    wrong.loc[red, "text"] = "find the green ball"
+    changed = sc.adapted_trials(wrong)
+    assert changed.loc[red, "fit"].equals(one.loc[red, "fit"])
+    assert not changed.loc[~red, "fit"].equals(one.loc[~red, "fit"])
+    with pytest.raises(ValueError, match="two commands"):
+        sc.adapted_trials(trials[red])
+    with pytest.raises(TypeError, match="trials"):
+        sc.adapted_trials(trials.drop(columns="text"))
+
+
+def test_goal_verdict_needs_the_whole_interval():
+    from nao_fusion.studies import speech_commands as sc
+
+    assert sc.goal_verdict(0.97, 0.951, 0.95).startswith("met")
+    assert sc.goal_verdict(0.96, 0.90, 0.95).startswith("not established")
+    assert sc.goal_verdict(0.90, 0.85, 0.95) == "not met"

@@ -98,7 +98,7 @@ def _voice_trials(item: tuple) -> list[dict]:
                 warps = (1.0,) if key == "MLLR" else (command["warp"],)
                 adapted = recognition.Recogniser(warps=warps, mllr=path)
                 command["decided"][key] = adapted.recognise(*command["samples"])
-                recognition._decoder.cache_clear()  # one transform per utterance: no reuse
+                recognition.clear_decoders()  # one transform per utterance: no reuse
             for name in SETTINGS:
                 heard = command["decided"][name]
                 rows.append(

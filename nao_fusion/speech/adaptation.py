@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.special import logsumexp
 
 __all__ = [
     "AcousticModel",
@@ -176,6 +177,18 @@ class AcousticModel:
             raise ValueError(f"{path}: the senones of mdef and sendump do not match")
         return cls(means, variances, log_weights, codebook)
 
+    @functools.cached_property
+    def extended_means(self) -> np.ndarray:
+        """ξ = [μ, 1] of every Gaussian, (n_codebook · n_density, 3, 14), codebook-major."""
+        mu = self.means.transpose(0, 2, 1, 3).reshape(-1, STREAMS, CEPSTRA)
+        return np.concatenate([mu, np.ones((*mu.shape[:2], 1))], axis=-1)
+
+    @functools.cached_property
+    def extended_outer(self) -> np.ndarray:
+        """ξ ξᵀ of every Gaussian, flattened, (n_codebook · n_density, 3, 196)."""
+        xi = self.extended_means
+        return (xi[..., :, None] * xi[..., None, :]).reshape(*xi.shape[:2], -1)
+
     def density_log_likelihoods(self, feats: np.ndarray, codebooks: np.ndarray) -> np.ndarray:
         """log N(o_t; μ, Σ) of every density of codebook ``codebooks[t]``, per stream (nats).
 
@@ -190,10 +203,14 @@ class AcousticModel:
     def senone_log_likelihoods(self, feats: np.ndarray, top_n: int | None = None) -> np.ndarray:
         """log p(o_t | senone) of every senone at every frame, (T, n_senone), nats.
 
-        ``top_n``: as PocketSphinx, only the ``top_n`` densities of each codebook and stream
-        that score best on the frame enter the sum (its ``-topn``, 4 by default); None uses
-        all of them.
+        ``feats`` (T, 3, 13). ``top_n``: as PocketSphinx, only the ``top_n`` densities of each
+        codebook and stream that score best on the frame enter the sum (its ``-topn``, 4 by
+        default); None uses all of them. Every senone of every frame at once takes about
+        16 MB per frame: meant for a few frames (the check against PocketSphinx's scores).
         """
+        feats = np.asarray(feats, dtype=np.float64)
+        if feats.ndim != 3 or feats.shape[1:] != (STREAMS, CEPSTRA):
+            raise ValueError(f"feats: expected shape (T, {STREAMS}, {CEPSTRA}), got {feats.shape}")
         n_codebook = self.means.shape[0]
         dens = self.density_log_likelihoods(
             feats, np.broadcast_to(np.arange(n_codebook), (len(feats), n_codebook))
@@ -201,8 +218,6 @@ class AcousticModel:
         if top_n is not None:
             kth = np.sort(dens, axis=-1)[..., -top_n][..., None]
             dens = np.where(dens >= kth, dens, -np.inf)
-        from scipy.special import logsumexp
-
         per_senone = dens[:, self.senone_codebook]  # T, S, 3, K
         weights = self.log_weights.transpose(2, 0, 1)[None]  # 1, S, 3, K
         return logsumexp(per_senone + weights, axis=-1).sum(-1)
@@ -439,18 +454,19 @@ class MllrStatistics:
     def of_alignment(cls, alignment: Alignment, model: AcousticModel) -> MllrStatistics:
         """The E step on one aligned utterance: every frame's posterior over the densities of
         its senone's codebook, γ_t(k) ∝ w_{s,k} N(o_t; μ_k, Σ_k), per stream."""
-        from scipy.special import logsumexp
-
         keep = alignment.senones >= 0
         feats, senones = alignment.features[keep], alignment.senones[keep]
         codebooks = model.senone_codebook[senones]
         log_post = model.density_log_likelihoods(feats, codebooks)  # T, 3, K
         log_post = log_post + model.log_weights[:, :, senones].transpose(2, 0, 1)
         gamma = np.exp(log_post - logsumexp(log_post, axis=-1, keepdims=True))
-        one_hot = np.zeros((len(senones), model.means.shape[0]))
-        one_hot[np.arange(len(senones)), codebooks] = 1.0
-        occupancy = np.einsum("tc,tfk->cfk", one_hot, gamma)
-        first = np.einsum("tc,tfk,tfi->cfki", one_hot, gamma, feats)
+        n, (n_codebook, _, n_density, _) = len(senones), model.means.shape
+        one_hot = np.zeros((n, n_codebook))
+        one_hot[np.arange(n), codebooks] = 1.0
+        # sums over the frames of each codebook, as matrix products
+        occupancy = (one_hot.T @ gamma.reshape(n, -1)).reshape(n_codebook, STREAMS, n_density)
+        weighted = (gamma[..., None] * feats[:, :, None, :]).reshape(n, -1)
+        first = (one_hot.T @ weighted).reshape(model.means.shape)
         return cls(occupancy, first, int(keep.sum()))
 
     def __add__(self, other: MllrStatistics) -> MllrStatistics:
@@ -477,11 +493,16 @@ class MllrStatistics:
         ValueError
             Too little data for the 3 × 13 × 14 parameters (a singular system).
         """
-        mu = model.means
-        xi = np.concatenate([mu, np.ones((*mu.shape[:3], 1))], axis=-1)  # C, 3, K, 14
-        inv_var = 1.0 / model.variances  # C, 3, K, 13
-        g = np.einsum("cfk,cfki,cfkp,cfkq->fipq", self.occupancy, inv_var, xi, xi)
-        k = np.einsum("cfki,cfki,cfkp->fip", self.first_order, inv_var, xi)
+        xi, outer = model.extended_means, model.extended_outer  # (N, 3, 14), (N, 3, 196)
+        inv_var = (1.0 / model.variances).transpose(0, 2, 1, 3).reshape(-1, STREAMS, CEPSTRA)
+        occ = self.occupancy.transpose(0, 2, 1).reshape(-1, STREAMS)
+        first = self.first_order.transpose(0, 2, 1, 3).reshape(-1, STREAMS, CEPSTRA)
+        size = CEPSTRA + 1
+        # per stream, sums over the N Gaussians as matrix products
+        g = np.stack(
+            [((occ[:, f, None] * inv_var[:, f]).T @ outer[:, f]) for f in range(STREAMS)]
+        ).reshape(STREAMS, CEPSTRA, size, size)
+        k = np.stack([(first[:, f] * inv_var[:, f]).T @ xi[:, f] for f in range(STREAMS)])
         try:
             w = np.linalg.solve(g, k[..., None])[..., 0]  # 3, 13, 14
         except np.linalg.LinAlgError:

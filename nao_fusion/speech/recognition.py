@@ -74,6 +74,7 @@ __all__ = [
     "Command",
     "Recogniser",
     "Recognition",
+    "clear_decoders",
     "jsgf_grammar",
     "registered_commands",
 ]
@@ -244,6 +245,12 @@ def _decoder(wide: bool, warp: float = 1.0, mllr: tuple[str, str] | None = None)
     return decoder
 
 
+def clear_decoders() -> None:
+    """Drop every decoder this process keeps (each holds a model in memory): after a
+    recognition with an MLLR transform that will not be used again."""
+    _decoder.cache_clear()
+
+
 #: The grammar of the first, priming pass of :func:`_decode` (one word: a cheap search; the
 #: estimate it leaves does not depend on the search).
 _PRIMING_GRAMMAR = "#JSGF V1.0;\ngrammar priming;\npublic <priming> = ball;"
@@ -374,8 +381,8 @@ class Recogniser:
     mllr : path or None
         ``"rescored"`` only: a speaker's MLLR transform of the acoustic model
         (:mod:`nao_fusion.speech.adaptation`) that every pass decodes with; None (the
-        default) decodes with the model as shipped. Measured, not adopted (docs/design.md
-        §4.56).
+        default) decodes with the model as shipped. Notebook 08 adapts to each voice with
+        its other commands (docs/design.md §4.56).
     """
 
     def __init__(

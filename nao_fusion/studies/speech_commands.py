@@ -20,6 +20,7 @@ from nao_fusion.core import colours
 from nao_fusion.speech import recognition, synthesis
 
 __all__ = [
+    "ADAPTED",
     "HELD_OUT_SPEEDS",
     "HELD_OUT_VOICES",
     "OURS",
@@ -27,7 +28,9 @@ __all__ = [
     "SETTINGS",
     "SPEEDS",
     "VOICES",
+    "adapted_trials",
     "choose_out_of_grammar_fit",
+    "goal_verdict",
     "out_of_grammar_rates",
     "out_of_grammar_trials",
     "paired_settings",
@@ -48,6 +51,11 @@ HELD_OUT_SPEEDS: tuple[int, ...] = (130, 190)
 #: The name of our setting in :data:`SETTINGS` (the default
 #: :class:`~nao_fusion.speech.recognition.Recogniser`).
 OURS = "N-best posterior + VTLN (ours)"
+
+#: The speaker-adapted setting of :func:`adapted_trials` (docs/design.md §4.56): the N-best
+#: posterior on the model adapted to the voice by one MLLR transform, estimated without
+#: labels on the voice's other commands.
+ADAPTED = "N-best posterior + MLLR per voice"
 
 #: Recogniser settings compared: the naive grammar search, the same with a noise floor, the
 #: N-best posteriors over the registered phrases (noise floor, wide beams) without and with
@@ -83,6 +91,7 @@ def _trials_of(item: tuple) -> list[dict]:
                     "accepted_wrong": bool(heard.accepted and heard.colour != term),
                     "fit": _fit(heard),
                     "warp": heard.warp,
+                    "text": heard.text,
                 }
             )
     return rows
@@ -115,8 +124,9 @@ def recognition_trials(
         One row per (setting, voice, speed, carrier, colour): ``setting``, ``voice``,
         ``speed_wpm``, ``carrier``, ``colour``, ``heard`` (recognised colour or None),
         ``confidence``, ``accepted``, ``correct`` (heard == colour), ``accepted_wrong``,
-        ``fit`` and ``warp`` (:class:`~nao_fusion.speech.recognition.Recognition`); in
-        the order voice, speed, carrier, colour, setting.
+        ``fit``, ``warp`` and ``text`` (the phrase kept, None if none;
+        :class:`~nao_fusion.speech.recognition.Recognition`); in the order voice, speed,
+        carrier, colour, setting.
     """
     from nao_fusion.data.registry import run_jobs
 
@@ -141,8 +151,101 @@ def recognition_trials(
         "accepted_wrong",
         "fit",
         "warp",
+        "text",
     ]
     return pd.DataFrame([r for g in groups for r in g], columns=columns)
+
+
+def _adapted_of(item: tuple) -> list[dict]:
+    """One voice's commands, each recognised on the model adapted to the voice's others."""
+    import tempfile
+    from pathlib import Path
+
+    from nao_fusion.speech import adaptation
+
+    voice, commands = item
+    model = adaptation.AcousticModel.load()
+    plain = recognition.Recogniser(warps=(1.0,))
+    audio, stats = [], []
+    for speed, carrier, colour, text in commands:
+        rate, samples = synthesis.synthesise(carrier.replace("…", colour), voice, int(speed))
+        audio.append((samples, rate))
+        s = adaptation.MllrStatistics.zeros(model)  # nothing heard: nothing to learn from
+        if isinstance(text, str):
+            pcm = plain.decoder_audio(samples, rate)
+            s = adaptation.MllrStatistics.of_alignment(adaptation.align(pcm, text), model)
+        stats.append(s)
+    total = sum(stats, adaptation.MllrStatistics.zeros(model))
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
+        for i, (speed, carrier, colour, _) in enumerate(commands):
+            path = (total - stats[i]).transform(model).write(Path(tmp) / f"{i}.mllr")
+            heard = recognition.Recogniser(warps=(1.0,), mllr=path).recognise(*audio[i])
+            recognition.clear_decoders()  # one transform per command: never reused
+            rows.append(
+                {
+                    "setting": ADAPTED,
+                    "voice": voice,
+                    "speed_wpm": int(speed),
+                    "carrier": carrier,
+                    "colour": colour,
+                    "heard": heard.colour,
+                    "confidence": round(float(heard.confidence), 4),
+                    "accepted": bool(heard.accepted),
+                    "correct": heard.colour == colour,
+                    "accepted_wrong": bool(heard.accepted and heard.colour != colour),
+                    "fit": _fit(heard),
+                    "warp": heard.warp,
+                    "text": heard.text,
+                }
+            )
+    return rows
+
+
+def adapted_trials(trials: pd.DataFrame, *, jobs: int | None = 1) -> pd.DataFrame:
+    """Every command of ``trials`` recognised again, on the model adapted to its voice.
+
+    Speaker adaptation without labels, leave one out (docs/design.md §4.56): the phrase
+    :data:`OURS` kept for each command is its transcript; each command's utterance is
+    aligned to it and its MLLR statistics accumulated
+    (:mod:`nao_fusion.speech.adaptation`); each command is then recognised by the N-best
+    posterior (no warps) on the model moved by the transform of **the same voice's other
+    commands** (all speeds). So a rate is that of a robot that has heard this user's other
+    commands; no true colour is used. One task per voice, so the table does not depend on
+    ``jobs``. The confidence and fit thresholds are the recogniser's.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        :func:`recognition_trials` with the setting :data:`OURS`; every voice with at least
+        two commands.
+
+    Returns
+    -------
+    DataFrame
+        The columns of :func:`recognition_trials`, setting :data:`ADAPTED`, one row per
+        command of :data:`OURS`, in its order.
+    """
+    from nao_fusion.data.registry import run_jobs
+
+    if not isinstance(trials, pd.DataFrame) or "text" not in trials:
+        raise TypeError("trials: expected the DataFrame of recognition_trials")
+    ours = trials[trials["setting"] == OURS]
+    counts = ours.groupby("voice", sort=False).size()
+    if ours.empty or (counts < 2).any():
+        raise ValueError(
+            f"trials: expected the setting {OURS!r} with at least two commands per voice"
+        )
+    keys = ["speed_wpm", "carrier", "colour", "text"]
+    items = [
+        (voice, [tuple(r) for r in group[keys].itertuples(index=False)])
+        for voice, group in ours.groupby("voice", sort=False)
+    ]
+    groups = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
+    # back in the order of the trials (voice, speed, carrier, colour)
+    rows = {(r["voice"], r["speed_wpm"], r["carrier"], r["colour"]): r for g in groups for r in g}
+    order = ours[["voice", "speed_wpm", "carrier", "colour"]].itertuples(index=False)
+    return pd.DataFrame([rows[tuple(k)] for k in order], columns=list(trials.columns))
 
 
 #: Sentences outside the grammar, by kind: unrelated speech, and near misses that share the
@@ -365,6 +468,16 @@ def paired_settings(
         "fixed": int((pair[a] & ~pair[b]).sum()),
         "broken": int((~pair[a] & pair[b]).sum()),
     }
+
+
+def goal_verdict(rate: float, ci_low: float, goal: float) -> str:
+    """Whether a recognition ``rate`` with its interval's lower end ``ci_low`` meets ``goal``:
+    "met" only when the whole interval lies above it (docs/design.md §4.45)."""
+    if ci_low >= goal:
+        return "met: the whole interval lies above it"
+    if rate >= goal:
+        return "not established at this n: the rate reaches it, its interval does not"
+    return "not met"
 
 
 def _groups(trials: pd.DataFrame, by: tuple[str, ...]):
