@@ -78,23 +78,30 @@ def _trials_of(item: tuple) -> list[dict]:
         for name, rec in recognisers.items():
             heard = rec.recognise(samples, rate)
             rows.append(
-                {
-                    "setting": name,
-                    "voice": voice,
-                    "speed_wpm": int(speed),
-                    "carrier": carrier.replace("{colour}", "…"),
-                    "colour": term,
-                    "heard": heard.colour,
-                    "confidence": round(float(heard.confidence), 4),
-                    "accepted": bool(heard.accepted),
-                    "correct": heard.colour == term,
-                    "accepted_wrong": bool(heard.accepted and heard.colour != term),
-                    "fit": _fit(heard),
-                    "warp": heard.warp,
-                    "text": heard.text,
-                }
+                _trial_row(name, voice, speed, carrier.replace("{colour}", "…"), term, heard)
             )
     return rows
+
+
+def _trial_row(
+    setting: str, voice: str, speed, carrier: str, colour: str, heard: recognition.Recognition
+) -> dict:
+    """One row of :func:`recognition_trials` (``carrier`` with "…" for the colour)."""
+    return {
+        "setting": setting,
+        "voice": voice,
+        "speed_wpm": int(speed),
+        "carrier": carrier,
+        "colour": colour,
+        "heard": heard.colour,
+        "confidence": round(float(heard.confidence), 4),
+        "accepted": bool(heard.accepted),
+        "correct": heard.colour == colour,
+        "accepted_wrong": bool(heard.accepted and heard.colour != colour),
+        "fit": _fit(heard),
+        "warp": heard.warp,
+        "text": heard.text,
+    }
 
 
 def _fit(heard: recognition.Recognition) -> float:
@@ -182,23 +189,7 @@ def _adapted_of(item: tuple) -> list[dict]:
             path = (total - stats[i]).transform(model).write(Path(tmp) / f"{i}.mllr")
             heard = recognition.Recogniser(warps=(1.0,), mllr=path).recognise(*audio[i])
             recognition.clear_decoders()  # one transform per command: never reused
-            rows.append(
-                {
-                    "setting": ADAPTED,
-                    "voice": voice,
-                    "speed_wpm": int(speed),
-                    "carrier": carrier,
-                    "colour": colour,
-                    "heard": heard.colour,
-                    "confidence": round(float(heard.confidence), 4),
-                    "accepted": bool(heard.accepted),
-                    "correct": heard.colour == colour,
-                    "accepted_wrong": bool(heard.accepted and heard.colour != colour),
-                    "fit": _fit(heard),
-                    "warp": heard.warp,
-                    "text": heard.text,
-                }
-            )
+            rows.append(_trial_row(ADAPTED, voice, speed, carrier, colour, heard))
     return rows
 
 
