@@ -226,3 +226,20 @@ def test_goal_verdict_needs_the_whole_interval():
     assert sc.goal_verdict(0.97, 0.951, 0.95).startswith("met")
     assert sc.goal_verdict(0.96, 0.90, 0.95).startswith("not established")
     assert sc.goal_verdict(0.90, 0.85, 0.95) == "not met"
+
+
+def test_aligning_leaves_no_temporary_directory(tmp_path):
+    """The aligner's cepstrum logs live in a temporary directory removed when the process ends."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "from nao_fusion.speech import adaptation, recognition, synthesis\n"
+        "rate, x = synthesis.synthesise('find the red ball', 'en-us', 175)\n"
+        "pcm = recognition.Recogniser().decoder_audio(x, rate)\n"
+        "assert adaptation.align(pcm, 'find the red ball').senones.max() >= 0\n"
+    )
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    subprocess.run([sys.executable, "-c", script], env=env, check=True, timeout=120)
+    assert not list(tmp_path.glob("nao-fusion-mfc-*"))

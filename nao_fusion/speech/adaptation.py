@@ -275,15 +275,21 @@ def _read_mfc(path: Path) -> np.ndarray:
     return np.frombuffer(data, ">f4", count, 4).reshape(-1, CEPSTRA).astype(np.float64)
 
 
+#: The temporary directories the aligners log their cepstra into, removed when the process
+#: ends (``TemporaryDirectory``'s finaliser): kept here so that none is removed before.
+_LOG_DIRS: list[tempfile.TemporaryDirectory] = []
+
+
 @functools.cache
 def _aligner(warp: float, mllr: str | None):
     """One aligning decoder per process, warp factor and transform, logging its cepstra into
-    a directory of its own (removed with the process's temporary files)."""
+    a temporary directory of its own, removed when the process ends."""
     import pocketsphinx
 
     from nao_fusion.speech import recognition
 
-    log_dir = tempfile.mkdtemp(prefix="nao-fusion-mfc-")
+    _LOG_DIRS.append(tempfile.TemporaryDirectory(prefix="nao-fusion-mfc-"))
+    log_dir = _LOG_DIRS[-1].name
     kwargs = {"lm": None, "loglevel": "FATAL", "mfclogdir": log_dir}
     if warp != 1.0:
         kwargs.update(warp_type="inverse_linear", warp_params=repr(float(warp)))
