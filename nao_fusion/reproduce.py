@@ -657,8 +657,9 @@ def reproduce(
     quick : bool
         Small sample sizes (``NAO_FUSION_QUICK=1`` in the kernels).
     only : sequence of str, optional
-        Run only the notebooks whose name contains one of these; the claims are merged and the
-        gallery written only when every notebook runs.
+        Run only the notebooks whose name contains one of these; the claims are merged only
+        when every notebook runs, the gallery also when the figures go to the repository's
+        ``figures/`` (it lists every figure there).
     out : Path, optional
         Directory receiving ``notebooks/`` (the executed notebooks) and ``figures/``. Default:
         the repository itself for a full run, a fresh temporary directory for a quick run (the
@@ -719,6 +720,9 @@ def reproduce(
         write_gallery(outputs.figures)
         if merged is not None and outputs.figures == config.REPO_ROOT / "figures":
             claims.update_results_block(config.REPO_ROOT / "README.md", merged)
+    elif outputs.figures == config.REPO_ROOT / "figures":
+        # in place, the gallery lists every figure and table there, a notebook's new ones too
+        write_gallery(outputs.figures)
     with _environment(kernel_environment):
         for path in overview:
             _run_one(path, outputs, width)

@@ -415,6 +415,22 @@ def test_thesis_correspondences_are_in_the_caption_list():
             assert re.search(rf"\b{re.escape(number)}\b", thesis), f"{stem}: {number}"
 
 
+def test_only_in_place_writes_the_gallery_and_elsewhere_not(monkeypatch, tmp_path):
+    """``--only`` in place rewrites figures/README.md, so that a table one notebook adds is
+    listed at once; a run into another folder leaves the gallery alone (no notebook is
+    executed here)."""
+    written = []
+    monkeypatch.setattr(reproduce, "_run_one", lambda path, outputs, width: None)
+    monkeypatch.setattr(
+        reproduce, "write_gallery", lambda figures, captions=None: written.append(figures)
+    )
+    reproduce.reproduce(only=["04"])
+    assert written == [config.REPO_ROOT / "figures"]
+    written.clear()
+    reproduce.reproduce(quick=True, only=["04"], out=tmp_path)
+    assert written == []
+
+
 def test_committed_gallery_holds_every_caption():
     text = (FIGURES / "README.md").read_text(encoding="utf-8")
     captions = reproduce.load_captions()
