@@ -207,6 +207,9 @@ def test_adapted_trials_leave_each_command_out():
     keys = ["voice", "speed_wpm", "carrier", "colour"]
     assert one[keys].equals(trials[keys].reset_index(drop=True))
     assert set(one["warp"]) == {1.0} and one["fit"].notna().all()
+    warped = sc.adapted_trials(trials, under_chosen_warp=True)
+    assert set(warped["setting"]) == {sc.ADAPTED + " under the chosen warp"}
+    assert warped["warp"].tolist() == trials["warp"].tolist()  # the recogniser's own choice
     # the red command's own transcript does not enter its own transform
     wrong = trials.copy()
     red = (wrong["colour"] == "red").to_numpy()

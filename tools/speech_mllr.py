@@ -15,7 +15,8 @@ The lever left by docs/design.md §4.48, measured here (§4.56). For every voice
    * "MLLR under the chosen warp": the same under the warp the recogniser chose, the
      transform estimated on features of each utterance's chosen warp.
 
-Prints, per grid, the table of ``tools/speech_levers.py`` (commands right, accepted, accepted
+The protocol is the package's (``speech_commands.adapted_trials``; its ``under_chosen_warp``
+gives the second setting). Prints, per grid, the table of ``tools/speech_levers.py`` (commands right, accepted, accepted
 wrong, the paired difference from the recogniser with whole (voice, speed, colour) groups
 resampled) for the recogniser, the unwarped N-best posterior and the two adapted settings.
 The rule of §4.48 decides: adopt only with an interval above 0 on the development grid and no
@@ -28,17 +29,13 @@ Usage: ``.venv/bin/python tools/speech_mllr.py [tuning|development|second-develo
 from __future__ import annotations
 
 import argparse
-import itertools
-import tempfile
 from pathlib import Path
 
 import pandas as pd
 from speech_levers import GRIDS, lever_table
 
-from nao_fusion.core import colours
-from nao_fusion.data.registry import run_jobs
 from nao_fusion.evaluation.tables import markdown_table
-from nao_fusion.speech import adaptation, recognition, synthesis
+from nao_fusion.studies import speech_commands as sc
 
 OURS = "warp of best phone loop (ours)"
 SETTINGS = (OURS, "no warp", "MLLR", "MLLR under the chosen warp")
@@ -56,62 +53,23 @@ SECOND_DEVELOPMENT_VOICES = tuple(
 GRIDS = {**GRIDS, "second-development": (SECOND_DEVELOPMENT_VOICES, (165,))}
 
 
-def _voice_trials(item: tuple) -> list[dict]:
-    """Every command of one voice (all speeds of the grid), recognised with and without the
-    voice's leave-one-out transforms."""
-    voice, speeds = item
-    model = adaptation.AcousticModel.load()
-    ours, flat = recognition.Recogniser(), recognition.Recogniser(warps=(1.0,))
-    commands = []
-    for speed, carrier, term in itertools.product(speeds, recognition.CARRIERS, colours.COLOURS):
-        rate, samples = synthesis.synthesise(carrier.format(colour=term), voice, speed)
-        pcm = ours.decoder_audio(samples, rate)
-        first = ours.recognise(samples, rate)
-        stats = {}
-        for key, warp in (("MLLR", 1.0), ("MLLR under the chosen warp", first.warp)):
-            stats[key] = adaptation.MllrStatistics.zeros(model)  # no transcript: no data
-            if first.text is not None:
-                aligned = adaptation.align(pcm, first.text, warp=warp)
-                stats[key] = adaptation.MllrStatistics.of_alignment(aligned, model)
-        commands.append(
-            {
-                "voice": voice,
-                "speed_wpm": int(speed),
-                "carrier": carrier.replace("{colour}", "…"),
-                "colour": term,
-                "samples": (samples, rate),
-                "decided": {OURS: first, "no warp": flat.recognise(samples, rate)},
-                "stats": stats,
-                "warp": first.warp,
-            }
-        )
-    totals = {
-        key: sum((c["stats"][key] for c in commands), adaptation.MllrStatistics.zeros(model))
-        for key in commands[0]["stats"]
-    }
-    rows = []
-    with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
-        for i, command in enumerate(commands):
-            for key, total in totals.items():
-                path = Path(tmp) / f"{i}-{len(rows)}.mllr"
-                (total - command["stats"][key]).transform(model).write(path)
-                warps = (1.0,) if key == "MLLR" else (command["warp"],)
-                adapted = recognition.Recogniser(warps=warps, mllr=path)
-                command["decided"][key] = adapted.recognise(*command["samples"])
-                recognition.clear_decoders()  # one transform per utterance: no reuse
-            for name in SETTINGS:
-                heard = command["decided"][name]
-                rows.append(
-                    {
-                        "setting": name,
-                        **{k: command[k] for k in ("voice", "speed_wpm", "carrier", "colour")},
-                        "heard": heard.colour,
-                        "confidence": heard.confidence,
-                        "correct": heard.colour == command["colour"],
-                        "accepted": bool(heard.accepted),
-                    }
-                )
-    return rows
+#: The notebook's setting names → this tool's (those of ``tools/speech_levers.py``).
+NAMES = {
+    sc.OURS: OURS,
+    "N-best posterior": "no warp",
+    sc.ADAPTED: "MLLR",
+    sc.ADAPTED + " under the chosen warp": "MLLR under the chosen warp",
+}
+
+
+def grid_trials(voices, speeds, *, jobs: int) -> pd.DataFrame:
+    """Every command of the grid heard by the recogniser, unwarped, and adapted both ways
+    (``speech_commands.adapted_trials``), one row per (setting, command)."""
+    settings = {name: sc.SETTINGS[name] for name in (sc.OURS, "N-best posterior")}
+    trials = sc.recognition_trials(voices, speeds, settings=settings, jobs=jobs)
+    adapted = [sc.adapted_trials(trials, under_chosen_warp=w, jobs=jobs) for w in (False, True)]
+    out = pd.concat([trials, *adapted], ignore_index=True)
+    return out.assign(setting=out["setting"].map(NAMES))
 
 
 def main() -> None:
@@ -121,11 +79,7 @@ def main() -> None:
     parser.add_argument("--save", type=Path, help="also write every decision (CSV)")
     args = parser.parse_args()
     voices, speeds = GRIDS[args.grid]
-    items = [(voice, tuple(int(s) for s in speeds)) for voice in voices]
-    groups = run_jobs(
-        _voice_trials, items, jobs=args.jobs, progress=True, desc=f"{args.grid}", unit="voice"
-    )
-    trials = pd.DataFrame([r for g in groups for r in g])
+    trials = grid_trials(voices, speeds, jobs=args.jobs)
     if args.save:
         trials.to_csv(args.save, index=False)
     table = lever_table(trials, list(SETTINGS))

@@ -281,9 +281,9 @@ _LOG_DIRS: list[tempfile.TemporaryDirectory] = []
 
 
 @functools.cache
-def _aligner(warp: float, mllr: str | None):
-    """One aligning decoder per process, warp factor and transform, logging its cepstra into
-    a temporary directory of its own, removed when the process ends."""
+def _aligner(warp: float):
+    """One aligning decoder per process and warp factor, logging its cepstra into a temporary
+    directory of its own, removed when the process ends."""
     import pocketsphinx
 
     from nao_fusion.speech import recognition
@@ -293,15 +293,13 @@ def _aligner(warp: float, mllr: str | None):
     kwargs = {"lm": None, "loglevel": "FATAL", "mfclogdir": log_dir}
     if warp != 1.0:
         kwargs.update(warp_type="inverse_linear", warp_params=repr(float(warp)))
-    if mllr is not None:
-        kwargs["mllr"] = mllr
     decoder = pocketsphinx.Decoder(**kwargs)
     for word, phones in recognition.EXTRA_PRONUNCIATIONS.items():
         decoder.add_word(word, phones)
     return decoder, Path(log_dir)
 
 
-def align(pcm: bytes, text: str, *, warp: float = 1.0, mllr: str | None = None) -> Alignment:
+def align(pcm: bytes, text: str, *, warp: float = 1.0) -> Alignment:
     """Force-align ``text`` to ``pcm`` (16 kHz int16 bytes) and read back what PocketSphinx saw.
 
     The decoder is primed on the utterance first, as the recogniser's passes are
@@ -317,8 +315,6 @@ def align(pcm: bytes, text: str, *, warp: float = 1.0, mllr: str | None = None) 
         Whitespace-separated words of the decoder's dictionary.
     warp : float
         Front-end frequency warp (1.0: none), as :attr:`Recogniser.warps`.
-    mllr : str or None
-        A transform file the model is adapted with first.
 
     Raises
     ------
@@ -327,7 +323,7 @@ def align(pcm: bytes, text: str, *, warp: float = 1.0, mllr: str | None = None) 
     """
     from nao_fusion.speech import recognition
 
-    decoder, log_dir = _aligner(float(warp), mllr)
+    decoder, log_dir = _aligner(float(warp))
     words = str(text).split()
     unknown = [w for w in words if decoder.lookup_word(w) is None]
     if not words or unknown:

@@ -170,30 +170,33 @@ def _adapted_of(item: tuple) -> list[dict]:
 
     from nao_fusion.speech import adaptation
 
-    voice, commands = item
+    voice, commands, setting = item
     model = adaptation.AcousticModel.load()
     plain = recognition.Recogniser(warps=(1.0,))
     audio, stats = [], []
-    for speed, carrier, colour, text in commands:
+    for speed, carrier, colour, text, warp in commands:
         rate, samples = synthesis.synthesise(carrier.replace("…", colour), voice, int(speed))
         audio.append((samples, rate))
         s = adaptation.MllrStatistics.zeros(model)  # nothing heard: nothing to learn from
         if isinstance(text, str):
             pcm = plain.decoder_audio(samples, rate)
-            s = adaptation.MllrStatistics.of_alignment(adaptation.align(pcm, text), model)
+            aligned = adaptation.align(pcm, text, warp=warp)
+            s = adaptation.MllrStatistics.of_alignment(aligned, model)
         stats.append(s)
     total = sum(stats, adaptation.MllrStatistics.zeros(model))
     rows = []
     with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
-        for i, (speed, carrier, colour, _) in enumerate(commands):
+        for i, (speed, carrier, colour, _, warp) in enumerate(commands):
             path = (total - stats[i]).transform(model).write(Path(tmp) / f"{i}.mllr")
-            heard = recognition.Recogniser(warps=(1.0,), mllr=path).recognise(*audio[i])
+            heard = recognition.Recogniser(warps=(warp,), mllr=path).recognise(*audio[i])
             recognition.clear_decoders()  # one transform per command: never reused
-            rows.append(_trial_row(ADAPTED, voice, speed, carrier, colour, heard))
+            rows.append(_trial_row(setting, voice, speed, carrier, colour, heard))
     return rows
 
 
-def adapted_trials(trials: pd.DataFrame, *, jobs: int | None = 1) -> pd.DataFrame:
+def adapted_trials(
+    trials: pd.DataFrame, *, under_chosen_warp: bool = False, jobs: int | None = 1
+) -> pd.DataFrame:
     """Every command of ``trials`` recognised again, on the model adapted to its voice.
 
     Speaker adaptation without labels, leave one out (docs/design.md §4.56): the phrase
@@ -210,6 +213,10 @@ def adapted_trials(trials: pd.DataFrame, *, jobs: int | None = 1) -> pd.DataFram
     trials : DataFrame
         :func:`recognition_trials` with the setting :data:`OURS`; every voice with at least
         two commands.
+    under_chosen_warp : bool
+        Align and recognise each command under the frequency warp :data:`OURS` chose for it
+        instead of unwarped: a variant measured in ``tools/speech_mllr.py`` and not adopted
+        (setting ``ADAPTED + " under the chosen warp"``).
 
     Returns
     -------
@@ -227,9 +234,11 @@ def adapted_trials(trials: pd.DataFrame, *, jobs: int | None = 1) -> pd.DataFram
         raise ValueError(
             f"trials: expected the setting {OURS!r} with at least two commands per voice"
         )
-    keys = ["speed_wpm", "carrier", "colour", "text"]
+    ours = ours.assign(warp=ours["warp"] if under_chosen_warp else 1.0)
+    setting = ADAPTED + (" under the chosen warp" if under_chosen_warp else "")
+    keys = ["speed_wpm", "carrier", "colour", "text", "warp"]
     items = [
-        (voice, [tuple(r) for r in group[keys].itertuples(index=False)])
+        (voice, [tuple(r) for r in group[keys].itertuples(index=False)], setting)
         for voice, group in ours.groupby("voice", sort=False)
     ]
     groups = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
