@@ -191,17 +191,25 @@ def test_bad_input_is_named(utterances, tmp_path):
         recognition.Recogniser(method="grammar", mllr=path)
 
 
-def test_adapted_trials_leave_each_command_out():
+@pytest.fixture(scope="module")
+def small_trials():
+    """The recogniser's trials of one voice, one speed, one carrier and three colours."""
+    from nao_fusion.studies import speech_commands as sc
+
+    grid = dict(voices=("en-us",), speeds=(175,), terms=("red", "purple", "brown"))
+    grid["carriers"] = recognition.CARRIERS[:1]
+    grid["settings"] = {sc.OURS: sc.SETTINGS[sc.OURS]}
+    return sc.recognition_trials(**grid)
+
+
+def test_adapted_trials_leave_each_command_out(small_trials):
     """The adapted protocol: one row per command of the recogniser, in its order; a command's
     transform comes from its voice's other commands only (changing one command's transcript
     changes the others' transforms, not its own). One task per voice: the table cannot depend
     on ``jobs`` more than ``recognition_trials`` can (tests/test_speech.py)."""
     from nao_fusion.studies import speech_commands as sc
 
-    grid = dict(voices=("en-us",), speeds=(175,), terms=("red", "purple", "brown"))
-    grid["carriers"] = recognition.CARRIERS[:1]
-    grid["settings"] = {sc.OURS: sc.SETTINGS[sc.OURS]}
-    trials = sc.recognition_trials(**grid)
+    trials = small_trials
     one = sc.adapted_trials(trials)
     assert list(one.columns) == list(trials.columns) and set(one["setting"]) == {sc.ADAPTED}
     keys = ["voice", "speed_wpm", "carrier", "colour"]
@@ -221,6 +229,50 @@ def test_adapted_trials_leave_each_command_out():
         sc.adapted_trials(trials[red])
     with pytest.raises(TypeError, match="trials"):
         sc.adapted_trials(trials.drop(columns="text"))
+
+
+def test_adapted_sentences_outside_the_grammar_are_heard_on_all_the_voices_commands(
+    small_trials, tmp_path
+):
+    """Sentences outside the grammar, heard adapted: the rows of out_of_grammar_trials, each
+    heard as the recogniser with the transform of all the voice's commands (statistics
+    aligned here, through the adaptation module, to the phrases kept) hears it; another
+    transcript of one command moves what is heard."""
+    from nao_fusion.studies import speech_commands as sc
+
+    sentences = {"unrelated": ("hello there",), "near miss": ("find the white ball",)}
+    heard = sc.adapted_out_of_grammar_trials(small_trials, speeds=(175,), sentences=sentences)
+    plain = sc.out_of_grammar_trials(("en-us",), (175,), sentences)
+    assert list(heard.columns) == list(plain.columns)
+    keys = ["voice", "speed_wpm", "kind", "sentence"]
+    assert heard[keys].equals(plain[keys]) and set(heard["warp"]) == {1.0}
+
+    model = ad.AcousticModel.load()
+    rec = recognition.Recogniser(warps=(1.0,))
+    total = ad.MllrStatistics.zeros(model)
+    for _, row in small_trials.iterrows():
+        rate, samples = synthesis.synthesise(
+            row["carrier"].replace("…", row["colour"]), "en-us", 175
+        )
+        aligned = ad.align(rec.decoder_audio(samples, rate), row["text"])
+        total = total + ad.MllrStatistics.of_alignment(aligned, model)
+    path = total.transform(model).write(tmp_path / "voice.mllr")
+    oracle = recognition.Recogniser(warps=(1.0,), mllr=path)
+    for _, row in heard.iterrows():
+        rate, samples = synthesis.synthesise(row["sentence"], "en-us", 175)
+        expected = oracle.recognise(samples, rate)
+        assert row["fit"] == round(float(expected.fit), 4)
+        assert row["accepted"] == expected.accepted and row["heard"] == expected.colour
+    recognition.clear_decoders()
+
+    wrong = small_trials.copy()
+    wrong.loc[wrong["colour"] == "red", "text"] = "find the green ball"
+    moved = sc.adapted_out_of_grammar_trials(wrong, speeds=(175,), sentences=sentences)
+    assert not moved["fit"].equals(heard["fit"])
+    with pytest.raises(ValueError, match="voices"):
+        sc.adapted_out_of_grammar_trials(small_trials, voices=("en-gb",), sentences=sentences)
+    with pytest.raises(ValueError, match="sentences"):
+        sc.adapted_out_of_grammar_trials(small_trials, sentences={"unrelated": ()})
 
 
 def test_goal_verdict_needs_the_whole_interval():

@@ -28,6 +28,7 @@ __all__ = [
     "SETTINGS",
     "SPEEDS",
     "VOICES",
+    "adapted_out_of_grammar_trials",
     "adapted_trials",
     "choose_out_of_grammar_fit",
     "goal_verdict",
@@ -163,15 +164,14 @@ def recognition_trials(
     return pd.DataFrame([r for g in groups for r in g], columns=columns)
 
 
-def _adapted_of(item: tuple) -> list[dict]:
-    """One voice's commands, each recognised on the model adapted to the voice's others."""
-    import tempfile
-    from pathlib import Path
+def _voice_statistics(voice: str, commands, model) -> tuple[list, list]:
+    """Each of a voice's commands synthesised, and its MLLR statistics: the utterance aligned
+    to the phrase the recogniser kept (no statistics where it kept none).
 
+    ``commands`` are ``(speed, carrier, colour, text, warp)``; returns the ``(samples,
+    rate)`` of each and its :class:`~nao_fusion.speech.adaptation.MllrStatistics`."""
     from nao_fusion.speech import adaptation
 
-    voice, commands, setting = item
-    model = adaptation.AcousticModel.load()
     plain = recognition.Recogniser(warps=(1.0,))
     audio, stats = [], []
     for speed, carrier, colour, text, warp in commands:
@@ -183,6 +183,19 @@ def _adapted_of(item: tuple) -> list[dict]:
             aligned = adaptation.align(pcm, text, warp=warp)
             s = adaptation.MllrStatistics.of_alignment(aligned, model)
         stats.append(s)
+    return audio, stats
+
+
+def _adapted_of(item: tuple) -> list[dict]:
+    """One voice's commands, each recognised on the model adapted to the voice's others."""
+    import tempfile
+    from pathlib import Path
+
+    from nao_fusion.speech import adaptation
+
+    voice, commands, setting = item
+    model = adaptation.AcousticModel.load()
+    audio, stats = _voice_statistics(voice, commands, model)
     total = sum(stats, adaptation.MllrStatistics.zeros(model))
     rows = []
     with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
@@ -192,6 +205,26 @@ def _adapted_of(item: tuple) -> list[dict]:
             recognition.clear_decoders()  # one transform per command: never reused
             rows.append(_trial_row(setting, voice, speed, carrier, colour, heard))
     return rows
+
+
+def _adapted_commands(trials: pd.DataFrame, under_chosen_warp: bool = False) -> pd.DataFrame:
+    """The rows of :data:`OURS` in ``trials``, checked for adaptation (at least two
+    commands per voice), with the warp each is aligned and heard under."""
+    if not isinstance(trials, pd.DataFrame) or "text" not in trials:
+        raise TypeError("trials: expected the DataFrame of recognition_trials")
+    ours = trials[trials["setting"] == OURS]
+    counts = ours.groupby("voice", sort=False).size()
+    if ours.empty or (counts < 2).any():
+        raise ValueError(
+            f"trials: expected the setting {OURS!r} with at least two commands per voice"
+        )
+    return ours.assign(warp=ours["warp"] if under_chosen_warp else 1.0)
+
+
+def _command_tuples(group: pd.DataFrame) -> list[tuple]:
+    """``(speed, carrier, colour, text, warp)`` of every command of ``group``."""
+    keys = ["speed_wpm", "carrier", "colour", "text", "warp"]
+    return [tuple(r) for r in group[keys].itertuples(index=False)]
 
 
 def adapted_trials(
@@ -226,19 +259,10 @@ def adapted_trials(
     """
     from nao_fusion.data.registry import run_jobs
 
-    if not isinstance(trials, pd.DataFrame) or "text" not in trials:
-        raise TypeError("trials: expected the DataFrame of recognition_trials")
-    ours = trials[trials["setting"] == OURS]
-    counts = ours.groupby("voice", sort=False).size()
-    if ours.empty or (counts < 2).any():
-        raise ValueError(
-            f"trials: expected the setting {OURS!r} with at least two commands per voice"
-        )
-    ours = ours.assign(warp=ours["warp"] if under_chosen_warp else 1.0)
+    ours = _adapted_commands(trials, under_chosen_warp)
     setting = ADAPTED + (" under the chosen warp" if under_chosen_warp else "")
-    keys = ["speed_wpm", "carrier", "colour", "text", "warp"]
     items = [
-        (voice, [tuple(r) for r in group[keys].itertuples(index=False)], setting)
+        (voice, _command_tuples(group), setting)
         for voice, group in ours.groupby("voice", sort=False)
     ]
     groups = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
@@ -261,28 +285,49 @@ OUT_OF_GRAMMAR: dict[str, tuple[str, ...]] = {
 }
 
 
+def _out_of_grammar_row(
+    voice: str, speed, kind: str, sentence: str, heard: recognition.Recognition
+) -> dict:
+    """One row of :func:`out_of_grammar_trials`."""
+    return {
+        "voice": voice,
+        "speed_wpm": int(speed),
+        "kind": kind,
+        "sentence": sentence,
+        "heard": heard.colour,
+        "confidence": round(float(heard.confidence), 4),
+        "fit": _fit(heard),
+        "warp": heard.warp,
+        "accepted": bool(heard.accepted),
+    }
+
+
+def _heard_sentences(voice: str, speeds, sentences: dict, rec) -> list[dict]:
+    """Every sentence of ``sentences`` spoken by ``voice`` at every speed, heard by ``rec``."""
+    rows = []
+    for speed in speeds:
+        for kind, texts in sentences.items():
+            for text in texts:
+                rate, samples = synthesis.synthesise(text, voice, int(speed))
+                heard = rec.recognise(samples, rate)
+                rows.append(_out_of_grammar_row(voice, speed, kind, text, heard))
+    return rows
+
+
 def _out_of_grammar_of(item: tuple) -> list[dict]:
     voice, speed, sentences = item
-    rec = recognition.Recogniser()
-    rows = []
-    for kind, texts in sentences.items():
-        for text in texts:
-            rate, samples = synthesis.synthesise(text, voice, int(speed))
-            heard = rec.recognise(samples, rate)
-            rows.append(
-                {
-                    "voice": voice,
-                    "speed_wpm": int(speed),
-                    "kind": kind,
-                    "sentence": text,
-                    "heard": heard.colour,
-                    "confidence": round(float(heard.confidence), 4),
-                    "fit": _fit(heard),
-                    "warp": heard.warp,
-                    "accepted": bool(heard.accepted),
-                }
-            )
-    return rows
+    return _heard_sentences(voice, (speed,), sentences, recognition.Recogniser())
+
+
+def _checked_sentences(sentences: dict | None) -> dict:
+    """``sentences`` (default :data:`OUT_OF_GRAMMAR`) checked: kind → non-empty sentences."""
+    sentences = dict(OUT_OF_GRAMMAR if sentences is None else sentences)
+    if not sentences or not all(
+        isinstance(t, tuple) and t and all(isinstance(x, str) and x.strip() for x in t)
+        for t in sentences.values()
+    ):
+        raise ValueError("sentences: expected {kind: tuple of non-empty sentences}")
+    return sentences
 
 
 def out_of_grammar_trials(
@@ -300,15 +345,87 @@ def out_of_grammar_trials(
     """
     from nao_fusion.data.registry import run_jobs
 
-    sentences = dict(OUT_OF_GRAMMAR if sentences is None else sentences)
-    if not sentences or not all(
-        isinstance(t, tuple) and t and all(isinstance(x, str) and x.strip() for x in t)
-        for t in sentences.values()
-    ):
-        raise ValueError("sentences: expected {kind: tuple of non-empty sentences}")
+    sentences = _checked_sentences(sentences)
     items = [(v, int(s), sentences) for v, s in itertools.product(voices, speeds)]
     groups = run_jobs(
         _out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
+    )
+    return pd.DataFrame([r for g in groups for r in g])
+
+
+def _adapted_out_of_grammar_of(item: tuple) -> list[dict]:
+    """One voice's sentences outside the grammar, heard on the model adapted to all its
+    commands."""
+    import tempfile
+    from pathlib import Path
+
+    from nao_fusion.speech import adaptation
+
+    voice, commands, speeds, sentences = item
+    model = adaptation.AcousticModel.load()
+    _, stats = _voice_statistics(voice, commands, model)
+    total = sum(stats, adaptation.MllrStatistics.zeros(model))
+    with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
+        path = total.transform(model).write(Path(tmp) / "voice.mllr")
+        rec = recognition.Recogniser(warps=(1.0,), mllr=path)
+        rows = _heard_sentences(voice, speeds, sentences, rec)
+        recognition.clear_decoders()  # the transform is removed with its folder
+    return rows
+
+
+def adapted_out_of_grammar_trials(
+    trials: pd.DataFrame,
+    voices=None,
+    speeds=SPEEDS,
+    sentences: dict | None = None,
+    *,
+    jobs: int | None = 1,
+) -> pd.DataFrame:
+    """:func:`out_of_grammar_trials` heard by the adapted setting :data:`ADAPTED`.
+
+    Each voice's sentences are heard by the N-best posterior (no warps) on the model moved
+    by the MLLR transform of **all** that voice's commands in ``trials``, estimated as in
+    :func:`adapted_trials` (the phrase :data:`OURS` kept for each command as its
+    transcript, no true colour used; none of the sentences is in the adaptation data). The
+    confidence and fit thresholds are the recogniser's, chosen unadapted
+    (docs/design.md §4.46, §4.56): this measures whether they still keep such sentences
+    out. One task per voice, so the table does not depend on ``jobs``.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        :func:`recognition_trials` with the setting :data:`OURS`, at least two commands per
+        voice.
+    voices : sequence of str, optional
+        Voices of ``trials`` to speak the sentences (default: every voice of ``trials``).
+    speeds : sequence of int
+        Speeds (words per minute) of the sentences.
+    sentences : dict, optional
+        Kind → sentences (default :data:`OUT_OF_GRAMMAR`).
+
+    Returns
+    -------
+    DataFrame
+        The columns of :func:`out_of_grammar_trials`, in its order (voice, speed, sentence).
+    """
+    from nao_fusion.data.registry import run_jobs
+
+    ours = _adapted_commands(trials)
+    known = list(dict.fromkeys(ours["voice"]))
+    voices = known if voices is None else list(voices)
+    missing = [v for v in voices if v not in known]
+    if not voices or missing:
+        raise ValueError(
+            f"voices: expected voices whose commands are in trials ({known}), got {voices!r}"
+        )
+    sentences = _checked_sentences(sentences)
+    speeds = tuple(int(s) for s in speeds)
+    items = [
+        (voice, _command_tuples(ours[ours["voice"] == voice]), speeds, sentences)
+        for voice in voices
+    ]
+    groups = run_jobs(
+        _adapted_out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
     )
     return pd.DataFrame([r for g in groups for r in g])
 
