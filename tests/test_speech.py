@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.io import wavfile
 
@@ -154,6 +155,46 @@ def test_the_out_of_grammar_threshold_bounds_the_commands_rejected():
     assert lost.loc["tuning", "rejected_by_fit"] == (fits < chosen).mean()
     assert lost.loc["none", "rejected_by_fit"] == 0 and lost.loc["none", "ci_high"] > 0
     assert lost.loc["tuning", "commands"] == 200
+
+
+def test_paired_acceptance_counts_each_utterance_once_against_a_loop():
+    """The paired counts against a brute-force loop over the utterances, on random
+    acceptances in a shuffled order of ``b``; mismatched utterances are refused."""
+    from nao_fusion.studies import speech_commands as sc
+
+    rng = np.random.default_rng(7)
+    keys = [
+        (g, v, s, k, t)
+        for g in ("tuning", "held out")
+        for v in ("en-us", "en-gb")
+        for s in (140, 175)
+        for k, t in (("unrelated", "stop"), ("near miss", "find the ball"))
+    ]
+    columns = ["grid", "voice", "speed_wpm", "kind", "sentence"]
+    a = pd.DataFrame(keys, columns=columns).assign(accepted=rng.random(len(keys)) < 0.5)
+    b = a.assign(accepted=rng.random(len(keys)) < 0.5).sample(frac=1.0, random_state=3)
+    got = sc.paired_acceptance(a, b).set_index("grid")
+    assert list(got.index) == ["tuning", "held out"]  # the order of a
+    accepted_b = {tuple(r[:-1]): r[-1] for r in b.itertuples(index=False)}
+    for grid in ("tuning", "held out"):
+        rows = [r for r in a.itertuples(index=False) if r.grid == grid]
+        pairs = [(bool(r.accepted), bool(accepted_b[tuple(r)[:-1]])) for r in rows]
+        assert got.loc[grid, "n"] == len(rows)
+        assert got.loc[grid, "accepted_a"] == sum(x for x, _ in pairs)
+        assert got.loc[grid, "accepted_b"] == sum(y for _, y in pairs)
+        assert got.loc[grid, "only_a"] == sum(x and not y for x, y in pairs)
+        assert got.loc[grid, "only_b"] == sum(y and not x for x, y in pairs)
+        share = (got.loc[grid, "only_a"] - got.loc[grid, "only_b"]) / len(rows)
+        assert got.loc[grid, "difference"] == pytest.approx(share)
+        assert got.loc[grid, "ci_low"] <= share <= got.loc[grid, "ci_high"]
+    by_kind = sc.paired_acceptance(a, b, by=("grid", "kind"))
+    assert len(by_kind) == 4 and by_kind["only_a"].sum() == got["only_a"].sum()
+    with pytest.raises(ValueError, match="same utterances"):
+        sc.paired_acceptance(a, b.iloc[1:])
+    with pytest.raises(ValueError, match="one row per utterance"):
+        sc.paired_acceptance(pd.concat([a, a.iloc[:1]]), b)
+    with pytest.raises(ValueError, match="columns"):
+        sc.paired_acceptance(a.drop(columns="accepted"), b)
 
 
 @needs_espeak

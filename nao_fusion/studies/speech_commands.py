@@ -34,6 +34,7 @@ __all__ = [
     "goal_verdict",
     "out_of_grammar_rates",
     "out_of_grammar_trials",
+    "paired_acceptance",
     "paired_settings",
     "proportion_interval",
     "rates",
@@ -464,6 +465,71 @@ def out_of_grammar_rates(trials: pd.DataFrame, by: tuple[str, ...] = ("kind",)) 
     for keys, group in _groups(trials, by):
         accepted, low, high = _share(group["accepted"])
         rows.append({**keys, "n": len(group), "accepted": accepted, "ci_low": low, "ci_high": high})
+    return pd.DataFrame(rows)
+
+
+def paired_acceptance(
+    a: pd.DataFrame,
+    b: pd.DataFrame,
+    by: tuple[str, ...] = ("grid",),
+    *,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Sentences outside the grammar acted on by two settings, paired on the same utterances.
+
+    Parameters
+    ----------
+    a, b : DataFrame
+        :func:`out_of_grammar_trials` (or :func:`adapted_out_of_grammar_trials`) of the two
+        settings on the same utterances (``voice``, ``speed_wpm``, ``kind``, ``sentence``
+        and the ``by`` columns), with ``accepted``.
+    by : tuple of str
+        Columns to group by, present in both.
+    n_boot, seed
+        The paired bootstrap of the difference
+        (:func:`nao_fusion.evaluation.statistics.paired_difference`, over the group's
+        utterances).
+
+    Returns
+    -------
+    DataFrame
+        ``by`` columns, ``n``, ``accepted_a``, ``accepted_b`` (counts), ``only_a`` (accepted
+        by ``a`` and not ``b``), ``only_b``, and ``difference`` (share acted on by ``a``
+        minus ``b``) with its 95 % interval ``ci_low``, ``ci_high``; per group in the order
+        of ``a``.
+    """
+    from nao_fusion.evaluation.statistics import paired_difference
+
+    keys = list(dict.fromkeys([*by, "voice", "speed_wpm", "kind", "sentence"]))
+    for name, t in (("a", a), ("b", b)):
+        missing = [c for c in [*keys, "accepted"] if c not in t]
+        if missing:
+            raise ValueError(f"{name}: expected the columns {missing}")
+        if t.duplicated(keys).any():
+            raise ValueError(f"{name}: expected one row per utterance of {keys}")
+    pair = a[[*keys, "accepted"]].merge(  # a left merge keeps the order of a
+        b[[*keys, "accepted"]], on=keys, how="left", suffixes=("_a", "_b"), indicator=True
+    )
+    if len(a) != len(b) or (pair["_merge"] != "both").any():
+        raise ValueError("a, b: expected the same utterances in both")
+    rows = []
+    for group_keys, group in _groups(pair, by):
+        ya, yb = group["accepted_a"].astype(bool), group["accepted_b"].astype(bool)
+        diff = paired_difference(ya.to_numpy(float), yb.to_numpy(float), n_boot=n_boot, seed=seed)
+        rows.append(
+            {
+                **group_keys,
+                "n": len(group),
+                "accepted_a": int(ya.sum()),
+                "accepted_b": int(yb.sum()),
+                "only_a": int((ya & ~yb).sum()),
+                "only_b": int((~ya & yb).sum()),
+                "difference": diff.value,
+                "ci_low": diff.ci_low,
+                "ci_high": diff.ci_high,
+            }
+        )
     return pd.DataFrame(rows)
 
 
