@@ -345,3 +345,31 @@ def test_one_tracker_for_every_rule_gives_each_method_its_own_traces():
         fb.decide_rules(setup, views, ("ip",), fb.RULES)
     with pytest.raises(ValueError, match="rules"):
         fb.decide_rules(setup, views, ("nao",), ())
+
+
+def test_fit_groups_name_commands_then_sentences_per_grid_and_kind():
+    """The groups of the out-of-grammar fit figure: every command fit per grid, then every
+    sentence's fit per (grid, kind) in table order, under the names the figure shows."""
+    import pandas as pd
+
+    from nao_fusion.plotting import find_ball as pfb
+
+    sentences = pd.DataFrame(
+        {
+            "grid": ["tuning", "tuning", "held out"],
+            "kind": ["near miss", "unrelated", "near miss"],
+            "fit": [-1.0, -3.0, -1.5],
+        }
+    )
+    fits = pfb.fit_groups({"tuning": [-0.2, -0.3], "held out": [-0.4]}, sentences, ", adapted")
+    assert fits["group"].tolist() == [
+        "commands, tuning voices, adapted",
+        "commands, tuning voices, adapted",
+        "commands, held-out voices, adapted",
+        "near miss, tuning voices, adapted",
+        "unrelated, tuning voices, adapted",
+        "near miss, held-out voices, adapted",
+    ]
+    assert fits["fit"].tolist() == [-0.2, -0.3, -0.4, -1.0, -3.0, -1.5]
+    with pytest.raises(ValueError, match="sentences"):
+        pfb.fit_groups({}, sentences.drop(columns="kind"))

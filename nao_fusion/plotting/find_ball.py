@@ -24,6 +24,7 @@ from nao_fusion.plotting.style import require_columns
 __all__ = [
     "episode_frames",
     "fit_figure",
+    "fit_groups",
     "metrics_figure",
     "paired_figure",
     "recognition_figure",
@@ -394,6 +395,31 @@ def recognition_figure(per_colour: pd.DataFrame) -> plt.Figure:
     ax.set_title("spoken commands recognised, per colour (95 % Wilson intervals)", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def fit_groups(command_fits: dict, sentences: pd.DataFrame, suffix: str = "") -> pd.DataFrame:
+    """The ``fits`` of :func:`fit_figure`: the commands' fits per grid, then the sentences
+    outside the grammar per grid and kind, each group named "<what>, <grid> voices<suffix>".
+
+    Parameters
+    ----------
+    command_fits : dict
+        Grid name → the fits (nats per frame) of its commands.
+    sentences : DataFrame
+        Out-of-grammar trials with ``grid``, ``kind`` and ``fit``.
+    suffix : str
+        Appended to every group's name (e.g. ", adapted").
+    """
+    require_columns(sentences, ["grid", "kind", "fit"], "sentences")
+    parts = [
+        pd.DataFrame({"group": f"commands, {grid.replace(' ', '-')} voices{suffix}", "fit": f})
+        for grid, f in command_fits.items()
+    ]
+    parts += [
+        pd.DataFrame({"group": f"{kind}, {grid.replace(' ', '-')} voices{suffix}", "fit": g["fit"]})
+        for (grid, kind), g in sentences.groupby(["grid", "kind"], sort=False)
+    ]
+    return pd.concat(parts, ignore_index=True)
 
 
 def fit_figure(fits: pd.DataFrame, threshold: float) -> plt.Figure:
