@@ -191,6 +191,103 @@ def test_bad_input_is_named(utterances, tmp_path):
         recognition.Recogniser(method="grammar", mllr=path)
 
 
+def test_a_written_model_decodes_as_pocketsphinx_does(model, utterances, tmp_path):
+    """A copy of the model with the wheel's means decodes exactly as the wheel's model; with
+    the means moved by a transform, as PocketSphinx's own ``-mllr`` application of it."""
+    pcm = utterances["nao please find the brown ball"]
+    copy = ad.write_model(model.means, tmp_path / "same")
+    assert np.array_equal(ad._s3_gaussians(copy / "means"), model.means)
+    assert not (tmp_path / "same.partial").exists()
+    plain = recognition.Recogniser(warps=(1.0,)).phrase_scores(pcm)
+    assert np.array_equal(
+        recognition.Recogniser(warps=(1.0,), model=copy).phrase_scores(pcm), plain
+    )
+
+    text = "nao find the purple ball"
+    stats = ad.MllrStatistics.of_alignment(ad.align(utterances[text], text), model)
+    for other in ("nao please find the red ball", "find the green ball"):
+        stats = stats + ad.MllrStatistics.of_alignment(ad.align(utterances[other], other), model)
+    transform = stats.transform(model)
+    by_pocketsphinx = recognition.Recogniser(
+        warps=(1.0,), mllr=transform.write(tmp_path / "t.mllr")
+    ).phrase_scores(pcm)
+    moved = ad.write_model(transform.apply(model.means), tmp_path / "moved")
+    by_copy = recognition.Recogniser(warps=(1.0,), model=moved).phrase_scores(pcm)
+    seen = np.isfinite(by_pocketsphinx)
+    assert np.array_equal(np.isfinite(by_copy), seen) and seen.sum() >= 3
+    assert np.abs(by_copy[seen] - by_pocketsphinx[seen]).max() < 1e-3  # 0.0 here
+    assert np.abs(by_copy[seen] - plain[seen]).max() > 50  # and the transform moves them
+
+
+def test_map_means_against_a_loop_over_the_gaussians(model, utterances):
+    text = "find the green ball"
+    stats = ad.MllrStatistics.of_alignment(ad.align(utterances[text], text), model)
+    prior = model.means + 0.5
+    tau = 10.0
+    got = stats.map_means(prior, tau)
+    expected = np.empty_like(prior)
+    for c, f, k in np.ndindex(*prior.shape[:3]):
+        n = stats.occupancy[c, f, k]
+        expected[c, f, k] = (tau * prior[c, f, k] + stats.first_order[c, f, k]) / (tau + n)
+    assert np.allclose(got, expected)
+    unseen = stats.occupancy < 1e-12
+    assert unseen.any() and np.allclose(got[unseen], prior[unseen])
+    # a Gaussian much occupied moves most of the way to the mean of its frames
+    c, f, k = np.unravel_index(np.argmax(stats.occupancy), stats.occupancy.shape)
+    frames_mean = stats.first_order[c, f, k] / stats.occupancy[c, f, k]
+    assert np.abs(got[c, f, k] - frames_mean).max() < np.abs(prior[c, f, k] - frames_mean).max()
+    with pytest.raises(ValueError, match="tau"):
+        stats.map_means(prior, 0.0)
+    with pytest.raises(ValueError, match="prior_means"):
+        stats.map_means(prior[:2], tau)
+
+
+def test_class_means_recover_one_affine_map_per_class(model):
+    """Statistics made by a known affine map per class (every Gaussian's frames averaging
+    A_c μ + b_c): each class's transform is recovered exactly, which no global one can."""
+    rng = np.random.default_rng(5)
+    classes = ad.broad_classes(model)
+    assert [model.phones[i] for i in np.flatnonzero(classes == 0)] == ["+NSN+", "+SPN+", "SIL"]
+    assert sum(classes == 1) == 15 and sum(classes == 2) == 24
+    occupancy = rng.uniform(5.0, 10.0, size=model.means.shape[:3])
+    target = np.empty_like(model.means)
+    for value in range(3):
+        mask = classes == value
+        a = np.eye(13) + 0.05 * rng.normal(size=(3, 13, 13))
+        b = rng.normal(size=(3, 13))
+        target[mask] = ad.MllrTransform(a, b).apply(model.means[mask])
+    stats = ad.MllrStatistics(occupancy, occupancy[..., None] * target, int(occupancy[:, 0].sum()))
+    assert np.allclose(ad.class_means(stats, model), target, atol=1e-6)
+    one_class = ad.class_means(stats, model, np.zeros(len(classes), int))
+    assert np.allclose(one_class, stats.transform(model).apply(model.means))
+    assert np.abs(one_class - target).max() > 0.1
+    # a class short of data keeps the global transform
+    few = ad.class_means(stats, model, min_frames=np.inf)
+    assert np.allclose(few, one_class)
+    with pytest.raises(ValueError, match="classes"):
+        ad.class_means(stats, model, classes[:3])
+    with pytest.raises(ValueError, match="codebooks"):
+        stats.restricted(classes)
+
+
+def test_bad_models_are_named(model, tmp_path):
+    with pytest.raises(ValueError, match="means"):
+        ad.write_model(model.means[:3], tmp_path / "short")
+    bad = model.means.copy()
+    bad[0, 0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        ad.write_model(bad, tmp_path / "nan")
+    assert not any(tmp_path.iterdir())  # nothing half-written
+    ad.write_model(model.means, tmp_path / "m")
+    with pytest.raises(FileExistsError, match="directory"):
+        ad.write_model(model.means, tmp_path / "m")
+    (tmp_path / "m" / "sendump").unlink()
+    with pytest.raises(ValueError, match=r"model: .*sendump"):
+        recognition.Recogniser(model=tmp_path / "m")
+    with pytest.raises(ValueError, match="model"):
+        recognition.Recogniser(method="grammar", model=ad.model_dir())
+
+
 @pytest.fixture(scope="module")
 def small_trials():
     """The recogniser's trials of one voice, one speed, one carrier and three colours."""

@@ -21,6 +21,13 @@ one, and SphinxTrain, which has, is not on PyPI. This module estimates it (docs/
 4. :meth:`MllrStatistics.transform` solves, row by row, the weighted least-squares problem of
    Leggetter & Woodland's eq. for diagonal covariances (the M step).
 
+Two refinements of the means beyond one global transform are here too, measured and not
+adopted (docs/design.md §4.56; ``tools/speech_adaptation_levers.py``): a transform per broad
+phonetic class of codebooks (:func:`class_means`, :data:`BROAD_CLASSES`) and maximum a
+posteriori means (:meth:`MllrStatistics.map_means`). PocketSphinx applies only one global
+transform (``-mllr``), so such means are decoded from a copy of the model
+(:func:`write_model`, ``Recogniser(model=...)``).
+
 The model read (:class:`AcousticModel`) is the wheel's US-English semi-continuous model
 (phonetically tied mixtures: one codebook of 128 Gaussians per base phone and stream, a senone
 is a weight vector over its base phone's codebook). Its senone scores computed here agree with
@@ -41,12 +48,17 @@ import numpy as np
 from scipy.special import logsumexp
 
 __all__ = [
+    "BROAD_CLASSES",
     "AcousticModel",
     "Alignment",
     "MllrStatistics",
     "MllrTransform",
     "align",
+    "broad_classes",
+    "class_means",
     "features",
+    "model_digest",
+    "write_model",
 ]
 
 #: PocketSphinx's senone scores and 8-bit mixture weights are log-base-1.0001 values shifted
@@ -95,6 +107,24 @@ def _s3_gaussians(path: Path) -> np.ndarray:
     return np.frombuffer(data, "<f4", n_values, offset + 4).reshape(shape).astype(np.float64)
 
 
+def _s3_gaussians_bytes(values: np.ndarray) -> bytes:
+    """:func:`_s3_gaussians`'s format for ``values`` (n_codebook, 3, n_density, 13), written
+    without a checksum (PocketSphinx checks one only where the header declares it)."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim != 4 or values.shape[1] != STREAMS or values.shape[3] != CEPSTRA:
+        raise ValueError(
+            f"means: expected shape (n_codebook, {STREAMS}, n_density, {CEPSTRA}), "
+            f"got {values.shape}"
+        )
+    if not np.all(np.isfinite(values)):
+        raise ValueError("means: expected finite values")
+    n_codebook, _, n_density, _ = values.shape
+    start, end = b"s3\nversion 1.0\n", b"endhdr\n"
+    header = start + b" " * (-(len(start) + len(end)) % 4) + end  # the values 4-byte aligned
+    sizes = [0x11223344, n_codebook, STREAMS, n_density, *[CEPSTRA] * STREAMS, values.size]
+    return header + np.array(sizes, "<u4").tobytes() + values.astype("<f4").tobytes()
+
+
 def _mixture_log_weights(path: Path, n_density: int) -> np.ndarray:
     """``sendump``: 8-bit mixture weights, as log weights (nats), (n_stream, n_density, n_sen)."""
     data = path.read_bytes()
@@ -110,6 +140,23 @@ def _mixture_log_weights(path: Path, n_density: int) -> np.ndarray:
         raise ValueError(f"{path.name}: expected uncompressed 8-bit weights of {n_density} rows")
     q = np.frombuffer(data, np.uint8, STREAMS * n_density * n_senone, offset)
     return -q.reshape(STREAMS, n_density, n_senone).astype(np.float64) * NATS_PER_SENONE_UNIT
+
+
+def _base_phones(path: Path) -> tuple[str, ...]:
+    """The binary model definition's base phones, in codebook order (``+NSN+``, ``AA``, …)."""
+    data = path.read_bytes()
+    if data[:4] != b"BMDF":
+        raise ValueError(f"{path.name}: expected a little-endian binary model definition")
+    (header,) = struct.unpack_from("<i", data, 8)
+    offset = 12 + header
+    (n_ci,) = struct.unpack_from("<i", data, offset)
+    offset += 40
+    names = []
+    for _ in range(n_ci):  # each ended by a zero byte
+        end = data.index(b"\0", offset)
+        names.append(data[offset:end].decode("ascii"))
+        offset = end + 1
+    return tuple(names)
 
 
 def _senone_codebooks(path: Path) -> np.ndarray:
@@ -157,12 +204,16 @@ class AcousticModel:
         (3, n_density, n_senone): log mixture weight (nats) of every density in every senone.
     senone_codebook : ndarray of int
         (n_senone,): the codebook (base phone) of every senone.
+    phones : tuple of str
+        (n_codebook,): the base phone of every codebook (CMUdict's phones, ``SIL`` and the
+        noises ``+NSN+``, ``+SPN+``).
     """
 
     means: np.ndarray
     variances: np.ndarray
     log_weights: np.ndarray
     senone_codebook: np.ndarray
+    phones: tuple[str, ...]
 
     @classmethod
     @functools.cache
@@ -175,7 +226,10 @@ class AcousticModel:
         codebook = _senone_codebooks(path / "mdef")
         if codebook.size != log_weights.shape[2] or codebook.min() < 0:
             raise ValueError(f"{path}: the senones of mdef and sendump do not match")
-        return cls(means, variances, log_weights, codebook)
+        phones = _base_phones(path / "mdef")
+        if len(phones) != means.shape[0]:
+            raise ValueError(f"{path}: expected one codebook per base phone of mdef")
+        return cls(means, variances, log_weights, codebook, phones)
 
     @functools.cached_property
     def extended_means(self) -> np.ndarray:
@@ -514,3 +568,208 @@ class MllrStatistics:
         if not np.all(np.isfinite(w)):
             raise ValueError(f"statistics: the transform is not finite ({self.frames} frames)")
         return MllrTransform(w[..., :CEPSTRA], w[..., CEPSTRA])
+
+    def map_means(self, prior_means: np.ndarray, tau: float) -> np.ndarray:
+        """Maximum a posteriori means, μ̂ = (τ μ₀ + Σ_t γ_t o_t) / (τ + Σ_t γ_t), per Gaussian
+        (Gauvain & Lee, "Maximum a posteriori estimation for multivariate Gaussian mixture
+        observations of Markov chains", IEEE Trans. Speech Audio Process. 2(2), 1994).
+
+        A Gaussian the data did not reach keeps its prior mean; one it reached often moves
+        to the mean of its frames. The occupancies are those of this E step.
+
+        Parameters
+        ----------
+        prior_means : ndarray
+            (n_codebook, 3, n_density, 13), such as the model's means moved by a transform
+            (:meth:`MllrTransform.apply`).
+        tau : float
+            Weight of the prior, in frames (> 0).
+        """
+        prior = np.asarray(prior_means, dtype=np.float64)
+        if prior.shape != self.first_order.shape:
+            raise ValueError(
+                f"prior_means: expected shape {self.first_order.shape}, got {prior.shape}"
+            )
+        if not (isinstance(tau, int | float) and np.isfinite(tau) and tau > 0):
+            raise ValueError(f"tau: expected a prior weight > 0 (frames), got {tau!r}")
+        occupancy = self.occupancy[..., None]
+        return (tau * prior + self.first_order) / (tau + occupancy)
+
+    def restricted(self, codebooks: np.ndarray) -> MllrStatistics:
+        """These statistics with every codebook outside the boolean mask ``codebooks``
+        (n_codebook,) emptied: the data of one regression class (:func:`class_means`)."""
+        mask = np.asarray(codebooks)
+        if mask.dtype != bool or mask.shape != self.occupancy.shape[:1]:
+            raise ValueError(
+                f"codebooks: expected a boolean mask of shape {self.occupancy.shape[:1]}, "
+                f"got {mask.dtype} {mask.shape}"
+            )
+        occupancy = np.where(mask[:, None, None], self.occupancy, 0.0)
+        first = np.where(mask[:, None, None, None], self.first_order, 0.0)
+        return MllrStatistics(occupancy, first, int(np.rint(occupancy[:, 0].sum())))
+
+
+#: Broad phonetic classes of the model's base phones, for :func:`class_means`: CMUdict's
+#: vowels, silence with the noises, and the consonants (every other phone). Our choice: the
+#: first split of the usual regression-class trees (M. J. F. Gales, "The generation and use of
+#: regression class trees for MLLR adaptation", Cambridge University tech. report
+#: CUED/F-INFENG/TR263, 1996).
+BROAD_CLASSES: dict[str, frozenset[str]] = {
+    "silence and noise": frozenset({"SIL", "+NSN+", "+SPN+"}),
+    "vowels": frozenset(
+        "AA AE AH AO AW AY EH ER EY IH IY OW OY UH UW".split()  # CMUdict's 15 vowels
+    ),
+}
+
+#: Aligned frames a broad class needs for a transform of its own (:func:`class_means`); below
+#: it, the class keeps the global transform. Our choice: about 50 frames per parameter row.
+CLASS_MIN_FRAMES = 700.0
+
+
+def broad_classes(model: AcousticModel) -> np.ndarray:
+    """The class of every codebook of ``model``, (n_codebook,) int: the index in
+    :data:`BROAD_CLASSES` of its base phone's class, or ``len(BROAD_CLASSES)`` (the
+    consonants)."""
+    names = list(BROAD_CLASSES.values())
+    return np.array(
+        [
+            next((i for i, members in enumerate(names) if p in members), len(names))
+            for p in model.phones
+        ]
+    )
+
+
+def class_means(
+    statistics: MllrStatistics,
+    model: AcousticModel,
+    classes: np.ndarray | None = None,
+    min_frames: float = CLASS_MIN_FRAMES,
+) -> np.ndarray:
+    """The model's means moved by one MLLR transform per regression class.
+
+    Every class (a value of ``classes``, one per codebook) with at least ``min_frames``
+    aligned frames gets the transform of its own statistics
+    (:meth:`MllrStatistics.restricted`); every other codebook the global transform of all of
+    them (:meth:`MllrStatistics.transform`). With one class this is the global transform.
+
+    Parameters
+    ----------
+    statistics : MllrStatistics
+    model : AcousticModel
+    classes : ndarray of int, optional
+        (n_codebook,): the class of every codebook; default :func:`broad_classes`.
+    min_frames : float
+        Frames a class needs for a transform of its own.
+
+    Returns
+    -------
+    ndarray
+        (n_codebook, 3, n_density, 13).
+
+    Raises
+    ------
+    ValueError
+        Too little data for the global transform, or ``classes`` of the wrong shape.
+    """
+    classes = broad_classes(model) if classes is None else np.asarray(classes)
+    if classes.shape != model.means.shape[:1] or not np.issubdtype(classes.dtype, np.integer):
+        raise ValueError(
+            f"classes: expected one integer class per codebook, shape {model.means.shape[:1]}, "
+            f"got {classes.dtype} {classes.shape}"
+        )
+    moved = statistics.transform(model).apply(model.means)
+    for value in np.unique(classes):
+        mask = classes == value
+        part = statistics.restricted(mask)
+        if part.frames < min_frames:
+            continue
+        try:
+            moved[mask] = part.transform(model).apply(model.means[mask])
+        except ValueError:  # a class whose data leave its system singular keeps the global
+            continue
+    return moved
+
+
+#: The files of a model directory in the wheel's format, every one of which PocketSphinx reads.
+MODEL_FILES = (
+    "feat.params",
+    "mdef",
+    "means",
+    "noisedict",
+    "sendump",
+    "transition_matrices",
+    "variances",
+)
+
+
+def write_model(means: np.ndarray, directory: str | os.PathLike) -> Path:
+    """A copy of the wheel's acoustic model (:func:`model_dir`) whose means are ``means``.
+
+    For means no single MLLR transform gives (:func:`class_means`,
+    :meth:`MllrStatistics.map_means`), decoded with ``Recogniser(model=directory)``. The
+    other files are linked to the wheel's (copied where links cannot be made). Whole or not
+    at all: the copy is written beside ``directory`` and renamed into place.
+
+    Parameters
+    ----------
+    means : ndarray
+        (n_codebook, 3, n_density, 13), the shape of the wheel's.
+    directory : path
+        Where the model goes; must not exist yet.
+
+    Returns
+    -------
+    Path
+        ``directory``.
+    """
+    import shutil
+
+    source = model_dir()
+    expected = AcousticModel.load().means.shape
+    if np.shape(means) != expected:
+        raise ValueError(f"means: expected the wheel's shape {expected}, got {np.shape(means)}")
+    data = _s3_gaussians_bytes(means)
+    target = Path(directory)
+    if target.exists():
+        raise FileExistsError(f"directory: expected a path that does not exist yet, got {target}")
+    partial = target.with_name(target.name + ".partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    try:
+        for name in MODEL_FILES:
+            if name == "means":
+                (partial / name).write_bytes(data)
+                continue
+            try:
+                (partial / name).symlink_to(source / name)
+            except OSError:
+                shutil.copyfile(source / name, partial / name)
+        partial.rename(target)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return target
+
+
+def model_digest(directory: str | os.PathLike) -> tuple[str, str]:
+    """``(resolved path, SHA-256 of its files' names and contents)`` of a model directory in
+    the wheel's format (:data:`MODEL_FILES`): what tells one model's decoder from another's.
+
+    Raises
+    ------
+    ValueError
+        Not a directory holding every file of :data:`MODEL_FILES`.
+    """
+    import hashlib
+
+    path = Path(directory)
+    missing = [name for name in MODEL_FILES if not (path / name).is_file()]
+    if not path.is_dir() or missing:
+        raise ValueError(
+            f"model: expected a directory with the acoustic model files {MODEL_FILES}, got "
+            f"{str(directory)!r} (missing: {', '.join(missing)})"
+        )
+    digest = hashlib.sha256()
+    for name in MODEL_FILES:
+        digest.update(name.encode() + b"\0" + (path / name).read_bytes())
+    return str(path.resolve()), digest.hexdigest()

@@ -225,13 +225,20 @@ _PHONE_LOOP = "phone_loop"
 
 
 @functools.cache
-def _decoder(wide: bool, warp: float = 1.0, mllr: tuple[str, str] | None = None):
-    """One PocketSphinx decoder per process, beam setting, frequency-warp factor and MLLR
-    transform (``(path, digest of its content)``, so that a rewritten file gets a new
-    decoder; loading the model takes ~0.3 s)."""
+def _decoder(
+    wide: bool,
+    warp: float = 1.0,
+    mllr: tuple[str, str] | None = None,
+    model: tuple[str, str] | None = None,
+):
+    """One PocketSphinx decoder per process, beam setting, frequency-warp factor, MLLR
+    transform and acoustic model (each ``(path, digest of its content)``, so that a rewritten
+    file gets a new decoder; loading the model takes ~0.3 s). ``model`` None: the wheel's."""
     import pocketsphinx
 
     kwargs = {"lm": None, "loglevel": "FATAL", "bestpath": True}
+    if model is not None:
+        kwargs["hmm"] = model[0]
     if wide:
         kwargs.update(_WIDE_BEAMS)
     if warp != 1.0:
@@ -314,8 +321,8 @@ def _phone_loop_score(decoder, pcm: bytes) -> float:
     return decoder.get_logmath().log(hyp.score) * _NATS_PER_SCORE_UNIT
 
 
-#: The results of the last decoding passes, by (pass, warp factor, MLLR transform, [grammar,]
-#: audio digest). Every pass is a function of its audio alone (:func:`_decode`), so settings
+#: The results of the last decoding passes, by (pass, warp factor, MLLR transform and model,
+#: [grammar,] audio digest). Every pass is a function of its audio alone (:func:`_decode`), so settings
 #: that share one (the unwarped N-best posterior and the warp search at α = 1 decode the same
 #: utterance alike) compute it once per process. A few entries: the settings of one
 #: utterance run one after the other.
@@ -383,6 +390,10 @@ class Recogniser:
         (:mod:`nao_fusion.speech.adaptation`) that every pass decodes with; None (the
         default) decodes with the model as shipped. Notebook 08 adapts to each voice with
         its other commands (docs/design.md §4.56).
+    model : path or None
+        ``"rescored"`` only: the directory of an acoustic model in the wheel's format to
+        decode with instead of the wheel's, such as a copy with moved means
+        (:func:`nao_fusion.speech.adaptation.write_model`); None (the default): the wheel's.
     """
 
     def __init__(
@@ -396,6 +407,7 @@ class Recogniser:
         out_of_grammar_fit: float | None = OUT_OF_GRAMMAR_FIT,
         warps: tuple[float, ...] = WARPS,
         mllr: str | os.PathLike | None = None,
+        model: str | os.PathLike | None = None,
     ) -> None:
         if method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
@@ -433,6 +445,15 @@ class Recogniser:
                     f"mllr: expected an MLLR transform file, got {str(mllr)!r} ({error})"
                 ) from None
             self._mllr = (str(path.resolve()), hashlib.sha256(content).hexdigest())
+        self._model = None
+        if model is not None:
+            if method != "rescored":
+                raise ValueError(f"model: only the 'rescored' method takes a model, got {method!r}")
+            from nao_fusion.speech import adaptation
+
+            self._model = adaptation.model_digest(model)
+        # what every pass depends on besides the warp and the audio
+        self._adaptation = (self._mllr, self._model)
         self.commands = registered_commands() if commands is None else tuple(commands)
         if not self.commands or not all(isinstance(c, Command) for c in self.commands):
             raise TypeError("commands: expected a non-empty tuple of Command")
@@ -501,16 +522,17 @@ class Recogniser:
         """:meth:`phrase_scores` under the frequency warp ``warp``, then (``phone_loop``) the
         free phone loop's log-likelihood (nats; :func:`_phone_loop_score`; NaN otherwise)
         and the utterance's frames."""
-        decoder = _decoder(True, warp, self._mllr)
+        decoder = _decoder(True, warp, *self._adaptation)
         digest = hashlib.sha256(pcm).digest()
-        key = ("aligned", warp, self._mllr, self.grammar, digest)
+        key = ("aligned", warp, self._adaptation, self.grammar, digest)
         decoded_now = key not in _PASSES
         scores, frames = _remembered(key, lambda: self._nbest_scores(decoder, pcm))
         if not phone_loop:
             return scores.copy(), np.nan, frames
         # right after this decode the decoder needs no priming pass
         score_loop = _phone_loop_score if decoded_now else _primed_loop_score
-        loop = _remembered(("loop", warp, self._mllr, digest), lambda: score_loop(decoder, pcm))
+        key = ("loop", warp, self._adaptation, digest)
+        loop = _remembered(key, lambda: score_loop(decoder, pcm))
         return scores.copy(), loop, frames
 
     def _nbest_scores(self, decoder, pcm: bytes) -> tuple[np.ndarray, int]:
@@ -578,8 +600,8 @@ class Recogniser:
         digest = hashlib.sha256(pcm).digest()
         loops = [
             _remembered(
-                ("loop", warp, self._mllr, digest),
-                lambda w=warp: _primed_loop_score(_decoder(True, w, self._mllr), pcm),
+                ("loop", warp, self._adaptation, digest),
+                lambda w=warp: _primed_loop_score(_decoder(True, w, *self._adaptation), pcm),
             )
             for warp in self.warps
         ]
