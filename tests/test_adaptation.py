@@ -8,6 +8,7 @@ from __future__ import annotations
 import struct
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from nao_fusion.speech import adaptation as ad
@@ -370,6 +371,30 @@ def test_adapted_sentences_outside_the_grammar_are_heard_on_all_the_voices_comma
         sc.adapted_out_of_grammar_trials(small_trials, voices=("en-gb",), sentences=sentences)
     with pytest.raises(ValueError, match="sentences"):
         sc.adapted_out_of_grammar_trials(small_trials, sentences={"unrelated": ()})
+
+
+def test_sentences_outside_the_grammar_reuse_the_statistics_of_adapted_trials(
+    small_trials, monkeypatch
+):
+    """After adapted_trials on the same trials, the sentences are heard with the statistics it
+    summed (no command aligned again), and exactly as with statistics computed afresh."""
+    from nao_fusion.studies import speech_commands as sc
+
+    sentences = {"near miss": ("find the white ball",)}
+    sc._VOICE_TOTALS.clear()
+    fresh = sc.adapted_out_of_grammar_trials(small_trials, speeds=(175,), sentences=sentences)
+    sc.adapted_trials(small_trials)
+    assert len(sc._VOICE_TOTALS) == 1
+    aligned = []
+    monkeypatch.setattr(sc, "_voice_statistics", lambda *a: aligned.append(a) or ([], []))
+    reused = sc.adapted_out_of_grammar_trials(small_trials, speeds=(175,), sentences=sentences)
+    assert not aligned
+    pd.testing.assert_frame_equal(reused, fresh)
+    # other transcripts are other statistics: not taken from the memo
+    wrong = small_trials.copy()
+    wrong.loc[wrong["colour"] == "red", "text"] = "find the green ball"
+    commands = sc._command_tuples(sc._adapted_commands(wrong))
+    assert sc._statistics_key("en-us", commands) not in sc._VOICE_TOTALS
 
 
 def test_goal_verdict_needs_the_whole_interval():

@@ -357,3 +357,13 @@ def test_settings_are_compared_paired_with_groups_resampled_whole():
         sc.paired_settings(trials, "a", "c")
     with pytest.raises(ValueError, match="two different settings"):
         sc.paired_settings(trials, "a", "a")
+
+
+def test_bad_speeds_are_named_before_any_work():
+    from nao_fusion.studies import speech_commands as sc
+
+    for speeds in (("fast",), (500,), (), 140, (True,)):
+        with pytest.raises(ValueError, match="speeds"):
+            sc.out_of_grammar_trials(("en-us",), speeds)
+        with pytest.raises(ValueError, match="speeds"):
+            sc.recognition_trials(("en-us",), speeds)

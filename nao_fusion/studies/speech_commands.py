@@ -11,6 +11,7 @@ that were not listened to while they were designed (docs/design.md §4.33).
 
 from __future__ import annotations
 
+import collections
 import itertools
 
 import numpy as np
@@ -111,6 +112,21 @@ def _fit(heard: recognition.Recognition) -> float:
     return np.nan if heard.fit is None else round(float(heard.fit), 4)
 
 
+def _checked_speeds(speeds) -> tuple[int, ...]:
+    """``speeds`` checked before any work: a non-empty sequence of whole words per minute in
+    espeak-ng's range, [80, 450] (:func:`nao_fusion.speech.synthesis.synthesise`)."""
+    try:
+        values = tuple(speeds)
+    except TypeError:
+        values = None
+    if not values or not all(
+        isinstance(v, int | np.integer) and not isinstance(v, bool) and 80 <= v <= 450
+        for v in values
+    ):
+        raise ValueError(f"speeds: expected words per minute in [80, 450], got {speeds!r}")
+    return tuple(int(v) for v in values)
+
+
 def recognition_trials(
     voices=VOICES,
     speeds=SPEEDS,
@@ -143,8 +159,8 @@ def recognition_trials(
     for kw in settings.values():
         recognition.Recogniser(**kw)  # a bad setting fails here, named, before any work
     items = [
-        (voice, int(speed), tuple(carriers), tuple(terms), settings)
-        for voice, speed in itertools.product(voices, speeds)
+        (voice, speed, tuple(carriers), tuple(terms), settings)
+        for voice, speed in itertools.product(voices, _checked_speeds(speeds))
     ]
     groups = run_jobs(_trials_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
     columns = [
@@ -187,8 +203,23 @@ def _voice_statistics(voice: str, commands, model) -> tuple[list, list]:
     return audio, stats
 
 
-def _adapted_of(item: tuple) -> list[dict]:
-    """One voice's commands, each recognised on the model adapted to the voice's others."""
+#: Each voice's MLLR statistics summed over its commands, as :func:`adapted_trials` last
+#: accumulated them in this process, by :func:`_statistics_key`: so that
+#: :func:`adapted_out_of_grammar_trials` on the same trials does not align the same commands
+#: again (about 15 s per voice of 54 commands). A few entries: one per voice of a grid.
+_VOICE_TOTALS: collections.OrderedDict = collections.OrderedDict()
+_VOICE_TOTALS_KEPT = 12
+
+
+def _statistics_key(voice: str, commands: list[tuple]) -> tuple:
+    """What a voice's statistics depend on: the voice, and each command's (speed, carrier,
+    colour, transcript or None, warp)."""
+    return voice, tuple((*c[:3], c[3] if isinstance(c[3], str) else None, c[4]) for c in commands)
+
+
+def _adapted_of(item: tuple) -> tuple[list[dict], object]:
+    """One voice's commands, each recognised on the model adapted to the voice's others;
+    with the statistics of all of them, summed."""
     import tempfile
     from pathlib import Path
 
@@ -205,7 +236,7 @@ def _adapted_of(item: tuple) -> list[dict]:
             heard = recognition.Recogniser(warps=(warp,), mllr=path).recognise(*audio[i])
             recognition.clear_decoders()  # one transform per command: never reused
             rows.append(_trial_row(setting, voice, speed, carrier, colour, heard))
-    return rows
+    return rows, total
 
 
 def _adapted_commands(trials: pd.DataFrame, under_chosen_warp: bool = False) -> pd.DataFrame:
@@ -266,8 +297,14 @@ def adapted_trials(
         (voice, _command_tuples(group), setting)
         for voice, group in ours.groupby("voice", sort=False)
     ]
-    groups = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
+    results = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
+    for (voice, commands, _), (_, total) in zip(items, results, strict=True):
+        _VOICE_TOTALS[_statistics_key(voice, commands)] = total
+        _VOICE_TOTALS.move_to_end(_statistics_key(voice, commands))
+    while len(_VOICE_TOTALS) > _VOICE_TOTALS_KEPT:
+        _VOICE_TOTALS.popitem(last=False)
     # back in the order of the trials (voice, speed, carrier, colour)
+    groups = [g for g, _ in results]
     rows = {(r["voice"], r["speed_wpm"], r["carrier"], r["colour"]): r for g in groups for r in g}
     order = ours[["voice", "speed_wpm", "carrier", "colour"]].itertuples(index=False)
     return pd.DataFrame([rows[tuple(k)] for k in order], columns=list(trials.columns))
@@ -347,7 +384,7 @@ def out_of_grammar_trials(
     from nao_fusion.data.registry import run_jobs
 
     sentences = _checked_sentences(sentences)
-    items = [(v, int(s), sentences) for v, s in itertools.product(voices, speeds)]
+    items = [(v, s, sentences) for v, s in itertools.product(voices, _checked_speeds(speeds))]
     groups = run_jobs(
         _out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
     )
@@ -362,10 +399,11 @@ def _adapted_out_of_grammar_of(item: tuple) -> list[dict]:
 
     from nao_fusion.speech import adaptation
 
-    voice, commands, speeds, sentences = item
+    voice, commands, speeds, sentences, total = item
     model = adaptation.AcousticModel.load()
-    _, stats = _voice_statistics(voice, commands, model)
-    total = sum(stats, adaptation.MllrStatistics.zeros(model))
+    if total is None:  # not accumulated by adapted_trials in this process
+        _, stats = _voice_statistics(voice, commands, model)
+        total = sum(stats, adaptation.MllrStatistics.zeros(model))
     with tempfile.TemporaryDirectory(prefix="nao-fusion-mllr-") as tmp:
         path = total.transform(model).write(Path(tmp) / "voice.mllr")
         rec = recognition.Recogniser(warps=(1.0,), mllr=path)
@@ -390,7 +428,9 @@ def adapted_out_of_grammar_trials(
     transcript, no true colour used; none of the sentences is in the adaptation data). The
     confidence and fit thresholds are the recogniser's, chosen unadapted
     (docs/design.md §4.46, §4.56): this measures whether they still keep such sentences
-    out. One task per voice, so the table does not depend on ``jobs``.
+    out. One task per voice, so the table does not depend on ``jobs``. A voice's statistics
+    that :func:`adapted_trials` accumulated on the same trials in this process are reused,
+    not computed again.
 
     Parameters
     ----------
@@ -420,11 +460,12 @@ def adapted_out_of_grammar_trials(
             f"voices: expected voices whose commands are in trials ({known}), got {voices!r}"
         )
     sentences = _checked_sentences(sentences)
-    speeds = tuple(int(s) for s in speeds)
-    items = [
-        (voice, _command_tuples(ours[ours["voice"] == voice]), speeds, sentences)
-        for voice in voices
-    ]
+    speeds = _checked_speeds(speeds)
+    items = []
+    for voice in voices:
+        commands = _command_tuples(ours[ours["voice"] == voice])
+        total = _VOICE_TOTALS.get(_statistics_key(voice, commands))
+        items.append((voice, commands, speeds, sentences, total))
     groups = run_jobs(
         _adapted_out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
     )
