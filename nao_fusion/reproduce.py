@@ -341,7 +341,31 @@ KERNEL_DIED_AT_START = "Kernel died before replying to kernel_info"
 KERNEL_START_RETRIES = 2
 
 
-def execute_notebook(path: Path, output: Path) -> None:
+#: Slowest cells named after each notebook's time (:func:`slowest_cells`).
+SLOWEST_SHOWN = 3
+
+
+def slowest_cells(nb, n: int = SLOWEST_SHOWN) -> list[tuple[int, float]]:
+    """``(cell index, seconds)`` of the ``n`` slowest cells of a notebook papermill has just
+    executed (its cells' ``metadata.papermill.duration``, before :func:`strip_run_metadata`),
+    slowest first; cells under a second are left out."""
+    times = [
+        (i, float(cell.metadata.get("papermill", {}).get("duration") or 0.0))
+        for i, cell in enumerate(nb.cells)
+    ]
+    times = [t for t in times if t[1] >= 1.0]
+    return sorted(times, key=lambda t: (-t[1], t[0]))[:n]
+
+
+def _timing_text(seconds: float, slowest: Sequence[tuple[int, float]]) -> str:
+    """A notebook's time, and where it went: ``" 868.0 s (slowest cells: 21 212 s, …)"``."""
+    text = f"{seconds:6.1f} s"
+    if slowest:
+        text += " (slowest cells: " + ", ".join(f"{i} {t:.0f} s" for i, t in slowest) + ")"
+    return text
+
+
+def execute_notebook(path: Path, output: Path) -> list[tuple[int, float]]:
     """Execute the notebook ``path`` with papermill into ``output``, without run metadata.
 
     The kernel starts in ``path``'s folder and inherits this process's environment. The
@@ -351,6 +375,11 @@ def execute_notebook(path: Path, output: Path) -> None:
     A kernel that dies before it replies (:data:`KERNEL_DIED_AT_START`: it lost the race for
     its ports to another process, docs/design.md §4.55) is started again, at most
     :data:`KERNEL_START_RETRIES` times; no cell has run then, so nothing runs twice.
+
+    Returns
+    -------
+    list of (int, float)
+        Its slowest cells (:func:`slowest_cells`), for the report of a run.
 
     Raises
     ------
@@ -370,6 +399,7 @@ def execute_notebook(path: Path, output: Path) -> None:
     papermill_log = logging.getLogger("papermill")  # nbclient logs through papermill's logger
     no_dash = _NoDashComm()
     papermill_log.addFilter(no_dash)
+    slowest: list[tuple[int, float]] = []
     try:
         for attempt in range(KERNEL_START_RETRIES + 1):
             try:
@@ -389,12 +419,15 @@ def execute_notebook(path: Path, output: Path) -> None:
     finally:
         papermill_log.removeFilter(no_dash)
         if output.exists():
-            nb = strip_run_metadata(nbformat.read(output, as_version=4))
+            nb = nbformat.read(output, as_version=4)
+            slowest = slowest_cells(nb)
+            nb = strip_run_metadata(nb)
             nb.metadata["kernelspec"] = dict(KERNELSPEC)  # as committed, whatever the kernel said
             # no parameter is injected (quick mode comes through the environment); papermill
             # would otherwise keep whatever an earlier, parameterised run recorded
             nb.metadata.setdefault("papermill", {})["parameters"] = {}
             nbformat.write(nb, output)
+    return slowest
 
 
 @dataclass(frozen=True)
@@ -518,11 +551,11 @@ def _run_one(path: Path, outputs, width: int) -> None:
     print(f"reproduce: {path.name:<{width}} ", end="", flush=True)
     began = time.perf_counter()
     try:
-        execute_notebook(path, outputs.notebooks / path.name)
+        slowest = execute_notebook(path, outputs.notebooks / path.name)
     except BaseException:
         print(f"failed after {time.perf_counter() - began:.1f} s", flush=True)
         raise
-    print(f"{time.perf_counter() - began:6.1f} s", flush=True)
+    print(_timing_text(time.perf_counter() - began, slowest), flush=True)
 
 
 #: Wall time of a full run of each notebook run alone on the project's two-core machine (s,
@@ -554,17 +587,19 @@ def start_order(paths: Sequence[Path]) -> list[Path]:
 
 
 def _execute_in_worker(path: Path, output: Path, results) -> None:
-    """:func:`execute_notebook` in a worker process; sends ``(error or None, seconds)``."""
+    """:func:`execute_notebook` in a worker process; sends ``(error or None, seconds, slowest
+    cells)``."""
     began = time.perf_counter()
     error: BaseException | None = None
+    slowest: list[tuple[int, float]] = []
     try:
-        execute_notebook(path, output)
+        slowest = execute_notebook(path, output)
     except BaseException as raised:  # sent to the parent, which raises it
         error = raised
     try:
-        results.send((error, time.perf_counter() - began))
+        results.send((error, time.perf_counter() - began, slowest))
     except Exception:  # an error that does not pickle: its text still reaches the parent
-        results.send((ReproduceError(f"{type(error).__name__}: {error}"), 0.0))
+        results.send((ReproduceError(f"{type(error).__name__}: {error}"), 0.0, []))
     results.close()
 
 
@@ -611,9 +646,9 @@ def _run_side_by_side(paths: Sequence[Path], outputs, width: int, jobs: int) -> 
             for receive in wait(list(running)):
                 worker, path = running.pop(receive)
                 try:
-                    error, seconds = receive.recv()
+                    error, seconds, slowest = receive.recv()
                 except EOFError:
-                    error, seconds = None, None
+                    error, seconds, slowest = None, None, []
                 receive.close()
                 worker.join()
                 if seconds is None:
@@ -623,7 +658,7 @@ def _run_side_by_side(paths: Sequence[Path], outputs, width: int, jobs: int) -> 
                     )
                 label = f"reproduce: {path.name:<{width}} "
                 if error is None:
-                    print(f"{label}{seconds:6.1f} s", flush=True)
+                    print(f"{label}{_timing_text(seconds, slowest)}", flush=True)
                 else:
                     ran = f" after {seconds:.1f} s" if seconds else ""
                     print(f"{label}failed{ran}", flush=True)

@@ -549,3 +549,18 @@ def test_a_kernel_that_dies_at_start_is_started_again_and_a_failing_cell_is_not_
     with pytest.raises(papermill.PapermillExecutionError, match="a real error"):
         reproduce.execute_notebook(tmp_path / "raises.ipynb", tmp_path / "out_raises.ipynb")
     assert cells.read_text() == "x"  # one run, not three
+
+
+def test_the_report_names_the_slowest_cells():
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("x") for _ in range(5)]
+    for cell, duration in zip(nb.cells, (0.4, 12.0, None, 3.5, 40.2), strict=True):
+        cell.metadata["papermill"] = {"duration": duration}
+    assert reproduce.slowest_cells(nb) == [(4, 40.2), (1, 12.0), (3, 3.5)]
+    assert reproduce.slowest_cells(nb, n=1) == [(4, 40.2)]
+    assert reproduce._timing_text(61.04, [(4, 40.2), (1, 12.0)]) == (
+        "  61.0 s (slowest cells: 4 40 s, 1 12 s)"
+    )
+    assert reproduce._timing_text(0.5, []) == "   0.5 s"
+    stripped = reproduce.strip_run_metadata(nb)
+    assert reproduce.slowest_cells(stripped) == []  # nothing of the run stays committed
