@@ -9,9 +9,10 @@ refinements are measured against it here, each leave one out as it is:
   ``adaptation.CLASS_MIN_FRAMES`` aligned frames keeps the global transform);
 * **"MLLR + MAP, τ = 10" and "τ = 40"**: maximum a posteriori means over the MLLR-moved ones
   (``MllrStatistics.map_means``), so that each phone's codebook can move on its own;
-* **"MLLR from an enrolment"**: the global transform estimated on the voice's commands at
-  its **other** speed, aligned to their **true** phrases, as if the user had read each
-  command to the robot once beforehand (a supervised transcript; no unsupervised one).
+* **"MLLR, true transcripts"**: the global transform estimated on the same commands (the
+  voice's others) aligned to the phrases **said** instead of those the recogniser kept: as if
+  the robot had been told what each was (an enrolment). The data are the adopted setting's,
+  only the transcripts differ, so this measures what the recogniser's own errors cost it.
 
 The first two are decoded from a copy of the model (``adaptation.write_model``,
 ``Recogniser(model=...)``), since PocketSphinx applies one global transform only. Prints, for
@@ -21,7 +22,7 @@ with the commands it mends and breaks. The rule of §4.48, read against the adop
 adopt only with an interval above 0 on the development grid.
 
 Usage: ``.venv/bin/python tools/speech_adaptation_levers.py [tuning|development|second-development]
-[--jobs N] [--save CSV]`` (a grid of 324 commands: about 8 min at 2 jobs).
+[--jobs N] [--save CSV]`` (a grid of 324 commands: about 7 min at 2 jobs).
 """
 
 from __future__ import annotations
@@ -42,8 +43,8 @@ from nao_fusion.studies import speech_commands as sc
 MLLR = "MLLR"
 CLASSES = "MLLR, broad classes"
 TAUS = (10.0, 40.0)
-ENROLMENT = "MLLR from an enrolment"
-SETTINGS = (sc.OURS, MLLR, CLASSES, *(f"MLLR + MAP, τ = {t:g}" for t in TAUS), ENROLMENT)
+TRUE = "MLLR, true transcripts"
+SETTINGS = (sc.OURS, MLLR, CLASSES, *(f"MLLR + MAP, τ = {t:g}" for t in TAUS), TRUE)
 
 
 def _levers_of(item: tuple) -> list[dict]:
@@ -55,15 +56,13 @@ def _levers_of(item: tuple) -> list[dict]:
     _, true_stats = sc._voice_statistics(voice, true, model)
     zero = adaptation.MllrStatistics.zeros(model)
     total = sum(stats, zero)
+    true_total = sum(true_stats, zero)
     rows = []
     with tempfile.TemporaryDirectory(prefix="nao-fusion-levers-") as tmp:
         for i, (speed, carrier, colour, _, _) in enumerate(commands):
             others = total - stats[i]
             transform = others.transform(model)
             moved = transform.apply(model.means)
-            enrolment = sum(
-                (s for s, c in zip(true_stats, commands, strict=True) if c[0] != speed), zero
-            )
             heard_by = {
                 MLLR: {"mllr": transform.write(Path(tmp) / f"{i}.mllr")},
                 CLASSES: {
@@ -71,7 +70,11 @@ def _levers_of(item: tuple) -> list[dict]:
                         adaptation.class_means(others, model), Path(tmp) / f"{i}-classes"
                     )
                 },
-                ENROLMENT: {"mllr": enrolment.transform(model).write(Path(tmp) / f"{i}-e.mllr")},
+                TRUE: {
+                    "mllr": (true_total - true_stats[i])
+                    .transform(model)
+                    .write(Path(tmp) / f"{i}-t.mllr")
+                },
             }
             for tau in TAUS:
                 means = others.map_means(moved, tau)
