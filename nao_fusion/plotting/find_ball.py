@@ -443,7 +443,8 @@ def fit_figure(fits: pd.DataFrame, threshold: float) -> plt.Figure:
         f = fits.loc[fits["group"] == group, "fit"].to_numpy(float)
         x = np.where(np.isfinite(f), f, left + 0.05)
         y = len(groups) - 1 - i + rng.uniform(-0.18, 0.18, size=x.size)
-        colour = np.where(x >= threshold, "tab:green", "tab:red")
+        # blue, not green: passing the fit test is not being acted on (the confidence decides too)
+        colour = np.where(x >= threshold, "tab:blue", "tab:red")
         ax.scatter(x, y, s=10, c=colour, alpha=0.7, linewidths=0)
     ax.axvline(threshold, color="0.2", lw=1, ls="--")
     ax.text(threshold, len(groups) - 0.45, f" threshold {threshold:g}", fontsize=7, va="bottom")
@@ -456,8 +457,8 @@ def fit_figure(fits: pd.DataFrame, threshold: float) -> plt.Figure:
         fontsize=8,
     )
     ax.set_title(
-        "at or above the threshold (green) or below it: taken as out of the grammar (red); "
-        "no phrase aligned: at the left edge",
+        "fit at or above the threshold (blue: passes this test; the confidence test still "
+        "applies) or below it: out of the grammar (red); no phrase aligned: at the left edge",
         fontsize=9,
     )
     ax.grid(axis="y", visible=False)
