@@ -27,12 +27,11 @@ Usage: ``.venv/bin/python tools/speech_adaptation_levers.py [tuning|development|
 
 from __future__ import annotations
 
-import argparse
-import collections
 import tempfile
 from pathlib import Path
 
 import pandas as pd
+from speech_levers import grid_arguments, lever_table
 from speech_mllr import GRIDS
 
 from nao_fusion.data.registry import run_jobs
@@ -100,39 +99,15 @@ def grid_trials(voices, speeds, *, jobs: int) -> pd.DataFrame:
 
 
 def table(trials: pd.DataFrame) -> pd.DataFrame:
-    """Per setting: counts, errors by voice, and the paired difference from :data:`MLLR`."""
-    rows = []
-    for name in SETTINGS:
-        t = trials[trials["setting"] == name]
-        wrong = collections.Counter(t.loc[~t["correct"], "voice"])
-        paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0, "fixed": 0, "broken": 0}
-        if name != MLLR:
-            paired = sc.paired_settings(trials, name, MLLR)
-        rows.append(
-            {
-                "setting": name,
-                "n": len(t),
-                "right": int(t["correct"].sum()),
-                "accepted": int(t["accepted"].sum()),
-                "accepted_wrong": int(t["accepted_wrong"].sum()),
-                "minus_mllr": paired["difference"],
-                "ci_low": paired["ci_low"],
-                "ci_high": paired["ci_high"],
-                "mended": paired["fixed"],
-                "broken": paired["broken"],
-                "errors_by_voice": ", ".join(f"{v} {k}" for v, k in sorted(wrong.items()))
-                or "none",
-            }
-        )
-    return pd.DataFrame(rows)
+    """Per setting: ``speech_levers.lever_table`` against :data:`MLLR`, with the commands the
+    recogniser accepted (its confidence and fit tests)."""
+    out = lever_table(trials, list(SETTINGS), reference=MLLR)
+    accepted = trials.groupby("setting")["accepted"].sum()
+    return out.assign(accepted_by_recogniser=[int(accepted[name]) for name in SETTINGS])
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("grid", nargs="?", default="development", choices=sorted(GRIDS))
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--save", type=Path, help="also write every decision (CSV)")
-    args = parser.parse_args()
+    args = grid_arguments(__doc__, GRIDS, default="development")
     voices, speeds = GRIDS[args.grid]
     trials = grid_trials(voices, speeds, jobs=args.jobs)
     if args.save:

@@ -139,8 +139,12 @@ def lever_trials(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -> pd.DataFrame:
-    """Per lever of ``names``: counts, errors by voice and the paired difference from ours."""
+def lever_table(
+    trials: pd.DataFrame, names: list[str], *, reference: str = OURS, n_boot: int = 2000
+) -> pd.DataFrame:
+    """Per lever of ``names``: counts (``accepted``: confidence at or above the threshold,
+    the fit not applied), errors by voice, and the paired difference from ``reference``
+    (``minus_reference``) with the commands it mends and breaks."""
     threshold = recognition.CONFIDENCE_THRESHOLD
     rows = []
     for name in names:
@@ -148,10 +152,10 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
         sure = t["confidence"] >= threshold
         wrong = collections.Counter(t.loc[~t["correct"], "voice"])
         low, high = sc.proportion_interval(int(t["correct"].sum()), len(t))  # Wilson, 95 %
-        if name == OURS:  # paired_settings refuses a setting paired with itself
-            paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0}
+        if name == reference:  # paired_settings refuses a setting paired with itself
+            paired = {"difference": 0.0, "ci_low": 0.0, "ci_high": 0.0, "fixed": 0, "broken": 0}
         else:
-            paired = sc.paired_settings(trials, name, OURS, n_boot=n_boot)
+            paired = sc.paired_settings(trials, name, reference, n_boot=n_boot)
         rows.append(
             {
                 "lever": name,
@@ -162,9 +166,11 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
                 "rate": float(t["correct"].mean()),
                 "rate_low": low,
                 "rate_high": high,
-                "minus_ours": paired["difference"],
+                "minus_reference": paired["difference"],
                 "ci_low": paired["ci_low"],
                 "ci_high": paired["ci_high"],
+                "mended": paired["fixed"],
+                "broken": paired["broken"],
                 "errors_by_voice": ", ".join(f"{v} {k}" for v, k in sorted(wrong.items()))
                 or "none",
             }
@@ -172,14 +178,18 @@ def lever_table(trials: pd.DataFrame, names: list[str], *, n_boot: int = 2000) -
     return pd.DataFrame(rows)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("grid", nargs="?", default="tuning", choices=sorted(GRIDS))
+def grid_arguments(doc: str, grids: dict, default: str = "tuning") -> argparse.Namespace:
+    """The command line the speech tools share: a grid of ``grids`` (default ``default``),
+    ``--jobs`` and ``--save CSV`` (every decision); ``doc``'s first line describes it."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("grid", nargs="?", default=default, choices=sorted(grids))
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument(
-        "--save", type=Path, help="also write the table of every lever's decisions (CSV)"
-    )
-    args = parser.parse_args()
+    parser.add_argument("--save", type=Path, help="also write every decision (CSV)")
+    return parser.parse_args()
+
+
+def main() -> None:
+    args = grid_arguments(__doc__, GRIDS)
     voices, speeds = GRIDS[args.grid]
     items = [(v, int(s)) for v, s in itertools.product(voices, speeds)]
     groups = run_jobs(

@@ -28,11 +28,8 @@ Usage: ``.venv/bin/python tools/speech_mllr.py [tuning|development|second-develo
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import pandas as pd
-from speech_levers import GRIDS, lever_table
+from speech_levers import GRIDS, grid_arguments, lever_table
 
 from nao_fusion.evaluation.tables import markdown_table
 from nao_fusion.studies import speech_commands as sc
@@ -73,11 +70,7 @@ def grid_trials(voices, speeds, *, jobs: int) -> pd.DataFrame:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("grid", nargs="?", default="tuning", choices=sorted(GRIDS))
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--save", type=Path, help="also write every decision (CSV)")
-    args = parser.parse_args()
+    args = grid_arguments(__doc__, GRIDS)
     voices, speeds = GRIDS[args.grid]
     trials = grid_trials(voices, speeds, jobs=args.jobs)
     if args.save:
