@@ -457,8 +457,8 @@ def fit_figure(fits: pd.DataFrame, threshold: float) -> plt.Figure:
         fontsize=8,
     )
     ax.set_title(
-        "fit at or above the threshold (blue: passes this test; the confidence test still "
-        "applies) or below it: out of the grammar (red); no phrase aligned: at the left edge",
+        "blue: fit at or above the threshold (passes this test; the confidence test still "
+        "applies)\nred: below it, out of the grammar; at the left edge: no phrase aligned",
         fontsize=9,
     )
     ax.grid(axis="y", visible=False)
