@@ -142,25 +142,9 @@ def _mixture_log_weights(path: Path, n_density: int) -> np.ndarray:
     return -q.reshape(STREAMS, n_density, n_senone).astype(np.float64) * NATS_PER_SENONE_UNIT
 
 
-def _base_phones(path: Path) -> tuple[str, ...]:
-    """The binary model definition's base phones, in codebook order (``+NSN+``, ``AA``, …)."""
-    data = path.read_bytes()
-    if data[:4] != b"BMDF":
-        raise ValueError(f"{path.name}: expected a little-endian binary model definition")
-    (header,) = struct.unpack_from("<i", data, 8)
-    offset = 12 + header
-    (n_ci,) = struct.unpack_from("<i", data, offset)
-    offset += 40
-    names = []
-    for _ in range(n_ci):  # each ended by a zero byte
-        end = data.index(b"\0", offset)
-        names.append(data[offset:end].decode("ascii"))
-        offset = end + 1
-    return tuple(names)
-
-
-def _senone_codebooks(path: Path) -> np.ndarray:
-    """The binary model definition's senone → base phone (= codebook), (n_senone,).
+def _read_mdef(path: Path) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The binary model definition's senone → base phone (= codebook), (n_senone,), and its
+    base phones' names in codebook order (``+NSN+``, ``AA``, …).
 
     As PocketSphinx's ``bin_mdef_read``: each phone's senone sequence maps its senones to the
     phone's base phone, the first phone that names a senone wins.
@@ -175,8 +159,11 @@ def _senone_codebooks(path: Path) -> np.ndarray:
     )
     offset += 40
     start = offset
+    names = []
     for _ in range(n_ci):  # the base phones' names, each ended by a zero byte
-        offset = data.index(b"\0", offset) + 1
+        end = data.index(b"\0", offset)
+        names.append(data[offset:end].decode("ascii"))
+        offset = end + 1
     offset = start + ((offset - start + 3) & ~3)
     offset += 8 * n_tree  # the context tree (int16 ctx, int16 n_down, int32 down)
     entry = np.dtype([("ssid", "<i4"), ("tmat", "<i4"), ("info", "u1", 4)])
@@ -189,7 +176,7 @@ def _senone_codebooks(path: Path) -> np.ndarray:
     bases = np.repeat(base, n_emit)
     codebook = np.full(n_senone, -1)
     codebook[senones[::-1]] = bases[::-1]  # reversed: the first assignment is the one kept
-    return codebook
+    return codebook, tuple(names)
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,10 +210,9 @@ class AcousticModel:
         means = _s3_gaussians(path / "means")
         variances = np.maximum(_s3_gaussians(path / "variances"), VARIANCE_FLOOR)
         log_weights = _mixture_log_weights(path / "sendump", means.shape[2])
-        codebook = _senone_codebooks(path / "mdef")
+        codebook, phones = _read_mdef(path / "mdef")
         if codebook.size != log_weights.shape[2] or codebook.min() < 0:
             raise ValueError(f"{path}: the senones of mdef and sendump do not match")
-        phones = _base_phones(path / "mdef")
         if len(phones) != means.shape[0]:
             raise ValueError(f"{path}: expected one codebook per base phone of mdef")
         return cls(means, variances, log_weights, codebook, phones)
