@@ -430,7 +430,7 @@ class Recogniser:
                 f"warps: expected distinct warp factors in [0.5, 2] (1.0: no warp), got {warps!r}"
             )
         self.warps = warps
-        self._mllr = None
+        mllr_key = model_key = None
         if mllr is not None:
             if method != "rescored":
                 raise ValueError(f"mllr: only the 'rescored' method adapts, got {method!r}")
@@ -444,16 +444,16 @@ class Recogniser:
                 raise ValueError(
                     f"mllr: expected an MLLR transform file, got {str(mllr)!r} ({error})"
                 ) from None
-            self._mllr = (str(path.resolve()), hashlib.sha256(content).hexdigest())
-        self._model = None
+            mllr_key = (str(path.resolve()), hashlib.sha256(content).hexdigest())
         if model is not None:
             if method != "rescored":
                 raise ValueError(f"model: only the 'rescored' method takes a model, got {method!r}")
             from nao_fusion.speech import adaptation
 
-            self._model = adaptation.model_digest(model)
-        # what every pass depends on besides the warp and the audio
-        self._adaptation = (self._mllr, self._model)
+            model_key = adaptation.model_digest(model)
+        # what every pass depends on besides the warp and the audio: (MLLR, model), each
+        # (path, digest of its content) or None
+        self._adaptation = (mllr_key, model_key)
         self.commands = registered_commands() if commands is None else tuple(commands)
         if not self.commands or not all(isinstance(c, Command) for c in self.commands):
             raise TypeError("commands: expected a non-empty tuple of Command")
