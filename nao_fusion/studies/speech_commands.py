@@ -299,8 +299,9 @@ def adapted_trials(
     ]
     results = run_jobs(_adapted_of, items, jobs=jobs, progress=False, desc="speech", unit="voice")
     for (voice, commands, _), (_, total) in zip(items, results, strict=True):
-        _VOICE_TOTALS[_statistics_key(voice, commands)] = total
-        _VOICE_TOTALS.move_to_end(_statistics_key(voice, commands))
+        key = _statistics_key(voice, commands)
+        _VOICE_TOTALS[key] = total
+        _VOICE_TOTALS.move_to_end(key)
     while len(_VOICE_TOTALS) > _VOICE_TOTALS_KEPT:
         _VOICE_TOTALS.popitem(last=False)
     # back in the order of the trials (voice, speed, carrier, colour)
