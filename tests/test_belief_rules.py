@@ -327,6 +327,14 @@ def test_florea_weights_normalise(family):
     assert np.all(np.diff(alpha) >= -1e-12)  # more conflict → more disjunctive weight
 
 
+@pytest.mark.parametrize("k", [-0.1, 1.5, np.nan, [0.2, 2.0]])
+def test_florea_weights_refuse_a_conflict_outside_0_1(k):
+    with pytest.raises(ValueError, match=r"k: expected conflicts in \[0, 1\]"):
+        florea_weights(k)
+    with pytest.raises(TypeError, match="k: expected a conflict"):
+        florea_weights("high")
+
+
 def test_florea_log_differs_from_ibelief_pairing():
     # ibelief multiplies the *other* weight with the conjunctive part; its total
     # a·1 + b·(1 − k) is 1.063 at k = 0.2 (docs/design.md §7.1). Ours sums to 1.

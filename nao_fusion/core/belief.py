@@ -1040,7 +1040,15 @@ def florea_weights(k: Any, family: str = "rational", x: float = 0.9) -> tuple[An
         Both families satisfy α + β(1 − k) = 1, α(0) = 0, β(0) = 1, α(1) = 1, β(1) = 0:
         the rule is conjunctive (= Dempster) at k = 0 and disjunctive at k = 1.
     """
-    k = np.asarray(k, dtype=np.float64)
+    try:
+        k = np.asarray(k, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"k: expected a conflict or an array of conflicts in [0, 1], got {k!r}"
+        ) from None
+    if not np.all((k >= 0) & (k <= 1)):  # NaN fails too
+        bad = k[~((k >= 0) & (k <= 1))].flat[0]
+        raise ValueError(f"k: expected conflicts in [0, 1], got {float(bad)}")
     if family == "rational":
         d = 1.0 - k + k * k
         return _scalar_or_array(k / d), _scalar_or_array((1.0 - k) / d)
