@@ -64,11 +64,22 @@ def test_circular_equals_plain_when_not_wrapping():
         (lambda: MembershipFunction("triangle", (0, 1)), "expected 3 breakpoints"),
         (lambda: MembershipFunction("gauss", (0, 1)), "expected one of"),
         (lambda: MembershipFunction("circular_trapezoid", (10, 10, 10, 10)), "less than one turn"),
+        (lambda: circular_trapezoid(0.0, 0, 200, 100, 300), "less than one turn"),
+        (lambda: circular_trapezoid(0.0, 335, 350, 10, 20, period=0), "period"),
+        (lambda: circular_trapezoid(0.0, 335, 350, 10, 20, period="360"), "period"),
     ],
 )
 def test_bad_membership_parameters(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize("function", [trapezoid, circular_trapezoid])
+def test_membership_of_something_not_a_number_names_x(function):
+    with pytest.raises(TypeError, match="x: expected numbers"):
+        function("red", 0, 10, 20, 30)
+    with pytest.raises(TypeError, match="x: expected numbers"):
+        triangle(None, 0, 10, 20)
 
 
 # ------------------------------------------------------------------ rules

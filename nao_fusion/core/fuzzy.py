@@ -105,8 +105,7 @@ def trapezoid(x, a: float, b: float, c: float, d: float) -> np.ndarray:
     -------
     ndarray of float64, same shape as ``x``, values in [0, 1].
     """
-    a, b, c, d = _check_params("trapezoid", (a, b, c, d))
-    return _trapezoid(np.asarray(x, dtype=np.float64), a, b, c, d)
+    return MembershipFunction("trapezoid", (a, b, c, d))(x)
 
 
 def _trapezoid(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
@@ -118,8 +117,7 @@ def _trapezoid(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndar
 
 def triangle(x, a: float, b: float, c: float) -> np.ndarray:
     """Triangular membership with feet a, c and peak b (a ≤ b ≤ c); see :func:`trapezoid`."""
-    a, b, c = _check_params("triangle", (a, b, c))
-    return _trapezoid(np.asarray(x, dtype=np.float64), a, b, b, c)
+    return MembershipFunction("triangle", (a, b, c))(x)
 
 
 def circular_trapezoid(x, a: float, b: float, c: float, d: float, period: float = 360.0):
@@ -141,8 +139,7 @@ def circular_trapezoid(x, a: float, b: float, c: float, d: float, period: float 
     -------
     ndarray of float64, same shape as ``x``.
     """
-    a, b, c, d = _check_params("circular_trapezoid", (a, b, c, d))
-    return _circular_trapezoid(np.asarray(x, dtype=np.float64), a, b, c, d, float(period))
+    return MembershipFunction("circular_trapezoid", (a, b, c, d), period)(x)
 
 
 def _circular_offsets(a, b, c, d, period):
@@ -175,8 +172,13 @@ class MembershipFunction:
             raise ValueError(f"kind: expected one of {MF_KINDS}, got {self.kind!r}")
         object.__setattr__(self, "params", _check_params(self.kind, self.params))
         if self.kind == "circular_trapezoid":
-            if not (self.period > 0 and math.isfinite(self.period)):
-                raise ValueError(f"period: expected a positive number, got {self.period}")
+            if not (
+                isinstance(self.period, int | float | np.number)
+                and not isinstance(self.period, bool)
+                and self.period > 0
+                and math.isfinite(self.period)
+            ):
+                raise ValueError(f"period: expected a positive number, got {self.period!r}")
             od = _circular_offsets(*self.params, self.period)[2]
             if od <= 0 or od >= self.period:
                 raise ValueError(
