@@ -135,6 +135,9 @@ def test_errors(photo):
         f2d.detect(np.zeros((10, 10, 4), np.uint8))
     with pytest.raises(TypeError, match="image: expected a numpy array"):
         f2d.detect([[0]])
+    for small in (np.zeros((0, 0, 3), np.uint8), np.zeros((8, 640), np.uint8)):
+        with pytest.raises(ValueError, match="image: expected at least 16×16 pixels"):
+            f2d.detect(small)
     with pytest.raises(ValueError, match="method: expected one of"):
         f2d.detect(photo, "akaze")
     with pytest.raises(ValueError, match="mask: expected shape"):

@@ -129,15 +129,13 @@ def _check_image(image) -> np.ndarray:
         raise TypeError(f"image: expected a numpy array, got {type(image).__name__}")
     if image.dtype != np.uint8:
         raise TypeError(f"image: expected dtype uint8 (RGB or grey), got {image.dtype}")
-    if image.ndim == 3 and image.shape[2] == 3:
-        grey = cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2GRAY)
-    elif image.ndim == 2:
-        grey = np.ascontiguousarray(image)
-    else:
+    if not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 3)):
         raise ValueError(f"image: expected shape (H, W) or (H, W, 3), got {image.shape}")
-    if min(grey.shape) < 16:
-        raise ValueError(f"image: expected at least 16×16 pixels, got {grey.shape}")
-    return grey
+    if min(image.shape[:2]) < 16:  # before OpenCV, which asserts on an empty image
+        raise ValueError(f"image: expected at least 16×16 pixels, got {image.shape[:2]}")
+    if image.ndim == 3:
+        return cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2GRAY)
+    return np.ascontiguousarray(image)
 
 
 def _detector(method: str, max_features: int | None):
