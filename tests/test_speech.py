@@ -64,6 +64,28 @@ def test_bad_wav_files_are_typed_errors(tmp_path):
     assert issubclass(audio.WavError, ValueError)
 
 
+def test_bad_sample_arrays_are_typed_errors():
+    """Samples given as arrays: NaN is refused wherever audio enters (it became silence, or
+    NaN, before); 16-bit values passed as floats are refused by the recogniser, which would
+    have clipped them to a square wave."""
+    x = _tone(440.0, 16000)
+    broken = x.copy()
+    broken[100] = np.nan
+    for call in (
+        lambda: audio.resample_to(broken, 16000, 8000),
+        lambda: audio.to_int16(broken),
+        lambda: recognition.Recogniser().decoder_audio(broken, 16000),
+    ):
+        with pytest.raises(audio.WavError, match="samples: expected finite values"):
+            call()
+    with pytest.raises(audio.WavError, match=r"\[-1, 1\].*divide by 32768"):
+        recognition.Recogniser().decoder_audio(x * 20000, 16000)
+    with pytest.raises(ValueError, match="n: expected"):
+        audio.noise_floor(-1, -60.0, 0)
+    with pytest.raises(ValueError, match="level_dbfs"):
+        audio.noise_floor(10, float("nan"), 0)
+
+
 def test_grammar_holds_every_registered_phrase_and_pocketsphinx_parses_it():
     import pocketsphinx
 

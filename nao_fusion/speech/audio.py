@@ -122,6 +122,8 @@ def resample_to(samples, rate: int, target: int = 16000) -> np.ndarray:
     x = np.asarray(samples, dtype=np.float64)
     if x.ndim != 1:
         raise WavError(f"samples: expected a mono (N,) array, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise WavError("samples: expected finite values, got NaN or infinity")
     for name, value in (("rate", rate), ("target", target)):
         if not isinstance(value, int | np.integer) or value < MIN_RATE_HZ:
             raise WavError(
@@ -135,6 +137,12 @@ def resample_to(samples, rate: int, target: int = 16000) -> np.ndarray:
 
 def noise_floor(n: int, level_dbfs: float, seed: int) -> np.ndarray:
     """Seeded white Gaussian noise of RMS ``level_dbfs`` (dB re full scale), shape (n,)."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+        raise ValueError(f"n: expected a number of samples ≥ 0, got {n!r}")
+    if isinstance(level_dbfs, bool) or not (
+        isinstance(level_dbfs, int | float | np.number) and math.isfinite(level_dbfs)
+    ):
+        raise ValueError(f"level_dbfs: expected a finite level in dB, got {level_dbfs!r}")
     rng = np.random.default_rng(seed)
     return rng.standard_normal(n) * 10.0 ** (level_dbfs / 20.0)
 
@@ -142,6 +150,8 @@ def noise_floor(n: int, level_dbfs: float, seed: int) -> np.ndarray:
 def to_int16(samples) -> np.ndarray:
     """Float samples in [−1, 1] → 16-bit PCM (rounded, clipped)."""
     x = np.asarray(samples, dtype=np.float64)
+    if not np.all(np.isfinite(x)):  # NaN would become 0, silence, with only a warning
+        raise WavError("samples: expected finite values, got NaN or infinity")
     return np.clip(np.round(x * 32767.0), -32768, 32767).astype(np.int16)
 
 
