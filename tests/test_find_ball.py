@@ -61,6 +61,10 @@ def test_answer_wording():
     assert (
         fb.answer_text("green", (2.0, 0.1)) == "I found the green ball, 2.0 metres straight ahead."
     )
+    with pytest.raises(ValueError, match="position_xy: expected finite"):
+        fb.answer_text("green", (float("nan"), 1.0))
+    with pytest.raises(TypeError, match="position_xy"):
+        fb.answer_text("green", "left")
 
 
 def test_quick_episode_end_to_end_is_deterministic(tmp_path):
@@ -278,6 +282,20 @@ def test_at_tau_keeps_one_threshold_and_names_a_missing_one():
     assert len(fb.at_tau(two, 0.9)) == len(one)
     with pytest.raises(ValueError, match="tau"):
         fb.at_tau(two, 0.8)
+
+
+@pytest.mark.parametrize(
+    "summary", [fb.at_tau, fb.summary_table, fb.fusion_gain, fb.rule_comparison]
+)
+def test_episode_summaries_name_a_table_that_is_not_episodes(summary):
+    import pandas as pd
+
+    with pytest.raises(ValueError, match=r"episodes: expected the rows of run_episodes.*'tau'"):
+        summary(pd.DataFrame({"episode": [0]}))
+    with pytest.raises(ValueError, match="got 0 rows"):
+        summary(fb.episodes_table([]))
+    with pytest.raises(TypeError, match="episodes"):
+        summary([{"episode": 0}])
 
 
 def test_sweep_and_paired_figures_draw_every_interval():

@@ -752,7 +752,14 @@ def answer_text(colour: str, position_xy=None) -> str:
     colours.colour_index(colour)
     if position_xy is None:
         return f"I could not find the {colour} ball."
-    x, y = (float(v) for v in position_xy)
+    try:
+        x, y = (float(v) for v in position_xy)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"position_xy: expected (x, y) in metres or None, got {position_xy!r}"
+        ) from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise ValueError(f"position_xy: expected finite (x, y) in metres, got {position_xy!r}")
     distance = float(np.hypot(x, y))
     bearing = float(np.degrees(np.arctan2(y, x)))
     if abs(bearing) <= 10:
@@ -845,6 +852,23 @@ EPISODE_COLUMNS = (
     "position_error_m",
     "betp_requested",
 )
+
+
+def _checked_episodes(episodes) -> pd.DataFrame:
+    """``episodes`` checked before any work: a non-empty table with the columns of
+    :data:`EPISODE_COLUMNS` (:func:`run_episodes`, :func:`episodes_table`)."""
+    if not isinstance(episodes, pd.DataFrame):
+        raise TypeError(
+            f"episodes: expected the DataFrame of run_episodes, got {type(episodes).__name__}"
+        )
+    missing = [c for c in EPISODE_COLUMNS if c not in episodes.columns]
+    if missing or episodes.empty:
+        raise ValueError(
+            "episodes: expected the rows of run_episodes (columns "
+            f"{list(EPISODE_COLUMNS)}), got {len(episodes)} rows"
+            + (f" without {missing}" if missing else "")
+        )
+    return episodes
 
 
 def episode_rows(result: EpisodeResult) -> list[dict]:
@@ -942,6 +966,7 @@ def at_tau(episodes: pd.DataFrame, tau: float = TAU) -> pd.DataFrame:
     ValueError
         ``tau`` is not one of the thresholds of ``episodes``.
     """
+    episodes = _checked_episodes(episodes)
     taus = np.unique(episodes["tau"].to_numpy(float))
     match = np.isclose(episodes["tau"].to_numpy(float), float(tau))
     if not match.any():
@@ -975,6 +1000,7 @@ def summary_table(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) 
         ``value``, ``ci_low``, ``ci_high``, ``n``.
     """
     rows = []
+    episodes = _checked_episodes(episodes)
     for (tau, label), group in episodes.groupby(["tau", "method"], sort=False):
         present = group["present"].to_numpy(bool)
         found = group["found"].to_numpy(bool)
@@ -1029,6 +1055,7 @@ def _paired_comparison(
     the verdict.
     """
     rows = []
+    episodes = _checked_episodes(episodes)
     for key in sorted(set(zip(*(episodes[c] for c in within), strict=True))):
         mask = np.logical_and.reduce(
             [(episodes[c] == k).to_numpy() for c, k in zip(within, key, strict=True)]
@@ -1112,7 +1139,7 @@ def rule_comparison(
     ValueError
         ``rule`` or ``against`` is not a rule of the episodes.
     """
-    present = set(episodes["rule"])
+    present = set(_checked_episodes(episodes)["rule"])
     for name, value in (("rule", rule), ("against", against)):
         if value not in present:
             raise ValueError(
