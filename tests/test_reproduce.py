@@ -527,6 +527,16 @@ def test_every_notebook_is_in_the_readme_map_and_the_overview():
         assert in_overview[name] == in_readme[name], f"{name}: notebook 00 and README differ"
 
 
+def test_pytest_reruns_only_the_failure_reproduce_starts_a_kernel_again_for():
+    """pyproject.toml's only_rerun spells out reproduce.KERNEL_DIED_AT_START (pytest reads
+    it from there); the two must not drift apart."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    options = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["pytest"]
+    assert options["ini_options"]["only_rerun"] == [reproduce.KERNEL_DIED_AT_START]
+
+
 @pytest.mark.slow
 def test_a_kernel_that_dies_at_start_is_started_again_and_a_failing_cell_is_not_run_again(
     tmp_path, monkeypatch
