@@ -329,6 +329,33 @@ def test_adapted_trials_leave_each_command_out(small_trials):
         sc.adapted_trials(trials.drop(columns="text"))
 
 
+def test_grids_adapted_together_are_each_grid_adapted_alone(small_trials):
+    """adapted_grids runs the voices of every grid in one pool; each grid's table is the one
+    its own adapted_trials gives. A voice in two grids, or a grid that cannot be adapted, is
+    refused before any work, naming it."""
+    from nao_fusion.studies import speech_commands as sc
+
+    other = sc.recognition_trials(
+        voices=("en-gb",),
+        speeds=(175,),
+        carriers=recognition.CARRIERS[:1],
+        terms=("blue", "pink"),
+        settings={sc.OURS: sc.SETTINGS[sc.OURS]},
+    )
+    grids = {"first": small_trials, "second": other}
+    together = sc.adapted_grids(grids, jobs=2)
+    assert list(together) == ["first", "second"]
+    for name, trials in grids.items():
+        pd.testing.assert_frame_equal(together[name], sc.adapted_trials(trials))
+    with pytest.raises(ValueError, match="'en-us' in 'first' and 'again'"):
+        sc.adapted_grids({"first": small_trials, "again": small_trials})
+    with pytest.raises(ValueError, match="two commands") as refused:
+        sc.adapted_grids({"first": small_trials, "short": other.iloc[:1]})
+    assert "grids['short']" in str(refused.value.__notes__)
+    with pytest.raises(TypeError, match="grids"):
+        sc.adapted_grids({})
+
+
 def test_adapted_sentences_outside_the_grammar_are_heard_on_all_the_voices_commands(
     small_trials, tmp_path
 ):

@@ -29,6 +29,7 @@ __all__ = [
     "SETTINGS",
     "SPEEDS",
     "VOICES",
+    "adapted_grids",
     "adapted_out_of_grammar_trials",
     "adapted_trials",
     "choose_out_of_grammar_fit",
@@ -309,6 +310,47 @@ def adapted_trials(
     rows = {(r["voice"], r["speed_wpm"], r["carrier"], r["colour"]): r for g in groups for r in g}
     order = ours[["voice", "speed_wpm", "carrier", "colour"]].itertuples(index=False)
     return pd.DataFrame([rows[tuple(k)] for k in order], columns=list(trials.columns))
+
+
+def adapted_grids(grids: dict, *, jobs: int | None = 1) -> dict[str, pd.DataFrame]:
+    """:func:`adapted_trials` of every grid, the voices of all of them in one pool of workers.
+
+    A voice's adapted rows depend on that voice's commands alone, so running the grids
+    together gives each grid's table exactly as its own call would; one call keeps both
+    workers busy to the end (the voices of two three-voice grids are six tasks, not two rounds
+    of three) and starts the workers once.
+
+    Parameters
+    ----------
+    grids : dict
+        Grid name → :func:`recognition_trials` table; no voice in two grids.
+    jobs : int or None
+        Worker processes (:func:`nao_fusion.data.registry.run_jobs`).
+
+    Returns
+    -------
+    dict
+        Grid name → its :func:`adapted_trials` table (fresh index), in the order of ``grids``.
+    """
+    if not isinstance(grids, dict) or not grids:
+        raise TypeError("grids: expected a non-empty dict of grid name -> trials DataFrame")
+    owner: dict[str, str] = {}
+    for name, trials in grids.items():
+        try:  # each grid checked, and named, before any work
+            _adapted_commands(trials)
+        except (TypeError, ValueError) as error:
+            error.add_note(f"in grids[{name!r}]")
+            raise
+        for voice in dict.fromkeys(trials["voice"]):
+            if voice in owner:
+                raise ValueError(
+                    f"grids: expected each voice in one grid, got {voice!r} in "
+                    f"{owner[voice]!r} and {name!r}"
+                )
+            owner[voice] = name
+    both = adapted_trials(pd.concat(list(grids.values()), ignore_index=True), jobs=jobs)
+    grid_of = both["voice"].map(owner)
+    return {name: both[grid_of == name].reset_index(drop=True) for name in grids}
 
 
 #: Sentences outside the grammar, by kind: unrelated speech, and near misses that share the
