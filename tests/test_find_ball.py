@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from nao_fusion import cli
@@ -190,6 +191,23 @@ def _rows(outcomes, rules=("dempster", "cautious"), cams=("nao", "nao+ip")):
     return fb.episodes_table(rows)
 
 
+def test_summary_cells_print_each_interval_and_say_none_where_no_episode_counts():
+    """A method that never decides has no views to a decision: its cell says so (it printed
+    "nan [nan, nan]"); every other cell is the value and interval of summary_table."""
+    rows = _rows({"dempster": [(True, True, True)] * 4, "cautious": [(True, False, False)] * 4})
+    summary = fb.summary_table(rows, n_boot=50)
+    cells = fb.summary_cells(summary).set_index("method")
+    assert list(cells.index) == sorted(summary["method"].unique())
+    assert cells.loc["nao/cautious", "views_to_decision"] == "none (n = 0)"
+    assert cells.loc["nao/dempster", "views_to_decision"] == "3.000 [3.000, 3.000]"
+    assert cells.loc["nao/cautious", "success"] == "0.000 [0.000, 0.000]"
+    assert not cells.map(lambda c: "nan" in c).any().any()
+    with pytest.raises(ValueError, match="one τ"):
+        fb.summary_cells(pd.concat([summary, summary.assign(tau=0.9)]))
+    with pytest.raises(ValueError, match="summary_table"):
+        fb.summary_cells(rows)
+
+
 def test_rule_comparison_is_paired_and_says_inconclusive_when_the_interval_holds_zero():
     good, miss = (True, True, True), (True, False, False)
     # Dempster right in every episode, the cautious rule never: a clear difference
@@ -288,8 +306,6 @@ def test_at_tau_keeps_one_threshold_and_names_a_missing_one():
     "summary", [fb.at_tau, fb.summary_table, fb.fusion_gain, fb.rule_comparison]
 )
 def test_episode_summaries_name_a_table_that_is_not_episodes(summary):
-    import pandas as pd
-
     with pytest.raises(ValueError, match=r"episodes: expected the rows of run_episodes.*'tau'"):
         summary(pd.DataFrame({"episode": [0]}))
     with pytest.raises(ValueError, match="got 0 rows"):
@@ -368,8 +384,6 @@ def test_one_tracker_for_every_rule_gives_each_method_its_own_traces():
 def test_fit_groups_name_commands_then_sentences_per_grid_and_kind():
     """The groups of the out-of-grammar fit figure: every command fit per grid, then every
     sentence's fit per (grid, kind) in table order, under the names the figure shows."""
-    import pandas as pd
-
     from nao_fusion.plotting import find_ball as pfb
 
     sentences = pd.DataFrame(

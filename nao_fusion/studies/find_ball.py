@@ -36,6 +36,7 @@ import pandas as pd
 
 from nao_fusion.core import belief, colours, masses, rulebases
 from nao_fusion.evaluation import statistics
+from nao_fusion.evaluation.tables import interval_text
 from nao_fusion.sim import cameras, lighting, scenes
 from nao_fusion.sim.robot import NaoHead, SearchPattern, default_search_pattern
 from nao_fusion.speech import recognition
@@ -72,6 +73,7 @@ __all__ = [
     "rule_comparison",
     "run_episode",
     "run_episodes",
+    "summary_cells",
     "summary_table",
 ]
 
@@ -1029,6 +1031,32 @@ def summary_table(episodes: pd.DataFrame, *, n_boot: int = 2000, seed: int = 0) 
                 }
             )
     return pd.DataFrame(rows)
+
+
+def summary_cells(summary: pd.DataFrame, digits: int = 3) -> pd.DataFrame:
+    """:func:`summary_table` at one τ as one row per method and one column per metric, each
+    cell ``"value [low, high]"``; ``"none (n = 0)"`` where no episode counts (the views and
+    time to a decision of a method that never decided), which has no value to print.
+
+    Returns
+    -------
+    DataFrame
+        A ``method`` column, then the metrics; methods and metrics in sorted order.
+    """
+    needed = {"tau", "method", "metric", "value", "ci_low", "ci_high", "n"}
+    if not isinstance(summary, pd.DataFrame) or not needed <= set(summary.columns):
+        raise ValueError(f"summary: expected the table of summary_table (columns {sorted(needed)})")
+    taus = np.unique(summary["tau"].to_numpy(float))
+    if taus.size != 1:
+        raise ValueError(f"summary: expected the rows of one τ (at_tau), got τ {taus.tolist()}")
+    cells = [
+        interval_text(r.value, r.ci_low, r.ci_high, digits) if r.n > 0 else "none (n = 0)"
+        for r in summary.itertuples(index=False)
+    ]
+    wide = summary.assign(cell=cells).pivot_table(
+        index="method", columns="metric", values="cell", aggfunc="first"
+    )
+    return wide.rename_axis(columns=None).reset_index()
 
 
 #: The metrics of the paired comparisons, and the direction that is better.
