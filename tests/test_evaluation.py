@@ -195,3 +195,19 @@ def test_selective_risk_and_brier_score():
     np.testing.assert_allclose(calibration.brier_score(p, [0, 0, 0]), [0.0, 0.5, 2.0])
     with pytest.raises(ValueError, match="truth"):
         calibration.brier_score(p, [0, 2, 0])
+
+
+def test_prose_renderers_refuse_what_they_cannot_print():
+    """interval_text refuses a NaN ("nan [nan, nan]" in prose says nothing); markdown_table
+    refuses what is not a table, or a table without columns (it gave a broken table)."""
+    assert tables.interval_text(0.5, 0.25, 0.75) == "0.50 [0.25, 0.75]"
+    for args in ((np.nan, 0.1, 0.2), (0.1, 0.0, np.inf)):
+        with pytest.raises(ValueError, match="expected a finite number"):
+            tables.interval_text(*args)
+    with pytest.raises(TypeError, match="value: expected a number"):
+        tables.interval_text("0.5", 0.1, 0.2)
+    with pytest.raises(TypeError, match="table: expected a DataFrame"):
+        tables.markdown_table([[1, 2]])
+    with pytest.raises(ValueError, match="at least one column"):
+        tables.markdown_table(pd.DataFrame())
+    assert tables.markdown_table(pd.DataFrame({"a": []})) == "| a |\n|---|"

@@ -338,7 +338,18 @@ def interval_text(value, low, high, digits: int = 2, *, signed: bool = False) ->
     '0.65 [0.61, 0.69]'
     >>> interval_text(0.1074, 0.0481, 0.1333, 3, signed=True)
     '+0.107 [+0.048, +0.133]'
+
+    Raises
+    ------
+    ValueError
+        A number is NaN or infinite (a metric over no trials has no value to print; the
+        caller says so in words).
     """
+    for name, number in (("value", value), ("low", low), ("high", high)):
+        if isinstance(number, bool) or not isinstance(number, int | float | np.number):
+            raise TypeError(f"{name}: expected a number, got {number!r}")
+        if not np.isfinite(number):  # a metric over no trials: say so in words, not "nan"
+            raise ValueError(f"{name}: expected a finite number, got {number!r}")
     spec = f"{'+' if signed else ''}.{digits}f"
     return f"{value:{spec}} [{low:{spec}}, {high:{spec}}]"
 
@@ -356,6 +367,11 @@ def markdown_table(table: pd.DataFrame, floatfmt: str = ".3f") -> str:
     |---|---|
     | 1.235 | x |
     """
+
+    if not isinstance(table, pd.DataFrame):
+        raise TypeError(f"table: expected a DataFrame, got {type(table).__name__}")
+    if table.columns.empty:
+        raise ValueError("table: expected at least one column, got none")
 
     def cell(value) -> str:
         if isinstance(value, float | np.floating):
