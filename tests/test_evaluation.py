@@ -195,6 +195,10 @@ def test_selective_risk_and_brier_score():
     np.testing.assert_allclose(calibration.brier_score(p, [0, 0, 0]), [0.0, 0.5, 2.0])
     with pytest.raises(ValueError, match="truth"):
         calibration.brier_score(p, [0, 2, 0])
+    with pytest.raises(ValueError, match=r"row 1 summing to 1\.1"):
+        calibration.brier_score(np.array([[1.0, 0.0], [0.5, 0.6]]), [0, 0])
+    with pytest.raises(ValueError, match="in \\[0, 1\\]"):
+        calibration.brier_score(np.array([[1.5, -0.5]]), [0])
 
 
 def test_prose_renderers_refuse_what_they_cannot_print():

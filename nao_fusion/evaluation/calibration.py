@@ -230,6 +230,13 @@ def brier_score(probability, truth) -> np.ndarray:
     t = np.asarray(truth)
     if p.ndim != 2 or p.shape[0] == 0 or not np.isfinite(p).all():
         raise ValueError(f"probability: expected finite rows of shape (n, K), got {p.shape}")
+    bad = (p < 0).any(axis=1) | (p > 1).any(axis=1) | ~np.isclose(p.sum(axis=1), 1.0, atol=1e-6)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"probability: expected rows of values in [0, 1] summing to 1, got row {row} "
+            f"summing to {p[row].sum():.6g}"
+        )
     if t.shape != (p.shape[0],) or not np.issubdtype(t.dtype, np.integer):
         raise ValueError(f"truth: expected {p.shape[0]} integer label indices, got {t.shape}")
     if (t < 0).any() or (t >= p.shape[1]).any():
