@@ -139,6 +139,27 @@ def test_scene_validation_names_the_argument():
         MeshObject("duck.dae")
     with pytest.raises(TypeError, match="seed: expected an int"):
         scenes.render(SCENE, cameras.NAO_TOP, "0")
+    rng, light = np.random.default_rng(0), lighting.Lighting()
+    for kwargs, match in (
+        ({"n_distractors": -1}, "n_distractors: expected a count"),
+        ({"jitter_m": -0.1}, "jitter_m: expected metres"),
+        ({"spacing_m": float("nan")}, "spacing_m: expected metres"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            scenes.ball_scene(rng, ("red",), light, 1.5, **kwargs)
+    with pytest.raises(ValueError, match="distance_m: expected metres"):
+        scenes.ball_scene(rng, ("red",), light, "far")
+
+
+def test_head_look_at_names_a_point_that_is_not_one():
+    from nao_fusion.sim.robot import NaoHead
+
+    head = NaoHead()
+    try:
+        with pytest.raises(ValueError, match="point: expected"):
+            head.look_at("ball")
+    finally:
+        head.close()
 
 
 def test_ball_albedos_lie_in_their_published_hue_bands():

@@ -194,7 +194,10 @@ class NaoHead:
         elevation from the pitch axis, corrected for the camera's offset and tilt), then
         clipped to the joint ranges.
         """
-        pt = np.asarray(point, dtype=float)
+        try:
+            pt = np.asarray(point, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"point: expected (x, y, z) in metres, got {point!r}") from None
         if pt.shape != (3,) or not np.all(np.isfinite(pt)):
             raise ValueError(f"point: expected (x, y, z) in metres, got {point!r}")
         neck = np.array([*self.position, self.torso_z + _NECK_Z])

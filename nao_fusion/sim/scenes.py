@@ -1034,8 +1034,19 @@ def ball_scene(
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
-    if not 0.5 <= distance_m <= 4.0:
+    if not (isinstance(distance_m, int | float | np.number) and 0.5 <= distance_m <= 4.0):
         raise ValueError(f"distance_m: expected metres in [0.5, 4], got {distance_m!r}")
+    for name, value in (
+        ("spacing_m", spacing_m),
+        ("row_spacing_m", row_spacing_m),
+        ("jitter_m", jitter_m),
+    ):
+        if not (isinstance(value, int | float | np.number) and 0.0 <= value <= 2.0):
+            raise ValueError(f"{name}: expected metres in [0, 2], got {value!r}")
+    if isinstance(n_distractors, bool) or not (
+        isinstance(n_distractors, int | np.integer) and n_distractors >= 0
+    ):
+        raise ValueError(f"n_distractors: expected a count ≥ 0, got {n_distractors!r}")
     n = len(colours_)
     if n == 0:
         raise ValueError("colours_: expected at least one colour")
