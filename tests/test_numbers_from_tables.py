@@ -205,6 +205,37 @@ def test_notebook_rendered_prose_numbers_are_in_its_tables(name):
     assert not stray, "numbers in rendered prose that no table holds:\n" + "\n".join(stray)
 
 
+#: "nan" as a word: a value over no trials printed instead of said.
+_NAN = re.compile(r"\bnan\b", re.IGNORECASE)
+
+
+def printed_nans(cell: dict) -> list[str]:
+    """The lines of a code cell's displayed Markdown (tables included) and printed text that
+    show a NaN as a result."""
+    lines = []
+    for output in cell.get("outputs", []):
+        text = output.get("data", {}).get("text/markdown")
+        if output.get("output_type") == "stream":
+            text = output.get("text")
+        if text is None:
+            continue
+        text = "".join(text) if isinstance(text, list) else text
+        lines += [line for line in text.splitlines() if _NAN.search(line)]
+    return lines
+
+
+@pytest.mark.parametrize("name", CHECKED)
+def test_no_result_is_printed_as_nan(name):
+    """A metric over no trials is said in words (e.g. "none (n = 0)"), not printed as "nan"
+    in a notebook's rendered Markdown or printed output (pandas' own NaN in a displayed
+    DataFrame marks a missing cell and is not checked)."""
+    nb = json.loads((ROOT / "notebooks" / name).read_text())
+    found = [f"cell {i}: {line}" for i, c in enumerate(nb["cells"]) for line in printed_nans(c)]
+    assert not found, "NaN printed as a result:\n" + "\n".join(found)
+    assert printed_nans({"outputs": [{"data": {"text/markdown": "| a | nan [nan, nan] |"}}]})
+    assert not printed_nans({"outputs": [{"output_type": "stream", "text": ["finance, nano"]}]})
+
+
 def test_rendered_prose_skips_tables_and_catches_a_stale_number():
     cell = {
         "outputs": [
