@@ -16,6 +16,19 @@ def test_config_errors_and_table():
         of.RecognitionConfig(descriptor_3d="spin")
     with pytest.raises(ValueError, match="method_2d: expected one of"):
         of.RecognitionConfig(method_2d="akaze")
+    for kwargs, match in (
+        ({"ratio_2d": 1.5}, r"ratio_2d: expected a ratio in \(0, 1\]"),
+        ({"ratio_3d": 0}, "ratio_3d"),
+        ({"max_features_2d": 0}, "max_features_2d"),
+        ({"mask_dilate_px": -3}, "mask_dilate_px: expected a whole number"),
+        ({"box_margin_px": 2.5}, "box_margin_px"),
+        ({"voxel_m": 0.0}, r"voxel_m: expected metres in \(0, 1\]"),
+        ({"shot_radius_m": float("nan")}, "shot_radius_m"),
+        ({"plane_threshold_m": "8 mm"}, "plane_threshold_m"),
+    ):  # refused when the configuration is made, not after minutes of extraction
+        with pytest.raises(ValueError, match=match):
+            of.RecognitionConfig(**kwargs)
+    assert of.RecognitionConfig(ratio_2d=None, ratio_3d=1.0).ratio_2d is None
     tab = of.config_table(of.RecognitionConfig())
     assert list(tab.columns) == ["parameter", "value"]
     assert tab.set_index("parameter").loc["shot_radius_m", "value"] == 0.04

@@ -122,6 +122,36 @@ class RecognitionConfig:
             raise ValueError(
                 f"method_2d: expected one of {features2d.METHODS}, got {self.method_2d!r}"
             )
+        m = self.max_features_2d
+        if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
+            raise ValueError(f"max_features_2d: expected a positive integer or None, got {m!r}")
+        for name in ("ratio_2d", "ratio_3d"):
+            r = getattr(self, name)
+            if r is not None and not (_is_number(r) and 0.0 < r <= 1.0):
+                raise ValueError(f"{name}: expected a ratio in (0, 1] or None, got {r!r}")
+        for name in ("mask_dilate_px", "box_margin_px"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name}: expected a whole number of pixels ≥ 0, got {v!r}")
+        for name in (
+            "voxel_m",
+            "normal_radius_m",
+            "keypoint_voxel_m",
+            "shot_radius_m",
+            "plane_threshold_m",
+        ):
+            v = getattr(self, name)
+            if not (_is_number(v) and 0.0 < v <= 1.0):
+                raise ValueError(f"{name}: expected metres in (0, 1], got {v!r}")
+
+
+def _is_number(value) -> bool:
+    """A finite real number (not a bool)."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, int | float | np.number)
+        and bool(np.isfinite(value))
+    )
 
 
 def config_table(cfg: RecognitionConfig) -> pd.DataFrame:
