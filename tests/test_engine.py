@@ -84,6 +84,21 @@ GRID = sweep_study.SweepGrid(
 )
 
 
+@pytest.mark.parametrize(
+    ("axes", "match"),
+    [
+        ({"spaces": ("rgb",)}, "space: expected one of"),
+        ({"camera_sets": (("nao", "nao"),)}, "camera_sets: expected distinct cameras"),
+        ({"camera_sets": (("nao",),)}, "two cameras or more"),
+        ({"rules": ("average",)}, "rules"),
+        ({"eps": ()}, "eps: expected a non-empty sequence"),
+    ],
+)
+def test_a_sweep_grid_names_a_bad_axis_before_any_data_is_read(axes, match):
+    with pytest.raises(ValueError, match=match):
+        sweep_study.SweepGrid(**{"eps": (0.1,), **axes})
+
+
 def _digests(out: Path) -> dict[str, str]:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(out.iterdir())}
 

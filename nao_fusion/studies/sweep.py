@@ -27,7 +27,7 @@ import pandas as pd
 from nao_fusion.core import threshold
 from nao_fusion.evaluation import statistics
 from nao_fusion.studies.colour_fusion import set_label
-from nao_fusion.studies.colour_observations import SPLITS
+from nao_fusion.studies.colour_observations import SPLITS, check_space
 from nao_fusion.studies.fusion_settings import (
     METRICS,
     RULE_BASES,
@@ -118,9 +118,14 @@ class SweepGrid:
         bad = [c for c in self.conditions if c not in CONDITIONS]
         if bad:
             raise ValueError(f"conditions: {bad} are not among {CONDITIONS}")
+        for space in self.spaces:
+            check_space(space)
         sets = tuple(tuple(s) for s in self.camera_sets)
         if any(len(s) < 2 for s in sets):
             raise ValueError(f"camera_sets: expected sets of two cameras or more, got {sets}")
+        twice = [s for s in sets if len(set(s)) != len(s)]
+        if twice:  # a camera fused with itself counts its evidence twice
+            raise ValueError(f"camera_sets: expected distinct cameras in a set, got {twice}")
         object.__setattr__(self, "camera_sets", sets)
         if isinstance(self.n_boot, bool) or not isinstance(self.n_boot, int) or self.n_boot < 0:
             raise ValueError(f"n_boot: expected an integer ≥ 0, got {self.n_boot!r}")
