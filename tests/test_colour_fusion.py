@@ -118,6 +118,9 @@ def test_compare_camera_sets_matches_fuse_per_set(obs):
     np.testing.assert_array_equal(both["web"], three["web"])
     np.testing.assert_allclose(both["conflict_nao+ip"], two["conflict"])
     assert len(both) == len(two) and cf.set_label(["nao", "ip"]) == "nao+ip"
+    for bad in ("nao", (), ("nao", 3)):
+        with pytest.raises(ValueError, match="cameras: expected a non-empty sequence"):
+            cf.set_label(bad)
     # an explicit reliability is the default one
     same = cf.compare_camera_sets(obs, [("nao", "ip")], "hsv", 0.25, reliability=rel)
     np.testing.assert_array_equal(same["nao+ip/dempster"], two["dempster"])

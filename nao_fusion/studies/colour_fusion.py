@@ -223,6 +223,13 @@ def fuse(
 
 def set_label(cameras: Sequence[str]) -> str:
     """Name of a camera set in the tables: ``("nao", "ip")`` → ``"nao+ip"``."""
+    if (
+        isinstance(cameras, str)
+        or len(cameras) == 0
+        or not all(isinstance(c, str) for c in cameras)
+    ):
+        # a bare string would be read as a set of letters: "nao" → "n+a+o"
+        raise ValueError(f"cameras: expected a non-empty sequence of camera names, got {cameras!r}")
     return "+".join(cameras)
 
 
