@@ -389,3 +389,21 @@ def test_bad_speeds_are_named_before_any_work():
             sc.out_of_grammar_trials(("en-us",), speeds)
         with pytest.raises(ValueError, match="speeds"):
             sc.recognition_trials(("en-us",), speeds)
+
+
+def test_bad_grids_are_named_before_any_work():
+    """A bare string is one name, not its letters: terms="red" ran the colours "r", "e" and
+    "d" without an error, voices="en-us" failed on the voice "e"."""
+    from nao_fusion.studies import speech_commands as sc
+
+    for kwargs, match in (
+        ({"voices": "en-us"}, "voices: expected a sequence of names, got the string 'en-us'"),
+        ({"terms": "red"}, "terms: expected a sequence of names"),
+        ({"terms": ("red", "magenta")}, r"terms: expected names among .*\['magenta'\]"),
+        ({"carriers": ("find the ball",)}, r"carriers: expected phrases with a \{colour\} slot"),
+        ({"voices": ()}, "voices: expected a non-empty sequence"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            sc.recognition_trials(**{"voices": ("en-us",), "speeds": (175,), **kwargs})
+    with pytest.raises(ValueError, match="voices: expected a sequence of names"):
+        sc.out_of_grammar_trials("en-us", (175,))
