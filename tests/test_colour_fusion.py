@@ -97,6 +97,9 @@ def test_worked_example_tables():
             dict(cameras=["nao", "ip"], reliability={"nao": 0.5}),
             r"no value for camera\(s\) \['ip'\]",
         ),
+        (dict(cameras="nao"), "cameras: expected a non-empty sequence of camera names"),
+        (dict(cameras=["nao", "nao"]), "cameras: expected distinct cameras"),
+        (dict(cameras=["nao", "ip"], rules="dempster"), "rules: expected a sequence of rule names"),
     ],
 )
 def test_fuse_bad_input(obs, kwargs, message):

@@ -157,9 +157,14 @@ def fused_masses(
     """
     ycol = f"y_{check_space(space)}"
     check_observations(obs, ycol)
+    set_label(cameras)  # a sequence of names, not a bare string
     cameras = list(cameras)
     if len(cameras) < 2:
         raise ValueError(f"cameras: expected at least two cameras to fuse, got {cameras}")
+    if len(set(cameras)) != len(cameras):  # a camera fused with itself counts twice
+        raise ValueError(f"cameras: expected distinct cameras, got {cameras}")
+    if isinstance(rules, str):  # would be read as its letters; () is allowed (no fusion)
+        raise ValueError(f"rules: expected a sequence of rule names, got the string {rules!r}")
     have = sorted(obs["camera"].unique())
     if set(cameras) - set(have):
         raise ValueError(f"cameras: {sorted(set(cameras) - set(have))} not in obs (have {have})")
