@@ -34,8 +34,15 @@ NO_COLOUR_RGB = (0.2, 0.2, 0.2)
 HESITATION_HATCH = "////"
 
 
+def _check_system(system) -> None:
+    if not isinstance(system, SugenoSystem):
+        raise TypeError(f"system: expected a SugenoSystem, got {type(system).__name__}")
+
+
 def plot_memberships(variable: LinguisticVariable, ax=None, n: int = 721):
     """Membership functions of one input variable (like thesis Figs 2.13 and 2.14)."""
+    if not isinstance(variable, LinguisticVariable):
+        raise TypeError(f"variable: expected a LinguisticVariable, got {type(variable).__name__}")
     ax = new_axes(ax)
     lo, hi = variable.range
     x = np.linspace(lo, hi, n)
@@ -62,6 +69,7 @@ def plot_memberships(variable: LinguisticVariable, ax=None, n: int = 721):
 
 def plot_system_memberships(system: SugenoSystem, *, title: str | None = None):
     """One panel per input variable of a Sugeno system; returns the Figure."""
+    _check_system(system)
     n = system.n_inputs
     fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), constrained_layout=True)
     for ax, var in zip(np.atleast_1d(axes), system.variables, strict=True):
@@ -146,6 +154,7 @@ def plot_decision_surface(
         ε of the decision: certain colours solid, hesitations a pale mix of the two colours
         and hatched, no colour dark grey (legend: :func:`scale_legend` with ``hatched=True``).
     """
+    _check_system(system)
     if system.input_names != ("H", "S", "V"):
         raise ValueError(f"system: expected inputs (H, S, V), got {system.input_names}")
     ax = new_axes(ax)
@@ -207,6 +216,12 @@ def plot_ab_plane(a, b, rgb, ax=None, *, size: float = 14, title: str | None = N
 
 def plot_risk_coverage(curves: dict[str, pd.DataFrame], ax=None):
     """Selective risk against coverage (one curve per system), ε marked along each curve."""
+    if not isinstance(curves, dict) or not curves:
+        raise ValueError("curves: expected a non-empty dict {system name: risk_coverage table}")
+    for name, df in curves.items():
+        require_columns(df, ("eps", "coverage", "selective_risk"), f"curves[{name!r}]")
+        if df.empty:
+            raise ValueError(f"curves[{name!r}]: expected rows, got an empty table")
     ax = new_axes(ax)
     for name, df in curves.items():
         (line,) = ax.plot(df["coverage"], df["selective_risk"], marker=".", label=name)

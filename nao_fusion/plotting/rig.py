@@ -70,8 +70,13 @@ def rig_layout_figure(
     scene : Scene, default :func:`rig_scene`
     ax : matplotlib Axes, optional
     """
-    scene = scene or rig_scene()
-    rig = rig or _cameras.rig_chapter3().aimed_at(_scenes.scene_centroid(scene))
+    scene = rig_scene() if scene is None else scene
+    if not isinstance(scene, _scenes.Scene):
+        raise TypeError(f"scene: expected a Scene, got {type(scene).__name__}")
+    if rig is None:
+        rig = _cameras.rig_chapter3().aimed_at(_scenes.scene_centroid(scene))
+    if not isinstance(rig, _cameras.Rig):
+        raise TypeError(f"rig: expected a Rig, got {type(rig).__name__}")
     if ax is None:
         fig, ax = plt.subplots(figsize=(6.0, 4.2))
     else:
