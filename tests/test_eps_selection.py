@@ -111,6 +111,20 @@ def test_fused_rates_against_eps_are_rates_against_eps(obs, data):
     assert (merged["rate"] <= merged["ci_high"] + 1e-12).all()
 
 
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda d: eps_selection.fused_rates_against_eps(d, SETS, rules="dempster"), "rules:"),
+        (lambda d: eps_selection.fused_rates_against_eps(d, SETS, spaces="hsv"), "spaces:"),
+        (lambda d: eps_selection.fused_rates_against_eps(d, ("nao", "ip")), r"camera_sets\[0\]:"),
+        (lambda d: eps_selection.rates_against_camera_eps(d, "nao"), "cameras:"),
+    ],
+)
+def test_a_bare_string_for_a_sequence_is_named(data, call, match):
+    with pytest.raises(ValueError, match=match + " expected a sequence, got the string"):
+        call(data)
+
+
 def test_per_camera_eps_grid_selection_and_test(data):
     grid = (0.0, 0.2, 0.4)
     curves = eps_selection.rates_against_camera_eps(

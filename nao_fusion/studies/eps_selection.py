@@ -214,6 +214,16 @@ def trials_at_selected_eps(
 # --------------------------------------------------------------------------------------------
 
 
+def _not_a_string(**sequences) -> None:
+    """A ValueError naming the first argument given as a bare string where a sequence of
+    names is expected (it would be read as its letters: the rule "d", the space "h")."""
+    for name, value in sequences.items():
+        if isinstance(value, str):
+            raise ValueError(
+                f"{name}: expected a sequence, got the string {value!r} (one is ({value!r},))"
+            )
+
+
 def fused_rates_against_eps(
     data: SettingData,
     camera_sets: Sequence[Sequence[str]],
@@ -238,6 +248,8 @@ def fused_rates_against_eps(
         ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps``, ``rate``,
         ``ci_low``, ``ci_high`` (percentile bootstrap, seeded per row), ``n``.
     """
+    _not_a_string(camera_sets=camera_sets, spaces=spaces, rules=rules, splits=splits)
+    _not_a_string(**{f"camera_sets[{i}]": cams for i, cams in enumerate(camera_sets)})
     rows = []
     for space in spaces:
         for cams in camera_sets:
@@ -289,6 +301,7 @@ def rates_against_camera_eps(
         ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps_<camera>`` for each
         camera, ``common`` (every ε equal), ``rate``, ``n_correct``, ``n``.
     """
+    _not_a_string(cameras=cameras, rules=rules)
     cams = tuple(cameras)
     values = _check_grid(grid)
     rows = []
