@@ -343,7 +343,7 @@ def test_grids_adapted_together_are_each_grid_adapted_alone(small_trials):
         settings={sc.OURS: sc.SETTINGS[sc.OURS]},
     )
     grids = {"first": small_trials, "second": other}
-    together = sc.adapted_grids(grids, jobs=2)
+    together = sc.adapted_grids(grids)  # in this process: the order, not the pool, is tested
     assert list(together) == ["first", "second"]
     for name, trials in grids.items():
         pd.testing.assert_frame_equal(together[name], sc.adapted_trials(trials))
