@@ -342,9 +342,9 @@ def adapted_grids(grids: dict, *, jobs: int | None = 1) -> dict[str, pd.DataFram
     """:func:`adapted_trials` of every grid, the voices of all of them in one pool of workers.
 
     A voice's adapted rows depend on that voice's commands alone, so running the grids
-    together gives each grid's table exactly as its own call would; one call keeps both
-    workers busy to the end (the voices of two three-voice grids are six tasks, not two rounds
-    of three) and starts the workers once.
+    together gives each grid's table exactly as its own call would. One call keeps both
+    workers busy to the end and starts them once: the six voices of two three-voice grids
+    take three rounds on two workers, where a call per grid takes two rounds each.
 
     Parameters
     ----------
