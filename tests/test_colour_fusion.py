@@ -97,9 +97,9 @@ def test_worked_example_tables():
             dict(cameras=["nao", "ip"], reliability={"nao": 0.5}),
             r"no value for camera\(s\) \['ip'\]",
         ),
-        (dict(cameras="nao"), "cameras: expected a non-empty sequence of camera names"),
+        (dict(cameras="nao"), "cameras: expected a sequence of names, got the string"),
         (dict(cameras=["nao", "nao"]), "cameras: expected distinct cameras"),
-        (dict(cameras=["nao", "ip"], rules="dempster"), "rules: expected a sequence of rule names"),
+        (dict(cameras=["nao", "ip"], rules="dempster"), "rules: expected a sequence of names"),
     ],
 )
 def test_fuse_bad_input(obs, kwargs, message):
@@ -122,7 +122,7 @@ def test_compare_camera_sets_matches_fuse_per_set(obs):
     np.testing.assert_allclose(both["conflict_nao+ip"], two["conflict"])
     assert len(both) == len(two) and cf.set_label(["nao", "ip"]) == "nao+ip"
     for bad in ("nao", (), ("nao", 3)):
-        with pytest.raises(ValueError, match="cameras: expected a non-empty sequence"):
+        with pytest.raises(ValueError, match="cameras: expected a"):
             cf.set_label(bad)
     # an explicit reliability is the default one
     same = cf.compare_camera_sets(obs, [("nao", "ip")], "hsv", 0.25, reliability=rel)

@@ -121,7 +121,7 @@ def test_fused_rates_against_eps_are_rates_against_eps(obs, data):
     ],
 )
 def test_a_bare_string_for_a_sequence_is_named(data, call, match):
-    with pytest.raises(ValueError, match=match + " expected a sequence, got the string"):
+    with pytest.raises(ValueError, match=match + " expected a sequence of names, got the string"):
         call(data)
 
 

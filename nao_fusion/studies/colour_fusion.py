@@ -26,6 +26,7 @@ import pandas as pd
 
 from nao_fusion.core import belief, colours, masses
 from nao_fusion.evaluation import statistics, tables
+from nao_fusion.studies._names import checked_names
 from nao_fusion.studies.colour_observations import (
     SPACE_COLUMNS,
     check_observations,
@@ -163,8 +164,7 @@ def fused_masses(
         raise ValueError(f"cameras: expected at least two cameras to fuse, got {cameras}")
     if len(set(cameras)) != len(cameras):  # a camera fused with itself counts twice
         raise ValueError(f"cameras: expected distinct cameras, got {cameras}")
-    if isinstance(rules, str):  # would be read as its letters; () is allowed (no fusion)
-        raise ValueError(f"rules: expected a sequence of rule names, got the string {rules!r}")
+    rules = checked_names(rules, "rules", empty_ok=True)  # (): the masses without a fusion
     have = sorted(obs["camera"].unique())
     if set(cameras) - set(have):
         raise ValueError(f"cameras: {sorted(set(cameras) - set(have))} not in obs (have {have})")
@@ -228,14 +228,7 @@ def fuse(
 
 def set_label(cameras: Sequence[str]) -> str:
     """Name of a camera set in the tables: ``("nao", "ip")`` → ``"nao+ip"``."""
-    if (
-        isinstance(cameras, str)
-        or len(cameras) == 0
-        or not all(isinstance(c, str) for c in cameras)
-    ):
-        # a bare string would be read as a set of letters: "nao" → "n+a+o"
-        raise ValueError(f"cameras: expected a non-empty sequence of camera names, got {cameras!r}")
-    return "+".join(cameras)
+    return "+".join(checked_names(cameras, "cameras"))
 
 
 def compare_camera_sets(

@@ -41,6 +41,7 @@ import pandas as pd
 
 from nao_fusion.core import threshold
 from nao_fusion.evaluation import statistics
+from nao_fusion.studies._names import checked_names
 from nao_fusion.studies.colour_fusion import compare_camera_sets, correct_table, set_label
 from nao_fusion.studies.colour_observations import check_space, check_split
 from nao_fusion.studies.fusion_settings import Setting, SettingData, fused_decision
@@ -214,16 +215,6 @@ def trials_at_selected_eps(
 # --------------------------------------------------------------------------------------------
 
 
-def _not_a_string(**sequences) -> None:
-    """A ValueError naming the first argument given as a bare string where a sequence of
-    names is expected (it would be read as its letters: the rule "d", the space "h")."""
-    for name, value in sequences.items():
-        if isinstance(value, str):
-            raise ValueError(
-                f"{name}: expected a sequence, got the string {value!r} (one is ({value!r},))"
-            )
-
-
 def fused_rates_against_eps(
     data: SettingData,
     camera_sets: Sequence[Sequence[str]],
@@ -248,8 +239,12 @@ def fused_rates_against_eps(
         ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps``, ``rate``,
         ``ci_low``, ``ci_high`` (percentile bootstrap, seeded per row), ``n``.
     """
-    _not_a_string(camera_sets=camera_sets, spaces=spaces, rules=rules, splits=splits)
-    _not_a_string(**{f"camera_sets[{i}]": cams for i, cams in enumerate(camera_sets)})
+    for name, values in (("spaces", spaces), ("rules", rules), ("splits", splits)):
+        checked_names(values, name)
+    if isinstance(camera_sets, str):
+        raise ValueError(f"camera_sets: expected a sequence of camera sets, got {camera_sets!r}")
+    for i, cams in enumerate(camera_sets):
+        checked_names(cams, f"camera_sets[{i}]")
     rows = []
     for space in spaces:
         for cams in camera_sets:
@@ -301,7 +296,8 @@ def rates_against_camera_eps(
         ``space``, ``rule_base``, ``cameras``, ``rule``, ``split``, ``eps_<camera>`` for each
         camera, ``common`` (every ε equal), ``rate``, ``n_correct``, ``n``.
     """
-    _not_a_string(cameras=cameras, rules=rules)
+    checked_names(cameras, "cameras")
+    checked_names(rules, "rules")
     cams = tuple(cameras)
     values = _check_grid(grid)
     rows = []

@@ -19,6 +19,7 @@ import pandas as pd
 
 from nao_fusion.core import colours
 from nao_fusion.speech import recognition, synthesis
+from nao_fusion.studies._names import checked_names
 
 __all__ = [
     "ADAPTED",
@@ -128,27 +129,6 @@ def _checked_speeds(speeds) -> tuple[int, ...]:
     return tuple(int(v) for v in values)
 
 
-def _checked_names(values, name: str, allowed=None) -> tuple[str, ...]:
-    """``values`` checked before any work: a non-empty sequence of non-empty strings, each
-    in ``allowed`` if given. A bare string is refused: it would be read as its letters (the
-    voices "e", "n", …, or the colours "r", "e", "d")."""
-    if isinstance(values, str):
-        raise ValueError(
-            f"{name}: expected a sequence of names, got the string {values!r} "
-            f"(one name is ({values!r},))"
-        )
-    try:
-        out = tuple(values)
-    except TypeError:
-        out = ()
-    if not out or not all(isinstance(v, str) and v.strip() for v in out):
-        raise ValueError(f"{name}: expected a non-empty sequence of names, got {values!r}")
-    bad = [] if allowed is None else [v for v in out if v not in allowed]
-    if bad:
-        raise ValueError(f"{name}: expected names among {tuple(allowed)}, got {bad}")
-    return out
-
-
 def recognition_trials(
     voices=VOICES,
     speeds=SPEEDS,
@@ -180,9 +160,9 @@ def recognition_trials(
     settings = dict(SETTINGS if settings is None else settings)
     for kw in settings.values():
         recognition.Recogniser(**kw)  # a bad setting fails here, named, before any work
-    voices = _checked_names(voices, "voices")
-    terms = _checked_names(terms, "terms", colours.COLOURS)
-    carriers = _checked_names(carriers, "carriers")
+    voices = checked_names(voices, "voices")
+    terms = checked_names(terms, "terms", colours.COLOURS)
+    carriers = checked_names(carriers, "carriers")
     if any("{colour}" not in c for c in carriers):
         raise ValueError(f"carriers: expected phrases with a {{colour}} slot, got {carriers}")
     items = [
@@ -453,7 +433,7 @@ def out_of_grammar_trials(
     from nao_fusion.data.registry import run_jobs
 
     sentences = _checked_sentences(sentences)
-    voices = _checked_names(voices, "voices")
+    voices = checked_names(voices, "voices")
     items = [(v, s, sentences) for v, s in itertools.product(voices, _checked_speeds(speeds))]
     groups = run_jobs(
         _out_of_grammar_of, items, jobs=jobs, progress=False, desc="speech", unit="voice"
