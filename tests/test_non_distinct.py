@@ -151,6 +151,10 @@ def test_distinctness_groups_and_undefined_q(obs):
     ]
     assert d["yule_q"].dropna().between(-1, 1).all()
     np.testing.assert_allclose(nd.yule_q(np.array([[5, 0, 0, 0.0]])), [np.nan])
+    with pytest.raises(ValueError, match=r"cells: expected rows .* shape \(\.\.\., 4\)"):
+        nd.yule_q(np.array([1, 2, 3]))
+    with pytest.raises(ValueError, match="counts or proportions ≥ 0"):
+        nd.yule_q(np.array([1, -2, 3, 4]))
     with pytest.raises(ValueError, match="missing"):
         nd.distinctness(trials, ["nao", "xtion"])
 

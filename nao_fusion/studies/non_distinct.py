@@ -758,6 +758,12 @@ def yule_q(cells: np.ndarray) -> np.ndarray:
     0.8823529411764706
     """
     c = np.asarray(cells, dtype=np.float64)
+    if c.ndim == 0 or c.shape[-1] != 4:
+        raise ValueError(
+            f"cells: expected rows (p11, p10, p01, p00) of shape (..., 4), got {c.shape}"
+        )
+    if not np.all(np.isfinite(c)) or (c < 0).any():
+        raise ValueError("cells: expected finite counts or proportions ≥ 0")
     num = c[..., 0] * c[..., 3] - c[..., 1] * c[..., 2]
     den = c[..., 0] * c[..., 3] + c[..., 1] * c[..., 2]
     return np.divide(num, den, out=np.full(num.shape, np.nan), where=den > 0)
