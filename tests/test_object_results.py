@@ -228,6 +228,8 @@ def test_rates_are_printed_from_their_rows_with_the_reported_rule():
     assert rr.overall_rate_text(rates, "nao+ip", "yager") == "0.700 [0.650, 0.750]"
     with pytest.raises(ValueError, match="combination"):
         rr.overall_rate_text(rates, "ip")
+    with pytest.raises(ValueError, match="rates: expected overall_rates with n_boot > 0"):
+        rr.overall_rate_text(rates.drop(columns=["ci_low"]), "nao")
     cond = pd.DataFrame(
         {
             "condition": ["blur_px", "lighting"],

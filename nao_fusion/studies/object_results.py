@@ -213,6 +213,9 @@ def overall_rate_text(rates: pd.DataFrame, combination: str, rule: str = "dempst
     ``rates`` is :func:`overall_rates` with ``n_boot`` > 0; a single sensor is read under rule
     ``"none"``, a fusion under ``rule``.
     """
+    needed = ["combination", "rule", "recognition_rate", "ci_low", "ci_high"]
+    if not isinstance(rates, pd.DataFrame) or not set(needed) <= set(rates.columns):
+        raise ValueError(f"rates: expected overall_rates with n_boot > 0 (columns {needed})")
     combination, rule = _reported_rule(combination, rule)
     row = rates[(rates["combination"] == combination) & (rates["rule"] == rule)]
     if row.empty:
