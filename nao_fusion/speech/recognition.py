@@ -489,10 +489,8 @@ class Recogniser:
                 f"samples: expected a mono utterance of at least {audio.MIN_DURATION_S} s, "
                 f"got shape {x.shape} at {rate} Hz"
             )
-        if not np.all(np.isfinite(x)):
-            raise audio.WavError("samples: expected finite values, got NaN or infinity")
-        peak = float(np.abs(x).max())
-        if peak > 1.0:  # the package's float samples lie in [−1, 1] (speech.audio)
+        peak = float(np.abs(x).max())  # NaN or infinity: refused by audio.resample_to below
+        if np.isfinite(peak) and peak > 1.0:  # the package's floats lie in [−1, 1] (speech.audio)
             hint = " (16-bit values? divide by 32768)" if peak > 2.0 else ""
             raise audio.WavError(
                 f"samples: expected float samples in [-1, 1], got a peak of {peak:g}{hint}"
