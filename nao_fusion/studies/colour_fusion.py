@@ -158,8 +158,7 @@ def fused_masses(
     """
     ycol = f"y_{check_space(space)}"
     check_observations(obs, ycol)
-    set_label(cameras)  # a sequence of names, not a bare string
-    cameras = list(cameras)
+    cameras = list(checked_names(cameras, "cameras"))
     if len(cameras) < 2:
         raise ValueError(f"cameras: expected at least two cameras to fuse, got {cameras}")
     if len(set(cameras)) != len(cameras):  # a camera fused with itself counts twice
