@@ -232,6 +232,9 @@ def test_no_result_is_printed_as_nan(name):
     nb = json.loads((ROOT / "notebooks" / name).read_text())
     found = [f"cell {i}: {line}" for i, c in enumerate(nb["cells"]) for line in printed_nans(c)]
     assert not found, "NaN printed as a result:\n" + "\n".join(found)
+
+
+def test_printed_nans_finds_the_word_not_the_letters():
     assert printed_nans({"outputs": [{"data": {"text/markdown": "| a | nan [nan, nan] |"}}]})
     assert not printed_nans({"outputs": [{"output_type": "stream", "text": ["finance, nano"]}]})
 
