@@ -66,6 +66,8 @@ from typing import Any
 
 import numpy as np
 
+from nao_fusion.core.scalars import is_real_number, is_whole_number
+
 __all__ = [
     "MAX_LABELS",
     "MAX_TERMS_PER_ROW",
@@ -356,6 +358,27 @@ def superset_mobius(x: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
+def _checked_batch_shape(batch_shape) -> tuple[int, ...]:
+    """``batch_shape`` (a count or a sequence of counts ≥ 0) as a tuple, else ``TypeError``
+    or ``ValueError`` naming it."""
+    if is_whole_number(batch_shape):
+        shape: tuple = (batch_shape,)
+    else:
+        try:
+            shape = tuple(batch_shape)
+        except TypeError:
+            raise TypeError(
+                f"batch_shape: expected a count or a tuple of counts, got {batch_shape!r}"
+            ) from None
+        if not all(is_whole_number(n) for n in shape):
+            raise TypeError(
+                f"batch_shape: expected a count or a tuple of counts, got {batch_shape!r}"
+            )
+    if any(n < 0 for n in shape):
+        raise ValueError(f"batch_shape: expected counts ≥ 0, got {batch_shape!r}")
+    return tuple(int(n) for n in shape)
+
+
 class Frame:
     """A frame of discernment Ω: an ordered set of 1 to 20 string labels.
 
@@ -475,7 +498,7 @@ class Frame:
         """
         if isinstance(subset, str):
             return 1 << self.index(subset)
-        if isinstance(subset, int | np.integer) and not isinstance(subset, bool):
+        if is_whole_number(subset):
             mask = int(subset)
             if not 0 <= mask <= self.omega:
                 raise ValueError(
@@ -523,7 +546,7 @@ class Frame:
         focal, mass = [], []
         for subset, value in masses.items():
             focal.append(self.to_mask(subset))
-            if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            if not is_real_number(value):
                 raise TypeError(f"{what}: mass of {subset!r} must be a real number, got {value!r}")
             mass.append(float(value))
         return focal, mass
@@ -563,13 +586,13 @@ class Frame:
 
     def vacuous(self, batch_shape: int | tuple[int, ...] = ()) -> MassFunction:
         """The vacuous mass function m(Ω) = 1 (total ignorance), broadcast to ``batch_shape``."""
-        shape = (batch_shape,) if isinstance(batch_shape, int) else tuple(batch_shape)
+        shape = _checked_batch_shape(batch_shape)
         focal = np.full((*shape, 1), self.omega, dtype=np.uint32)
         return MassFunction(self, focal, np.ones((*shape, 1)), validate=False)
 
     def categorical(self, subset: Any, batch_shape: int | tuple[int, ...] = ()) -> MassFunction:
         """The categorical mass function m(A) = 1 on one subset spec ``A``."""
-        shape = (batch_shape,) if isinstance(batch_shape, int) else tuple(batch_shape)
+        shape = _checked_batch_shape(batch_shape)
         focal = np.full((*shape, 1), self.to_mask(subset), dtype=np.uint32)
         return MassFunction(self, focal, np.ones((*shape, 1)), validate=False)
 
@@ -1053,7 +1076,7 @@ def florea_weights(k: Any, family: str = "rational", x: float = 0.9) -> tuple[An
         d = 1.0 - k + k * k
         return _scalar_or_array(k / d), _scalar_or_array((1.0 - k) / d)
     if family == "log":
-        if not (isinstance(x, int | float | np.number) and np.isfinite(x) and x > 0):
+        if not (is_real_number(x) and np.isfinite(x) and x > 0):
             raise ValueError(f"florea_x: expected a finite number > 0, got {x!r}")
         big_l = math.log((1.0 + x) / x)
         beta = np.log((1.0 + x) / (k + x)) / big_l
@@ -1722,7 +1745,7 @@ def decide(
     if criterion not in _CRITERIA:
         raise ValueError(f"criterion: expected one of {list(_CRITERIA)}, got {criterion!r}")
     if reject is not None:
-        if isinstance(reject, bool) or not isinstance(reject, int | float | np.number):
+        if not is_real_number(reject):
             raise TypeError(f"reject: expected a number in [0, 1] or None, got {reject!r}")
         if not 0.0 <= float(reject) <= 1.0:
             raise ValueError(f"reject: expected a threshold in [0, 1], got {reject!r}")
@@ -1777,11 +1800,7 @@ def _cautious_options(options: dict) -> tuple[str, float]:
     if on not in ("raise", "discount"):
         raise ValueError(f"on_dogmatic: expected 'raise' or 'discount', got {on!r}")
     delta = options.get("dogmatic_discount", 1e-6)
-    if (
-        isinstance(delta, bool)
-        or not isinstance(delta, int | float | np.number)
-        or not 0.0 < float(delta) < 1.0
-    ):
+    if not is_real_number(delta) or not 0.0 < float(delta) < 1.0:
         raise ValueError(f"dogmatic_discount: expected a number in (0, 1), got {delta!r}")
     return on, float(delta)
 

@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 
 __all__ = [
     "ColourLUT",
@@ -172,12 +173,7 @@ class MembershipFunction:
             raise ValueError(f"kind: expected one of {MF_KINDS}, got {self.kind!r}")
         object.__setattr__(self, "params", _check_params(self.kind, self.params))
         if self.kind == "circular_trapezoid":
-            if not (
-                isinstance(self.period, int | float | np.number)
-                and not isinstance(self.period, bool)
-                and self.period > 0
-                and math.isfinite(self.period)
-            ):
+            if not (is_real_number(self.period) and self.period > 0 and math.isfinite(self.period)):
                 raise ValueError(f"period: expected a positive number, got {self.period!r}")
             od = _circular_offsets(*self.params, self.period)[2]
             if od <= 0 or od >= self.period:
@@ -384,11 +380,7 @@ class SugenoSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"variables: duplicate names in {names}")
         self.scale = {str(k).lower(): float(v) for k, v in dict(self.scale).items()}
-        if isinstance(self.period, bool) or not (
-            isinstance(self.period, int | float | np.number)
-            and math.isfinite(self.period)
-            and self.period > 0
-        ):
+        if not (is_real_number(self.period) and math.isfinite(self.period) and self.period > 0):
             raise ValueError(f"period: expected a finite number > 0, got {self.period!r}")
         self.period = float(self.period)
         lines = list(self.line_of_rule) + [None] * (len(self.rules) - len(self.line_of_rule))
@@ -899,7 +891,7 @@ class ColourLUT:
     def __init__(self, system: SugenoSystem, bits: int = 6, *, chunk: int = 1 << 16):
         if not isinstance(system, SugenoSystem):
             raise TypeError(f"system: expected a SugenoSystem, got {type(system).__name__}")
-        if not isinstance(bits, int | np.integer) or not 4 <= bits <= 8:
+        if not is_whole_number(bits) or not 4 <= bits <= 8:
             raise ValueError(f"bits: expected an integer in 4…8, got {bits!r}")
         self.system = system
         self.bits = int(bits)

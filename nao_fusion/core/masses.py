@@ -14,6 +14,7 @@ import numpy as np
 
 from nao_fusion.core import colours, threshold
 from nao_fusion.core.belief import Frame, MassFunction
+from nao_fusion.core.scalars import is_real_number
 
 __all__ = ["colour_frame", "from_fuzzy_output", "from_votes", "output_memberships"]
 
@@ -165,7 +166,7 @@ def from_votes(best_two_classes, frame: Frame, prior_weight: float = 0.0) -> Mas
     """
     if not isinstance(frame, Frame):
         raise TypeError(f"frame: expected a belief.Frame, got {type(frame).__name__}")
-    if isinstance(prior_weight, bool) or not isinstance(prior_weight, int | float | np.number):
+    if not is_real_number(prior_weight):
         raise TypeError(f"prior_weight: expected a number ≥ 0, got {type(prior_weight).__name__}")
     if not (np.isfinite(prior_weight) and prior_weight >= 0):
         raise ValueError(f"prior_weight: expected a finite number ≥ 0, got {prior_weight!r}")

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_real_number
 
 __all__ = [
     "DECISION_TOLERANCE",
@@ -58,7 +59,7 @@ def _constants():
 
 def check_eps(eps) -> float:
     """ε as a float in [0, 0.5]; ``TypeError`` for a non-number (or a bool), else ``ValueError``."""
-    if isinstance(eps, bool) or not isinstance(eps, int | float | np.integer | np.floating):
+    if not is_real_number(eps):
         raise TypeError(f"eps: expected a number in [0, 0.5], got {type(eps).__name__}")
     eps = float(eps)
     if not (0.0 <= eps <= 0.5):

@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.data import registry
 
 __all__ = [
@@ -394,7 +395,7 @@ def tune_detection(
     """
     from nao_fusion.vision import balls as vb
 
-    if not isinstance(scene_step, int) or scene_step < 1:
+    if not is_whole_number(scene_step) or scene_step < 1:
         raise ValueError(f"scene_step: expected a positive int, got {scene_step!r}")
     table = registry.load_table(name, "balls")
     table = table[table["split"] == split]

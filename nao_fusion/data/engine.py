@@ -30,6 +30,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from nao_fusion import config
+from nao_fusion.core.scalars import is_whole_number
 
 __all__ = [
     "EngineError",
@@ -55,7 +56,7 @@ def check_workers(workers) -> int | None:
     """``workers`` if it is None or a positive integer, else a ValueError naming it."""
     if workers is None:
         return None
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if not is_whole_number(workers) or workers < 1:
         raise ValueError(
             f"workers: expected a positive number of processes or None, got {workers!r}"
         )

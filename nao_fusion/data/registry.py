@@ -69,6 +69,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion import config
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.data import engine
 
 __all__ = [
@@ -183,7 +184,7 @@ def manifest_keys(table: dict, key: str, allowed: Iterable[str], required: Itera
 
 def manifest_int(value, key: str, *, minimum: int | None = None, maximum: int | None = None):
     """``value`` as an int within [minimum, maximum] (a bool is not an int)."""
-    if isinstance(value, bool) or not isinstance(value, int):
+    if not is_whole_number(value):
         raise ManifestError(f"{key}: expected an integer, got {_got(value)}")
     if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
         lo = "-∞" if minimum is None else minimum
@@ -201,7 +202,7 @@ def manifest_number(
     positive: bool = False,
 ) -> float:
     """``value`` as a finite float within [minimum, maximum] (and > 0 if ``positive``)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if not is_real_number(value):
         raise ManifestError(f"{key}: expected a number, got {_got(value)}")
     v = float(value)
     bad = (
@@ -424,11 +425,7 @@ def encode_png(image: np.ndarray, compression: int) -> bytes:
         raise ValueError(f"image: expected uint8 or uint16, got {image.dtype}")
     if 0 in image.shape[:2]:
         raise ValueError(f"image: expected at least one pixel, got shape {image.shape}")
-    if (
-        isinstance(compression, bool)
-        or not isinstance(compression, int)
-        or not 0 <= compression <= 9
-    ):
+    if not is_whole_number(compression) or not 0 <= compression <= 9:
         raise ValueError(f"compression: expected an int in [0, 9], got {compression!r}")
     bgr = image[..., ::-1] if image.ndim == 3 else image  # OpenCV writes BGR
     ok, buf = cv2.imencode(
@@ -468,7 +465,7 @@ def check_jobs(jobs) -> int:
     """
     if jobs is None:
         return os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int | np.integer) or jobs < 1:
+    if not is_whole_number(jobs) or jobs < 1:
         raise ValueError(
             f"jobs: expected a positive number of processes or None (all cores), got {jobs!r}"
         )
@@ -571,7 +568,7 @@ def _lock_is_held(path: Path) -> bool:
 def _check_wait(wait) -> float | None:
     if wait is None:
         return None
-    if isinstance(wait, bool) or not isinstance(wait, int | float) or not wait >= 0:
+    if not is_real_number(wait) or not wait >= 0:
         raise ValueError(
             f"wait: expected seconds ≥ 0 or None (wait as long as needed), got {wait!r}"
         )

@@ -28,6 +28,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from nao_fusion.core.scalars import is_real_number, is_whole_number
+
 __all__ = [
     "auroc",
     "brier_score",
@@ -112,7 +114,7 @@ def selective_risk(score, correct, coverage: float) -> float:
     0.5
     """
     s, c = _scores_and_correct(score, correct)
-    if isinstance(coverage, bool) or not isinstance(coverage, int | float | np.floating):
+    if not is_real_number(coverage):
         raise TypeError(f"coverage: expected a number in (0, 1], got {coverage!r}")
     if not 0.0 < coverage <= 1.0:
         raise ValueError(f"coverage: expected a number in (0, 1], got {coverage!r}")
@@ -122,7 +124,7 @@ def selective_risk(score, correct, coverage: float) -> float:
 
 
 def _bins(n_bins) -> np.ndarray:
-    if isinstance(n_bins, bool) or not isinstance(n_bins, int | np.integer) or n_bins < 1:
+    if not is_whole_number(n_bins) or n_bins < 1:
         raise ValueError(f"n_bins: expected an integer ≥ 1, got {n_bins!r}")
     return np.linspace(0.0, 1.0, int(n_bins) + 1)
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
+from nao_fusion.core.scalars import is_real_number
 from nao_fusion.evaluation import statistics
 from nao_fusion.evaluation.tables import interval_text
 
@@ -61,7 +61,7 @@ CLAIM_COLUMNS = (
 
 
 def _number(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if not is_real_number(value):
         raise TypeError(f"{what}: expected a number, got {type(value).__name__}")
     return float(value)
 

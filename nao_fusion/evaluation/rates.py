@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import colours, threshold
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.evaluation.statistics import bootstrap_interval, nanmean_columns
 
 __all__ = ["SET_METRICS", "detection_rates", "risk_coverage", "set_outcomes"]
@@ -62,7 +63,7 @@ def detection_rates(
     if not eps_list:
         raise ValueError("eps: expected at least one threshold")
     eps_list = [threshold.check_eps(e) for e in eps_list]
-    if not isinstance(n_boot, int | np.integer) or n_boot < 0:
+    if not is_whole_number(n_boot) or n_boot < 0:
         raise ValueError(f"n_boot: expected an integer ≥ 0, got {n_boot!r}")
     if not 0 < ci < 1:
         raise ValueError(f"ci: expected a number in (0, 1), got {ci}")
@@ -186,7 +187,7 @@ def set_outcomes(sets, truth, n_labels: int) -> pd.DataFrame:
         raise ValueError(
             f"truth: expected integer indices of shape {s.shape}, got {t.dtype} {t.shape}"
         )
-    if isinstance(n_labels, bool) or not isinstance(n_labels, int) or not 1 <= n_labels <= 20:
+    if not is_whole_number(n_labels) or not 1 <= n_labels <= 20:
         raise ValueError(f"n_labels: expected an integer in 1…20, got {n_labels!r}")
     if t.size and (t.min() < 0 or t.max() >= n_labels):
         raise ValueError(f"truth: indices must lie in 0…{n_labels - 1}")

@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from nao_fusion.core.scalars import is_real_number, is_whole_number
+
 __all__ = [
     "PRACTICAL_MARGIN",
     "VERDICTS",
@@ -37,7 +39,7 @@ _BLOCK_VALUES = 4_000_000
 
 
 def _check_level(level) -> float:
-    if isinstance(level, bool) or not isinstance(level, int | float | np.floating):
+    if not is_real_number(level):
         raise TypeError(f"level: expected a number in (0, 1), got {type(level).__name__}")
     if not 0 < level < 1:
         raise ValueError(f"level: expected a number in (0, 1), got {level}")
@@ -45,7 +47,7 @@ def _check_level(level) -> float:
 
 
 def _check_n_boot(n_boot) -> int:
-    if isinstance(n_boot, bool) or not isinstance(n_boot, int | np.integer) or n_boot < 0:
+    if not is_whole_number(n_boot) or n_boot < 0:
         raise ValueError(f"n_boot: expected an integer ≥ 0, got {n_boot!r}")
     return int(n_boot)
 
@@ -53,7 +55,7 @@ def _check_n_boot(n_boot) -> int:
 def _generator(seed) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+    if not is_whole_number(seed):
         raise TypeError(f"seed: expected an int or a numpy Generator, got {type(seed).__name__}")
     return np.random.default_rng(int(seed))
 
@@ -223,7 +225,7 @@ def bootstrap_function(
     """
     if not callable(statistic):
         raise TypeError(f"statistic: expected a callable, got {type(statistic).__name__}")
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+    if not is_whole_number(n) or n < 1:
         raise ValueError(f"n: expected a number of trials ≥ 1, got {n!r}")
     n_boot = _check_n_boot(n_boot)
     alpha = 1.0 - _check_level(level)
@@ -403,7 +405,7 @@ def verdict(ci_low: float, ci_high: float, margin: float = PRACTICAL_MARGIN) -> 
     margin : float
         The smallest difference that matters, > 0.
     """
-    if isinstance(margin, bool) or not isinstance(margin, int | float) or not margin > 0:
+    if not is_real_number(margin) or not margin > 0:
         raise ValueError(f"margin: expected a positive number, got {margin!r}")
     minimum_detectable_difference(ci_low, ci_high)  # validates the interval
     if ci_low > 0:

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core.belief import MassFunction, decide
+from nao_fusion.core.scalars import is_real_number
 from nao_fusion.evaluation.statistics import bootstrap_interval
 
 __all__ = [
@@ -346,7 +347,7 @@ def interval_text(value, low, high, digits: int = 2, *, signed: bool = False) ->
         caller says so in words).
     """
     for name, number in (("value", value), ("low", low), ("high", high)):
-        if isinstance(number, bool) or not isinstance(number, int | float | np.number):
+        if not is_real_number(number):
             raise TypeError(f"{name}: expected a number, got {number!r}")
         if not np.isfinite(number):  # a metric over no trials: say so in words, not "nan"
             raise ValueError(f"{name}: expected a finite number, got {number!r}")

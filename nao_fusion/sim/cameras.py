@@ -54,6 +54,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from nao_fusion.core.scalars import is_whole_number
+
 __all__ = [
     "IP_CAMERA",
     "NAO_TOP",
@@ -98,7 +100,7 @@ class Intrinsics:
     def __post_init__(self) -> None:
         for name in ("width", "height"):
             value = getattr(self, name)
-            if not isinstance(value, int | np.integer) or value < 8:
+            if not is_whole_number(value) or value < 8:
                 raise ValueError(f"{name}: expected an integer number of pixels ≥ 8, got {value!r}")
         for name in ("fx", "fy"):
             value = getattr(self, name)
@@ -234,7 +236,7 @@ class Sensor:
         if self.read_noise < 0 or self.blur_sigma < 0:
             raise ValueError("read_noise, blur_sigma: expected non-negative numbers")
         if self.jpeg_quality is not None and not (
-            isinstance(self.jpeg_quality, int) and 1 <= self.jpeg_quality <= 100
+            is_whole_number(self.jpeg_quality) and 1 <= self.jpeg_quality <= 100
         ):
             raise ValueError(
                 f"jpeg_quality: expected an int in 1–100 or None, got {self.jpeg_quality!r}"

@@ -39,6 +39,7 @@ import pandas as pd
 
 from nao_fusion import config
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.sim.cameras import Camera, Rig, apply_depth_sensor, apply_sensor
 from nao_fusion.sim.lighting import Lighting
 
@@ -885,7 +886,7 @@ def ball_truth(
 def _rng(seed) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
-    if isinstance(seed, np.random.SeedSequence | int | np.integer):
+    if isinstance(seed, np.random.SeedSequence) or is_whole_number(seed):
         return np.random.default_rng(seed)
     raise TypeError(
         f"seed: expected an int, numpy SeedSequence or Generator, got {type(seed).__name__}"
@@ -1034,18 +1035,16 @@ def ball_scene(
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected numpy.random.Generator, got {type(rng).__name__}")
-    if not (isinstance(distance_m, int | float | np.number) and 0.5 <= distance_m <= 4.0):
+    if not (is_real_number(distance_m) and 0.5 <= distance_m <= 4.0):
         raise ValueError(f"distance_m: expected metres in [0.5, 4], got {distance_m!r}")
     for name, value in (
         ("spacing_m", spacing_m),
         ("row_spacing_m", row_spacing_m),
         ("jitter_m", jitter_m),
     ):
-        if not (isinstance(value, int | float | np.number) and 0.0 <= value <= 2.0):
+        if not (is_real_number(value) and 0.0 <= value <= 2.0):
             raise ValueError(f"{name}: expected metres in [0, 2], got {value!r}")
-    if isinstance(n_distractors, bool) or not (
-        isinstance(n_distractors, int | np.integer) and n_distractors >= 0
-    ):
+    if not (is_whole_number(n_distractors) and n_distractors >= 0):
         raise ValueError(f"n_distractors: expected a count ≥ 0, got {n_distractors!r}")
     n = len(colours_)
     if n == 0:

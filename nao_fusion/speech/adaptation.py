@@ -47,6 +47,8 @@ from pathlib import Path
 import numpy as np
 from scipy.special import logsumexp
 
+from nao_fusion.core.scalars import is_real_number
+
 __all__ = [
     "BROAD_CLASSES",
     "AcousticModel",
@@ -576,7 +578,7 @@ class MllrStatistics:
             raise ValueError(
                 f"prior_means: expected shape {self.first_order.shape}, got {prior.shape}"
             )
-        if not (isinstance(tau, int | float) and np.isfinite(tau) and tau > 0):
+        if not (is_real_number(tau) and np.isfinite(tau) and tau > 0):
             raise ValueError(f"tau: expected a prior weight > 0 (frames), got {tau!r}")
         occupancy = self.occupancy[..., None]
         return (tau * prior + self.first_order) / (tau + occupancy)

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from nao_fusion.core.scalars import is_real_number, is_whole_number
+
 __all__ = [
     "MIN_RATE_HZ",
     "WavError",
@@ -125,7 +127,7 @@ def resample_to(samples, rate: int, target: int = 16000) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise WavError("samples: expected finite values, got NaN or infinity")
     for name, value in (("rate", rate), ("target", target)):
-        if not isinstance(value, int | np.integer) or value < MIN_RATE_HZ:
+        if not is_whole_number(value) or value < MIN_RATE_HZ:
             raise WavError(
                 f"{name}: expected an integer sample rate ≥ {MIN_RATE_HZ} Hz, got {value!r}"
             )
@@ -137,11 +139,9 @@ def resample_to(samples, rate: int, target: int = 16000) -> np.ndarray:
 
 def noise_floor(n: int, level_dbfs: float, seed: int) -> np.ndarray:
     """Seeded white Gaussian noise of RMS ``level_dbfs`` (dB re full scale), shape (n,)."""
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+    if not is_whole_number(n) or n < 0:
         raise ValueError(f"n: expected a number of samples ≥ 0, got {n!r}")
-    if isinstance(level_dbfs, bool) or not (
-        isinstance(level_dbfs, int | float | np.number) and math.isfinite(level_dbfs)
-    ):
+    if not (is_real_number(level_dbfs) and math.isfinite(level_dbfs)):
         raise ValueError(f"level_dbfs: expected a finite level in dB, got {level_dbfs!r}")
     rng = np.random.default_rng(seed)
     return rng.standard_normal(n) * 10.0 ** (level_dbfs / 20.0)

@@ -64,6 +64,7 @@ from pathlib import Path
 import numpy as np
 
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_real_number
 from nao_fusion.speech import audio
 
 __all__ = [
@@ -414,7 +415,7 @@ class Recogniser:
         if not 0 <= threshold <= 1:
             raise ValueError(f"threshold: expected a confidence in [0, 1], got {threshold!r}")
         if out_of_grammar_fit is not None and not (
-            isinstance(out_of_grammar_fit, int | float) and out_of_grammar_fit <= 0
+            is_real_number(out_of_grammar_fit) and out_of_grammar_fit <= 0
         ):
             raise ValueError(
                 "out_of_grammar_fit: expected None or a fit ≤ 0 (nats per frame), got "

@@ -18,6 +18,8 @@ import wave
 
 import numpy as np
 
+from nao_fusion.core.scalars import is_whole_number
+
 __all__ = [
     "ESPEAK",
     "SynthesisUnavailableError",
@@ -71,9 +73,9 @@ def synthesise(
     """
     if not isinstance(text, str) or not text.strip():
         raise ValueError(f"text: expected a non-empty string, got {text!r}")
-    if not isinstance(speed_wpm, int | np.integer) or not 80 <= speed_wpm <= 450:
+    if not is_whole_number(speed_wpm) or not 80 <= speed_wpm <= 450:
         raise ValueError(f"speed_wpm: expected words per minute in [80, 450], got {speed_wpm!r}")
-    if not isinstance(pitch, int | np.integer) or not 0 <= pitch <= 99:
+    if not is_whole_number(pitch) or not 0 <= pitch <= 99:
         raise ValueError(f"pitch: expected an integer in [0, 99], got {pitch!r}")
     exe = shutil.which(ESPEAK)
     if exe is None:

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import belief, colours, masses, rulebases
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.evaluation import statistics
 from nao_fusion.evaluation.tables import interval_text
 from nao_fusion.sim import cameras, lighting, scenes
@@ -203,7 +204,7 @@ def episode_setup(seed: int, requested: str | None = None) -> EpisodeSetup:
     ValueError
         ``requested`` is not one of the nine colour terms.
     """
-    if not isinstance(seed, int | np.integer) or seed < 0:
+    if not is_whole_number(seed) or seed < 0:
         raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
     if requested is not None:
         colours.colour_index(requested)

@@ -22,6 +22,7 @@ import numpy as np
 
 from nao_fusion.core import belief, colours, masses, rulebases
 from nao_fusion.core.fuzzy import SugenoSystem
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.studies.colour_constancy import check_method, estimate_white_balance
 from nao_fusion.studies.colour_fusion import combine_sources
 from nao_fusion.studies.colour_observations import check_space
@@ -43,7 +44,7 @@ def _pool(workers: int) -> ThreadPoolExecutor:
 
 
 def _check_workers(workers) -> int:
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer):
+    if not is_whole_number(workers):
         raise TypeError(f"workers: expected a whole number of threads, got {workers!r}")
     if not 1 <= workers <= MAX_WORKERS:
         raise ValueError(f"workers: expected 1 … {MAX_WORKERS} threads, got {workers}")

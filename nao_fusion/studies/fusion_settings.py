@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import belief, colours, masses, rulebases, threshold
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.evaluation import calibration, statistics, tables
 from nao_fusion.studies.colour_fusion import combine_sources, set_label
 from nao_fusion.studies.colour_observations import (
@@ -84,7 +85,7 @@ METRICS: tuple[str, ...] = ("recognition", "coverage", "error", "selective_risk"
 
 
 def _check_eps_value(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+    if not is_real_number(value):
         raise TypeError(f"{what}: expected a number in [0, 0.5], got {value!r}")
     return threshold.check_eps(float(value))
 
@@ -143,7 +144,7 @@ class Setting:
         if self.rule_base not in RULE_BASES:
             raise ValueError(f"rule_base: expected one of {RULE_BASES}, got {self.rule_base!r}")
         if self.tau is not None:
-            if isinstance(self.tau, bool) or not isinstance(self.tau, int | float | np.number):
+            if not is_real_number(self.tau):
                 raise TypeError(f"tau: expected a number in [0, 1] or None, got {self.tau!r}")
             if not 0.0 <= float(self.tau) <= 1.0:
                 raise ValueError(f"tau: expected a threshold in [0, 1], got {self.tau!r}")
@@ -513,7 +514,7 @@ def risk_coverage_point(
 def default_examples(data: SettingData, n: int = 4, *, split: str = "test") -> list:
     """``n`` test balls to show, the same for every setting: seen by every camera, spread over
     the colours (colours in scale order, every second one first), the first trial id of each."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+    if not is_whole_number(n) or n < 1:
         raise ValueError(f"n: expected a positive integer, got {n!r}")
     out = data.outputs[next(iter(data.outputs))]
     trials = out.trials[check_split(split)]

@@ -43,6 +43,7 @@ import pandas as pd
 
 from nao_fusion.core import colours, rulebases
 from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.data import naming
 from nao_fusion.evaluation.statistics import bootstrap_interval
 
@@ -398,7 +399,7 @@ def stratified_folds(truth, folds: int, seed: int) -> np.ndarray:
     by at most one and every fold holds each colour in proportion.
     """
     truth = np.asarray(truth)
-    if not (isinstance(folds, int | np.integer) and 2 <= folds <= truth.size):
+    if not (is_whole_number(folds) and 2 <= folds <= truth.size):
         raise ValueError(f"folds: expected an integer in [2, {truth.size}], got {folds!r}")
     rng = np.random.default_rng(seed)
     out = np.empty(truth.size, dtype=np.intp)
@@ -467,7 +468,7 @@ def choose_iterations(
     """
     from nao_fusion.data.registry import run_jobs
 
-    if not (isinstance(repeats, int | np.integer) and repeats >= 1):
+    if not (is_whole_number(repeats) and repeats >= 1):
         raise ValueError(f"repeats: expected an integer ≥ 1, got {repeats!r}")
     start_variables(space, start)  # a bad start is named here, not inside a worker
     cal = naming.split()[0] if calibration is None else calibration

@@ -33,6 +33,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from nao_fusion import config
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.data import objects as objects_data
 from nao_fusion.sim import objects as objects_mod
 from nao_fusion.vision import features2d, pointcloud, shot
@@ -116,22 +117,22 @@ class RecognitionConfig:
                 f"descriptor_3d: expected 'shot' or 'fpfh', got {self.descriptor_3d!r}"
             )
         w = self.vote_prior_weight
-        if isinstance(w, bool) or not isinstance(w, int | float) or not (np.isfinite(w) and w >= 0):
+        if not (is_real_number(w) and np.isfinite(w) and w >= 0):
             raise ValueError(f"vote_prior_weight: expected a finite number ≥ 0, got {w!r}")
         if self.method_2d not in features2d.METHODS:
             raise ValueError(
                 f"method_2d: expected one of {features2d.METHODS}, got {self.method_2d!r}"
             )
         m = self.max_features_2d
-        if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
+        if m is not None and (not is_whole_number(m) or m < 1):
             raise ValueError(f"max_features_2d: expected a positive integer or None, got {m!r}")
         for name in ("ratio_2d", "ratio_3d"):
             r = getattr(self, name)
-            if r is not None and not (_is_number(r) and 0.0 < r <= 1.0):
+            if r is not None and not (is_real_number(r) and 0.0 < r <= 1.0):
                 raise ValueError(f"{name}: expected a ratio in (0, 1] or None, got {r!r}")
         for name in ("mask_dilate_px", "box_margin_px"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            if not is_whole_number(v) or v < 0:
                 raise ValueError(f"{name}: expected a whole number of pixels ≥ 0, got {v!r}")
         for name in (
             "voxel_m",
@@ -141,17 +142,8 @@ class RecognitionConfig:
             "plane_threshold_m",
         ):
             v = getattr(self, name)
-            if not (_is_number(v) and 0.0 < v <= 1.0):
+            if not (is_real_number(v) and 0.0 < v <= 1.0):
                 raise ValueError(f"{name}: expected metres in (0, 1], got {v!r}")
-
-
-def _is_number(value) -> bool:
-    """A finite real number (not a bool)."""
-    return (
-        not isinstance(value, bool)
-        and isinstance(value, int | float | np.number)
-        and bool(np.isfinite(value))
-    )
 
 
 def config_table(cfg: RecognitionConfig) -> pd.DataFrame:
@@ -317,7 +309,7 @@ def extract_all(
     dict
         view_id → camera → descriptors (K, D); the result does not depend on ``workers``.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if not is_whole_number(workers) or workers < 1:
         raise ValueError(f"workers: expected an integer ≥ 1, got {workers!r}")
     cfg = cfg or RecognitionConfig()
     jobs = [(str(root), row, cfg) for row in views.to_dict("records")]

@@ -16,6 +16,7 @@ import pandas as pd
 
 from nao_fusion.core import colours, rulebases
 from nao_fusion.core.fuzzy import SugenoSystem, parse_rule
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.studies.colour_fusion import compare_camera_sets, recognition_table, set_label
 from nao_fusion.studies.colour_observations import (
     SPACE_COLUMNS,
@@ -120,7 +121,7 @@ def cross_fitted_outputs(
     """
     check_observations(obs)
     check_space(space)
-    if isinstance(folds, bool) or not isinstance(folds, int) or folds < 2:
+    if not is_whole_number(folds) or folds < 2:
         raise ValueError(f"folds: expected an integer ≥ 2, got {folds!r}")
     calib = obs[obs["split"] == "calibration"]
     trial_ids = np.sort(calib["trial"].unique())

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.speech import recognition, synthesis
 from nao_fusion.studies._names import checked_names
 
@@ -121,10 +122,7 @@ def _checked_speeds(speeds) -> tuple[int, ...]:
         values = tuple(speeds)
     except TypeError:
         values = None
-    if not values or not all(
-        isinstance(v, int | np.integer) and not isinstance(v, bool) and 80 <= v <= 450
-        for v in values
-    ):
+    if not values or not all(is_whole_number(v) and 80 <= v <= 450 for v in values):
         raise ValueError(f"speeds: expected words per minute in [80, 450], got {speeds!r}")
     return tuple(int(v) for v in values)
 

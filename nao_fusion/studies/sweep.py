@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from nao_fusion.core import threshold
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.evaluation import statistics
 from nao_fusion.studies.colour_fusion import set_label
 from nao_fusion.studies.colour_observations import SPLITS, check_space
@@ -127,7 +128,7 @@ class SweepGrid:
         if twice:  # a camera fused with itself counts its evidence twice
             raise ValueError(f"camera_sets: expected distinct cameras in a set, got {twice}")
         object.__setattr__(self, "camera_sets", sets)
-        if isinstance(self.n_boot, bool) or not isinstance(self.n_boot, int) or self.n_boot < 0:
+        if not is_whole_number(self.n_boot) or self.n_boot < 0:
             raise ValueError(f"n_boot: expected an integer ≥ 0, got {self.n_boot!r}")
 
 

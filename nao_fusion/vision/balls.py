@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import functools
 import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -38,6 +37,7 @@ import pandas as pd
 
 from nao_fusion import config
 from nao_fusion.core import colours
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.vision.white_balance import WhiteBalance
 
 __all__ = [
@@ -145,7 +145,7 @@ MAX_BLUR_PX = 50.0
 
 def _real(params: Mapping, key: str, low: float, high: float, *, open_low: bool) -> float:
     value = params[key]
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real_number(value):
         raise TypeError(f"{key}: expected a number, got {value!r} ({type(value).__name__})")
     v = float(value)
     if not (math.isfinite(v) and (v > low if open_low else v >= low) and v <= high):
@@ -156,10 +156,10 @@ def _real(params: Mapping, key: str, low: float, high: float, *, open_low: bool)
 
 def _pixels(params: Mapping, key: str, low: int) -> int:
     value = params[key]
-    integral = isinstance(value, numbers.Integral) or (
+    integral = is_whole_number(value) or (
         isinstance(value, float) and math.isfinite(value) and value.is_integer()
     )
-    if isinstance(value, bool) or not integral:
+    if not integral:
         raise TypeError(f"{key}: expected a whole number of pixels, got {value!r}")
     v = int(value)
     if not low <= v <= MAX_RADIUS_PX:

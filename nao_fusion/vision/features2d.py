@@ -36,6 +36,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from nao_fusion.core.scalars import is_whole_number
+
 __all__ = [
     "METHODS",
     "ClassMatches",
@@ -178,9 +180,7 @@ def detect(image, method: str = "sift", mask=None, max_features: int | None = No
     if not isinstance(method, str):
         raise TypeError(f"method: expected a string, got {type(method).__name__}")
     grey = _check_image(image)
-    if max_features is not None and (
-        not isinstance(max_features, int | np.integer) or max_features < 1
-    ):
+    if max_features is not None and (not is_whole_number(max_features) or max_features < 1):
         raise ValueError(f"max_features: expected a positive integer or None, got {max_features!r}")
     cv_mask = None
     if mask is not None:
@@ -335,7 +335,7 @@ def match_to_classes(
         raise ValueError(
             f"train_labels: expected shape ({t.shape[0]},) like train, got {labels.shape}"
         )
-    if not isinstance(n_classes, int | np.integer) or n_classes < 1:
+    if not is_whole_number(n_classes) or n_classes < 1:
         raise ValueError(f"n_classes: expected a positive integer, got {n_classes!r}")
     if labels.size and (
         not np.issubdtype(labels.dtype, np.integer) or labels.min() < 0 or labels.max() >= n_classes

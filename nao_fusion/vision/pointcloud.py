@@ -25,10 +25,11 @@ References
 
 from __future__ import annotations
 
-import numbers
 import os
 
 import numpy as np
+
+from nao_fusion.core.scalars import is_real_number, is_whole_number
 
 # Imported inside a Jupyter kernel, Open3D announces ("Enabling Open3D WebVisualizer", "WebRTC
 # GUI backend enabled") and starts the browser visualizer, which nothing here uses; this is
@@ -87,7 +88,7 @@ def _points(
 def _positive(name: str, value, allow_none: bool = False) -> float | None:
     if value is None and allow_none:
         return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_real_number(value):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     value = float(value)
     if not np.isfinite(value) or value <= 0:
@@ -96,7 +97,7 @@ def _positive(name: str, value, allow_none: bool = False) -> float | None:
 
 
 def _count(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+    if not is_whole_number(value):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
@@ -153,7 +154,7 @@ def depth_to_points(
         )
     fx, fy = _positive("fx", fx), _positive("fy", fy)
     for name, value in (("cx", cx), ("cy", cy)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        if not is_real_number(value) or not np.isfinite(value):
             raise TypeError(f"{name} must be a finite real number, got {value!r}")
     lo = _positive("min_depth", min_depth, allow_none=True)
     hi = _positive("max_depth", max_depth, allow_none=True)
@@ -232,7 +233,7 @@ def remove_background(
     pts = _points("points", points)
     thr = _positive("distance_threshold", distance_threshold)
     n_planes = _count("n_planes", n_planes, minimum=0)
-    if not isinstance(min_plane_fraction, numbers.Real) or not 0 < min_plane_fraction <= 1:
+    if not is_real_number(min_plane_fraction) or not 0 < min_plane_fraction <= 1:
         raise ValueError(f"min_plane_fraction must be in (0, 1], got {min_plane_fraction!r}")
     max_range = _positive("max_range", max_range, allow_none=True)
     iters = _count("num_iterations", num_iterations)
@@ -391,7 +392,7 @@ def iss_keypoints(
     sr = _positive("salient_radius", salient_radius)
     nr = _positive("non_max_radius", non_max_radius)
     for name, g in (("gamma_21", gamma_21), ("gamma_32", gamma_32)):
-        if not isinstance(g, numbers.Real) or not 0 < g <= 1:
+        if not is_real_number(g) or not 0 < g <= 1:
             raise ValueError(f"{name} must be in (0, 1], got {g!r}")
     mn = _count("min_neighbors", min_neighbors)
     if len(pts) == 0:

@@ -56,10 +56,9 @@ References
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
+from nao_fusion.core.scalars import is_whole_number
 from nao_fusion.vision.pointcloud import _points, _positive
 
 __all__ = ["N_BINS", "N_VOLUMES", "SHOT_LENGTH", "find_pcl_reference", "pcl_shot352", "shot352"]
@@ -446,7 +445,7 @@ def pcl_shot352(points, normals, keypoints, radius, lrf_radius=None, threads=1, 
     _check_unit(nrm)
     r = _positive("radius", radius)
     centres = _keypoint_coords(pts, keypoints)
-    if not isinstance(threads, numbers.Integral) or threads < 0:
+    if not is_whole_number(threads) or threads < 0:
         raise ValueError(f"threads must be an integer >= 0, got {threads!r}")
     binary = find_pcl_reference() if binary is None else Path(binary)
     if binary is None or not binary.is_file():

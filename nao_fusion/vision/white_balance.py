@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nao_fusion.core.scalars import is_real_number
+
 __all__ = [
     "TRANSFORMS",
     "WhiteBalance",
@@ -355,9 +357,9 @@ def bottom_strip(shape, fraction: float = 0.15, circles=None, margin: float = 1.
     dims = tuple(int(v) for v in tuple(shape)[:2])
     if len(dims) != 2 or min(dims) <= 0:
         raise ValueError(f"shape: expected (H, W) with positive sizes, got {shape!r}")
-    if not isinstance(fraction, int | float) or not 0 < fraction <= 1:
+    if not is_real_number(fraction) or not 0 < fraction <= 1:
         raise ValueError(f"fraction: expected a share of the rows in (0, 1], got {fraction!r}")
-    if not isinstance(margin, int | float) or not margin >= 1:
+    if not is_real_number(margin) or not margin >= 1:
         raise ValueError(f"margin: expected a radius factor ≥ 1, got {margin!r}")
     h, w = dims
     mask = np.zeros((h, w), bool)

@@ -36,6 +36,7 @@ from importlib import resources
 from pathlib import Path
 
 from nao_fusion.core.fuzzy import LinguisticVariable, MembershipFunction, SugenoSystem
+from nao_fusion.core.scalars import is_real_number
 
 __all__ = ["available", "load", "loads"]
 
@@ -102,7 +103,7 @@ def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
         kwargs["period"] = _positive(system["period"], f"{source}: [system] period")
     if scale is not None:
         if not isinstance(scale, dict) or not all(
-            _is_number(v) and math.isfinite(v) for v in scale.values()
+            is_real_number(v) and math.isfinite(v) for v in scale.values()
         ):
             raise ValueError(f"{source}: [scale] must map colour names to numbers")
         kwargs["scale"] = scale
@@ -117,13 +118,9 @@ def loads(text: str, *, source: str = "<string>") -> SugenoSystem:
     )
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
 def _positive(value, where: str) -> float:
     """A finite number > 0 (a TOML period), else ``ValueError`` naming ``where``."""
-    if not _is_number(value) or not math.isfinite(value) or value <= 0:
+    if not is_real_number(value) or not math.isfinite(value) or value <= 0:
         raise ValueError(f"{where}: expected a finite number > 0, got {value!r}")
     return float(value)
 
@@ -153,7 +150,7 @@ def _variable(raw: dict, k: int, source: str) -> LinguisticVariable:
     if (
         not isinstance(rng, list)
         or len(rng) != 2
-        or not all(_is_number(v) and math.isfinite(v) for v in rng)
+        or not all(is_real_number(v) and math.isfinite(v) for v in rng)
         or not rng[0] < rng[1]
     ):
         raise ValueError(
@@ -168,7 +165,7 @@ def _variable(raw: dict, k: int, source: str) -> LinguisticVariable:
             not isinstance(spec, list)
             or len(spec) < 2
             or not isinstance(spec[0], str)
-            or not all(_is_number(v) for v in spec[1:])
+            or not all(is_real_number(v) for v in spec[1:])
         ):
             raise ValueError(
                 f"{where}: label {label!r}: expected [kind, breakpoints (numbers)...], got {spec!r}"
