@@ -11,7 +11,12 @@ from collections.abc import Iterable
 
 
 def checked_names(
-    values, name: str, allowed: Iterable[str] | None = None, *, empty_ok: bool = False
+    values,
+    name: str,
+    allowed: Iterable[str] | None = None,
+    *,
+    empty_ok: bool = False,
+    distinct: bool = False,
 ) -> tuple[str, ...]:
     """``values`` as a tuple of non-blank strings, each in ``allowed`` if given.
 
@@ -25,12 +30,16 @@ def checked_names(
         The names accepted.
     empty_ok : bool
         Accept no name at all (e.g. ``rules=()``: masses without a fusion).
+    distinct : bool
+        Refuse a name given twice (e.g. a camera fused with itself would count its evidence
+        twice).
 
     Raises
     ------
     ValueError
         ``values`` is a string, not a sequence of non-blank strings, empty (unless
-        ``empty_ok``), or holds a name outside ``allowed``; the message names ``name``.
+        ``empty_ok``), holds a name outside ``allowed``, or (``distinct``) a name twice; the
+        message names ``name``.
     """
     if isinstance(values, str):
         raise ValueError(
@@ -52,4 +61,6 @@ def checked_names(
         bad = [v for v in out if v not in allowed]
         if bad:
             raise ValueError(f"{name}: expected names among {allowed}, got {bad}")
+    if distinct and len(set(out)) != len(out):
+        raise ValueError(f"{name}: expected distinct {name}, got {out}")
     return out

@@ -158,11 +158,10 @@ def fused_masses(
     """
     ycol = f"y_{check_space(space)}"
     check_observations(obs, ycol)
-    cameras = list(checked_names(cameras, "cameras"))
+    # a camera fused with itself would count its evidence twice
+    cameras = list(checked_names(cameras, "cameras", distinct=True))
     if len(cameras) < 2:
         raise ValueError(f"cameras: expected at least two cameras to fuse, got {cameras}")
-    if len(set(cameras)) != len(cameras):  # a camera fused with itself counts twice
-        raise ValueError(f"cameras: expected distinct cameras, got {cameras}")
     rules = checked_names(rules, "rules", empty_ok=True)  # (): the masses without a fusion
     have = sorted(obs["camera"].unique())
     if set(cameras) - set(have):

@@ -41,6 +41,7 @@ import pandas as pd
 from nao_fusion.core import belief, colours, masses, rulebases, threshold
 from nao_fusion.core.scalars import is_real_number, is_whole_number
 from nao_fusion.evaluation import calibration, statistics, tables
+from nao_fusion.studies._names import checked_names
 from nao_fusion.studies.colour_fusion import combine_sources, set_label
 from nao_fusion.studies.colour_observations import (
     SPLITS,
@@ -124,9 +125,7 @@ class Setting:
         cams = self.cameras
         if isinstance(cams, str) or not isinstance(cams, Sequence) or not cams:
             raise TypeError(f"cameras: expected a non-empty tuple of camera names, got {cams!r}")
-        if len(set(cams)) != len(cams):
-            raise ValueError(f"cameras: expected distinct cameras, got {cams!r}")
-        object.__setattr__(self, "cameras", tuple(str(c) for c in cams))
+        object.__setattr__(self, "cameras", checked_names(cams, "cameras", distinct=True))
         check_space(self.space)
         if self.rule not in RULES:
             raise ValueError(f"rule: expected one of {RULES}, got {self.rule!r}")
