@@ -83,3 +83,15 @@ def test_update_results_block_rewrites_only_the_block(tmp_path, table):
     readme.write_text("no markers")
     with pytest.raises(ValueError, match="block"):
         claims.update_results_block(readme, csv)
+
+
+def test_the_results_block_says_what_each_verdict_means_with_the_margin_used(table):
+    head = claims.results_markdown(table).splitlines()[0]
+    margin = f"±{statistics.PRACTICAL_MARGIN:g}"
+    for verdict in statistics.VERDICTS:
+        assert f"{verdict}: " in head, verdict
+    assert margin in head
+    # the margin is the one verdict() uses: an interval just inside it does not hold
+    inside = 0.99 * statistics.PRACTICAL_MARGIN
+    assert statistics.verdict(-inside, inside) == "does not hold"
+    assert statistics.verdict(-inside, 1.01 * statistics.PRACTICAL_MARGIN) == "inconclusive"

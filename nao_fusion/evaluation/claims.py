@@ -195,7 +195,9 @@ def results_markdown(table: pd.DataFrame) -> str:
     lines = [
         f"{len(table)} claims measured on the test splits, 95 % paired bootstrap intervals: "
         + ", ".join(f"{int(counts.get(v, 0))} {v}" for v in statistics.VERDICTS)
-        + " (inconclusive: the interval holds 0 and reaches past the equivalence margin;"
+        + f" (holds: the whole interval lies above 0; does not hold: it lies below 0, or"
+        f" within ±{statistics.PRACTICAL_MARGIN:g} of 0, a difference too small to matter;"
+        " inconclusive: it holds 0 and reaches past that margin;"
         " `mdd` in `figures/claims.csv` gives the smallest difference each could detect).",
         "",
     ]
