@@ -559,20 +559,21 @@ def _run_one(path: Path, outputs, width: int) -> None:
 
 
 #: Wall time of a full run of each notebook run alone on the project's two-core machine (s,
-#: measured on 2026-12-24), by name prefix. Only the order in which notebooks start side by
-#: side (:func:`_run_side_by_side`) reads it: the longest first, so that no long notebook starts
-#: last and runs alone at the end. A notebook missing here starts after these.
+#: measured on 2026-12-25 in one `make reproduce` from a fresh clone, rounded), by name
+#: prefix. Only the order in which notebooks start side by side (:func:`_run_side_by_side`)
+#: reads it: the longest first, so that no long notebook starts last and runs alone at the
+#: end. A notebook missing here starts after these.
 FULL_RUN_SECONDS = {
-    "08_": 820,
-    "07_": 290,
-    "03_": 130,
-    "10_": 100,
-    "09_": 74,
-    "06_": 54,
-    "01_": 42,
-    "02_": 30,
-    "05_": 18,
-    "04_": 11,
+    "08_": 423,
+    "07_": 115,
+    "03_": 41,
+    "10_": 24,
+    "06_": 20,
+    "09_": 18,
+    "01_": 14,
+    "02_": 9,
+    "05_": 8,
+    "04_": 6,
 }
 
 
