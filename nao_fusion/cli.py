@@ -3,7 +3,7 @@
 ``nao-fusion data build NAME`` · ``nao-fusion data verify [NAME]`` · ``nao-fusion data list`` ·
 ``nao-fusion reproduce [--quick] [--only …] [--out DIR] [--jobs N]`` ·
 ``nao-fusion bench [--quick] [--save] [NAME ...]`` ·
-``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] --out DIR`` ·
+``nao-fusion sweep [--quick] [--workers N | --scheduler ADDRESS] [--eps …] [--rules …] … --out DIR`` ·
 ``nao-fusion demo find-ball [--colour C | --speech WAV [--speech WAV …]] [--seed N] [--quick] --out DIR``
 """
 
@@ -88,13 +88,42 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The grid axes ``nao-fusion sweep`` can set, as (option, SweepGrid field).
+SWEEP_AXES = (
+    ("eps", "eps"),
+    ("spaces", "spaces"),
+    ("rules", "rules"),
+    ("camera_sets", "camera_sets"),
+    ("rule_bases", "rule_bases"),
+    ("conditions", "conditions"),
+    ("n_boot", "n_boot"),
+)
+
+
+def sweep_grid(args: argparse.Namespace):
+    """The grid of ``nao-fusion sweep``: the quick or the full grid, with every axis given on
+    the command line in place of its own (:class:`nao_fusion.studies.sweep.SweepGrid` checks
+    the result)."""
+    import dataclasses
+
+    from nao_fusion.studies import sweep as study
+
+    base = study.quick_grid() if args.quick else study.full_grid()
+    given = {field: getattr(args, option) for option, field in SWEEP_AXES}
+    return dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None})
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from nao_fusion import sweep
     from nao_fusion.data import engine, registry
 
     try:
         done = sweep.run_sweep(
-            args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler
+            args.out,
+            quick=args.quick,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            grid=sweep_grid(args),
         )
     except (sweep.SweepError, engine.EngineError, registry.DatasetError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)
@@ -106,16 +135,6 @@ def _sweep(args: argparse.Namespace) -> int:
         + ", ".join(p.name for p in done.figures)
     )
     return 0
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -130,15 +149,86 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _positive_int(text: str) -> int:
+    """argparse type: a whole number ≥ 1."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
     if value < 1:
-        raise argparse.ArgumentTypeError(
-            f"expected a whole number ≥ 1, got {value} (leave --jobs out for all cores)"
-        )
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {value}")
     return value
+
+
+def _names(text: str) -> tuple[str, ...]:
+    """argparse type: comma-separated names, e.g. ``dempster,yager``."""
+    names = tuple(t.strip() for t in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"expected names separated by commas, got {text!r}")
+    return names
+
+
+def _camera_sets(text: str) -> tuple[tuple[str, ...], ...]:
+    """argparse type: comma-separated camera sets, cameras joined by ``+``, e.g.
+    ``nao+ip,nao+ip+webcam``."""
+    sets = tuple(tuple(c.strip() for c in part.split("+")) for part in _names(text))
+    if not all(all(s) for s in sets):
+        raise argparse.ArgumentTypeError(
+            f"expected camera sets such as nao+ip,nao+ip+webcam, got {text!r}"
+        )
+    return sets
+
+
+#: The most thresholds one --eps range may give (a typo such as 0:0.5:0.0001 fails at once).
+MAX_EPS_VALUES = 101
+
+
+def _eps_values(text: str) -> tuple[float, ...]:
+    """argparse type: thresholds ε as ``0.1,0.25,0.4`` or as a range ``START:STOP:STEP``
+    (STOP included when the steps reach it), each rounded to 6 decimals."""
+    import numpy as np
+
+    try:
+        if ":" in text:
+            start, stop, step = (float(v) for v in text.split(":"))
+            if not step > 0 or stop < start:
+                raise ValueError
+            n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            if n > MAX_EPS_VALUES:
+                raise argparse.ArgumentTypeError(
+                    f"expected at most {MAX_EPS_VALUES} thresholds, {text!r} gives {n}"
+                )
+            values = start + step * np.arange(n)
+        else:
+            values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected thresholds such as 0.1,0.25 or a range START:STOP:STEP, got {text!r}"
+        ) from None
+    if not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"expected finite thresholds, got {text!r}")
+    return tuple(float(v) for v in np.round(values, 6))
+
+
+def _count(text: str) -> int:
+    """argparse type: a whole number ≥ 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {text!r}")
+    return value
+
+
+def _processes(text: str) -> int:
+    """argparse type: a number of worker processes, ≥ 1 (leaving the option out: one per
+    core)."""
+    try:
+        return _positive_int(text)
+    except argparse.ArgumentTypeError as error:
+        raise argparse.ArgumentTypeError(
+            f"{error} (leave the option out for one process per core)"
+        ) from None
 
 
 def _seconds(text: str) -> float:
@@ -273,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("name", help="manifest name, e.g. balls or balls_quick")
     build.add_argument(
         "--jobs",
-        type=_positive_int,
+        type=_processes,
         default=None,
         help="worker processes of the local Dask cluster (default: all cores; 1: in this process)",
     )
@@ -344,7 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     where = sw.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_processes,
         default=None,
         help="processes of the local Dask cluster (default: one per core; 1: in this process)",
     )
@@ -360,6 +450,20 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help="directory for sweep.parquet, sweep_summary.csv and sweep_heatmap.png/.svg",
     )
+    axes = sw.add_argument_group(
+        "grid", "each axis given replaces that axis of the full (or --quick) grid"
+    )
+    axes.add_argument(
+        "--eps", type=_eps_values, help="thresholds: 0.1,0.25,0.4 or START:STOP:STEP (0:0.5:0.05)"
+    )
+    axes.add_argument("--spaces", type=_names, help="colour spaces: hsv,lab")
+    axes.add_argument("--rules", type=_names, help="combination rules, e.g. dempster,yager,pcr6")
+    axes.add_argument(
+        "--camera-sets", type=_camera_sets, help="fused sets, e.g. nao+ip,nao+ip+webcam"
+    )
+    axes.add_argument("--rule-bases", type=_names, help="rule bases, e.g. shipped,balls")
+    axes.add_argument("--conditions", type=_names, help="all and/or lighting, distance_m")
+    axes.add_argument("--n-boot", type=_count, help="bootstrap resamples of every interval")
     sw.set_defaults(func=_sweep)
 
     bench = sub.add_parser("bench", help="run benchmarks/ and print ratios against peers")

@@ -348,7 +348,7 @@ def test_cli_refuses_jobs_zero_and_negative_wait(capsys):
             cli.main(["data", "build", "balls_quick", *args])
         assert exit_.value.code == 2
     err = capsys.readouterr().err
-    assert "leave --jobs out for all cores" in err and "expected seconds" in err
+    assert "leave the option out for one process per core" in err and "expected seconds" in err
 
 
 # --------------------------------------------------------------------------------------------

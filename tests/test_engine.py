@@ -143,6 +143,78 @@ def test_sweep_command_line_errors(tmp_path, capsys):
         sweep.run_sweep(tmp_path, workers=2, scheduler="tcp://127.0.0.1:1")
 
 
+def test_sweep_axes_from_the_command_line_replace_only_those_axes(tmp_path):
+    out = tmp_path / "sweep"
+    args = ["--eps", "0.1:0.3:0.1", "--rules", "dempster,pcr6", "--camera-sets", "nao+ip"]
+    args += ["--spaces", "hsv", "--rule-bases", "shipped", "--conditions", "all"]
+    argv = ["sweep", "--quick", *args, "--n-boot", "20", "--workers", "1", "--out", str(out)]
+    assert cli.main(argv) == 0
+    table = pd.read_parquet(out / "sweep.parquet")
+    configurations = table[["rule_base", "space", "cameras", "rule", "eps", "condition"]]
+    assert set(map(tuple, configurations.drop_duplicates().to_numpy())) == {
+        ("shipped", "hsv", "nao+ip", rule, eps, "all")
+        for rule in ("dempster", "pcr6")
+        for eps in (0.1, 0.2, 0.3)
+    }
+    # an axis left out keeps the quick grid's own
+    parsed = cli.build_parser().parse_args(["sweep", "--quick", "--rules", "yager", "--out", "x"])
+    grid = cli.sweep_grid(parsed)
+    quick = sweep_study.quick_grid()
+    assert grid.rules == ("yager",)
+    assert (grid.eps, grid.spaces, grid.camera_sets) == (quick.eps, quick.spaces, quick.camera_sets)
+    assert (grid.rule_bases, grid.conditions, grid.n_boot) == (
+        quick.rule_bases,
+        quick.conditions,
+        quick.n_boot,
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "values"),
+    [
+        ("0:0.5:0.05", tuple(round(0.05 * i, 6) for i in range(11))),
+        ("0.1:0.45:0.1", (0.1, 0.2, 0.3, 0.4)),
+        ("0.25", (0.25,)),
+        ("0.1, 0.4", (0.1, 0.4)),
+    ],
+)
+def test_eps_on_the_command_line_is_a_list_or_a_range_with_its_end(text, values):
+    parsed = cli.build_parser().parse_args(["sweep", "--eps", text, "--out", "x"])
+    assert parsed.eps == values
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--eps", "0:0.5:0"], "argument --eps: expected thresholds"),
+        (["--eps", "0:0.5:0.0001"], "at most 101 thresholds"),
+        (["--eps", "low"], "argument --eps"),
+        (["--camera-sets", "nao+"], "argument --camera-sets"),
+        (["--rules", "dempster,"], "argument --rules"),
+        (["--n-boot", "-1"], "argument --n-boot"),
+    ],
+)
+def test_sweep_axes_that_do_not_parse_are_named(args, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["sweep", "--quick", *args, "--out", "x"])
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--rules", "dempster,magic"], "rules: ['magic'] are not rules of"),
+        (["--eps", "0.1,0.7"], "eps: expected a number in [0, 0.5]"),
+        (["--camera-sets", "nao"], "camera_sets: expected sets of two cameras or more"),
+        (["--conditions", "weather"], "conditions: ['weather'] are not among"),
+    ],
+)
+def test_a_sweep_axis_outside_the_grid_is_named_before_any_work(args, message, tmp_path, capsys):
+    assert cli.main(["sweep", "--quick", *args, "--out", str(tmp_path / "out")]) == 1
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_data_build_on_a_scheduler_gives_the_in_process_bytes(cluster, tmp_path):
     outputs = {}
     for name, kw in {
