@@ -243,6 +243,81 @@ def test_map_means_against_a_loop_over_the_gaussians(model, utterances):
         stats.map_means(prior[:2], tau)
 
 
+def test_variance_scales_against_a_loop_over_the_frames(model, utterances):
+    """h_fd = Σ_t Σ_k γ_tk (o_tfd − μ'_kfd)² / σ²_kfd / Σ_t Σ_k γ_tk, frame by frame."""
+    texts = ("find the green ball", "nao find the purple ball")
+    aligned = [ad.align(utterances[t], t) for t in texts]
+    stats = sum(
+        (ad.MllrStatistics.of_alignment(a, model, second_order=True) for a in aligned),
+        ad.MllrStatistics.zeros(model, second_order=True),
+    )
+    plain = sum(
+        (ad.MllrStatistics.of_alignment(a, model) for a in aligned), ad.MllrStatistics.zeros(model)
+    )
+    assert plain.second_order is None
+    assert np.array_equal(plain.first_order, stats.first_order)  # the mean statistics as before
+    for transform in (ad.MllrTransform.identity(), stats.transform(model)):
+        moved = transform.apply(model.means)
+        num, den = np.zeros((3, 13)), np.zeros(3)
+        for a in aligned:
+            for o, senone in zip(a.features, a.senones, strict=True):
+                if senone < 0:
+                    continue
+                c = model.senone_codebook[senone]
+                log_post = model.density_log_likelihoods(o[None], np.array([c]))[0]  # 3, K
+                log_post = log_post + model.log_weights[:, :, senone]
+                gamma = np.exp(log_post - log_post.max(-1, keepdims=True))
+                gamma /= gamma.sum(-1, keepdims=True)
+                for f in range(3):
+                    sq = (o[f] - moved[c, f]) ** 2 / model.variances[c, f]  # K, 13
+                    num[f] += gamma[f] @ sq
+                    den[f] += gamma[f].sum()
+        expected = num / den[:, None]
+        assert np.allclose(stats.variance_scales(model, transform), expected, rtol=1e-6)
+    # the mean transform brings the data nearer the means: smaller scales on the whole
+    moved_scales = stats.variance_scales(model, stats.transform(model))
+    assert moved_scales.mean() < stats.variance_scales(model, ad.MllrTransform.identity()).mean()
+
+
+def test_second_order_sums_are_additive_and_never_mixed(model, utterances):
+    text = "find the green ball"
+    a = ad.align(utterances[text], text)
+    with_second = ad.MllrStatistics.of_alignment(a, model, second_order=True)
+    without = ad.MllrStatistics.of_alignment(a, model)
+    assert np.allclose(
+        (with_second + with_second - with_second).second_order, with_second.second_order
+    )
+    mask = np.zeros(model.means.shape[0], bool)
+    mask[:5] = True
+    assert not with_second.restricted(mask).second_order[5:].any()
+    with pytest.raises(ValueError, match="second-order"):
+        with_second + without
+    with pytest.raises(ValueError, match="second-order"):
+        without.variance_scales(model, ad.MllrTransform.identity())
+    with pytest.raises(ValueError, match="no aligned frames"):
+        ad.MllrStatistics.zeros(model, second_order=True).variance_scales(
+            model, ad.MllrTransform.identity()
+        )
+
+
+def test_a_model_with_other_variances_decodes_with_them(model, utterances, tmp_path):
+    pcm = utterances["nao please find the brown ball"]
+    plain = recognition.Recogniser(warps=(1.0,)).phrase_scores(pcm)
+    same = ad.write_model(model.means, tmp_path / "same", variances=model.variances)
+    same_scores = recognition.Recogniser(warps=(1.0,), model=same).phrase_scores(pcm)
+    seen = np.isfinite(plain)
+    assert np.array_equal(np.isfinite(same_scores), seen)
+    assert np.abs(same_scores[seen] - plain[seen]).max() < 1e-3  # the floor rounds nothing away
+    wide = ad.write_model(model.means, tmp_path / "wide", variances=2 * model.variances)
+    wide_scores = recognition.Recogniser(warps=(1.0,), model=wide).phrase_scores(pcm)
+    both = np.isfinite(wide_scores) & seen
+    assert both.any() and np.abs(wide_scores[both] - plain[both]).min() > 10  # every score moves
+    for bad in (model.variances[:2], -model.variances, np.full_like(model.variances, np.nan)):
+        with pytest.raises(ValueError, match="variances"):
+            ad.write_model(model.means, tmp_path / "bad", variances=bad)
+    assert not (tmp_path / "bad").exists()
+
+
 def test_class_means_recover_one_affine_map_per_class(model):
     """Statistics made by a known affine map per class (every Gaussian's frames averaging
     A_c μ + b_c): each class's transform is recovered exactly, which no global one can."""

@@ -86,24 +86,25 @@ def _levers_of(item: tuple) -> list[dict]:
     return rows
 
 
-def grid_trials(voices, speeds, *, jobs: int) -> pd.DataFrame:
-    """Every command of the grid heard by the recogniser and by every setting of
-    :data:`SETTINGS`, one row per (setting, command)."""
+def grid_trials(voices, speeds, *, jobs: int, levers=_levers_of) -> pd.DataFrame:
+    """Every command of the grid heard by the recogniser and, voice by voice, by ``levers``
+    (a function of ``(voice, commands)`` giving that voice's rows: default every setting of
+    :data:`SETTINGS`), one row per (setting, command)."""
     trials = sc.recognition_trials(
         voices, speeds, settings={sc.OURS: sc.SETTINGS[sc.OURS]}, jobs=jobs
     )
     ours = sc._adapted_commands(trials)
     items = [(v, sc._command_tuples(g)) for v, g in ours.groupby("voice", sort=False)]
-    groups = run_jobs(_levers_of, items, jobs=jobs, progress=True, desc="voices", unit="voice")
+    groups = run_jobs(levers, items, jobs=jobs, progress=True, desc="voices", unit="voice")
     return pd.concat([trials, pd.DataFrame([r for g in groups for r in g])], ignore_index=True)
 
 
-def table(trials: pd.DataFrame) -> pd.DataFrame:
-    """Per setting: ``speech_levers.lever_table`` against :data:`MLLR`, with the commands the
-    recogniser accepted (its confidence and fit tests)."""
-    out = lever_table(trials, list(SETTINGS), reference=MLLR)
+def table(trials: pd.DataFrame, settings=SETTINGS) -> pd.DataFrame:
+    """Per setting of ``settings``: ``speech_levers.lever_table`` against :data:`MLLR`, with
+    the commands the recogniser accepted (its confidence and fit tests)."""
+    out = lever_table(trials, list(settings), reference=MLLR)
     accepted = trials.groupby("setting")["accepted"].sum()
-    return out.assign(accepted_by_recogniser=[int(accepted[name]) for name in SETTINGS])
+    return out.assign(accepted_by_recogniser=[int(accepted[name]) for name in settings])
 
 
 def main() -> None:

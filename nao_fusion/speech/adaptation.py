@@ -483,21 +483,32 @@ class MllrStatistics:
         (n_codebook, 3, n_density, 13): Σ_t γ_t(density) o_t.
     frames : int
         Aligned frames accumulated.
+    second_order : ndarray or None
+        (n_codebook, 3, n_density, 13): Σ_t γ_t(density) o_t², element-wise, for a variance
+        transform (:meth:`variance_scales`); None where not accumulated (the mean transform
+        does not need it).
     """
 
     occupancy: np.ndarray
     first_order: np.ndarray
     frames: int
+    second_order: np.ndarray | None = None
 
     @classmethod
-    def zeros(cls, model: AcousticModel) -> MllrStatistics:
-        """No data."""
-        return cls(np.zeros(model.means.shape[:3]), np.zeros(model.means.shape), 0)
+    def zeros(cls, model: AcousticModel, *, second_order: bool = False) -> MllrStatistics:
+        """No data (``second_order``: with a zero :attr:`second_order`)."""
+        shape = model.means.shape
+        return cls(
+            np.zeros(shape[:3]), np.zeros(shape), 0, np.zeros(shape) if second_order else None
+        )
 
     @classmethod
-    def of_alignment(cls, alignment: Alignment, model: AcousticModel) -> MllrStatistics:
+    def of_alignment(
+        cls, alignment: Alignment, model: AcousticModel, *, second_order: bool = False
+    ) -> MllrStatistics:
         """The E step on one aligned utterance: every frame's posterior over the densities of
-        its senone's codebook, γ_t(k) ∝ w_{s,k} N(o_t; μ_k, Σ_k), per stream."""
+        its senone's codebook, γ_t(k) ∝ w_{s,k} N(o_t; μ_k, Σ_k), per stream
+        (``second_order``: :attr:`second_order` too)."""
         keep = alignment.senones >= 0
         feats, senones = alignment.features[keep], alignment.senones[keep]
         codebooks = model.senone_codebook[senones]
@@ -509,15 +520,27 @@ class MllrStatistics:
         one_hot[np.arange(n), codebooks] = 1.0
         # sums over the frames of each codebook, as matrix products
         occupancy = (one_hot.T @ gamma.reshape(n, -1)).reshape(n_codebook, STREAMS, n_density)
-        weighted = (gamma[..., None] * feats[:, :, None, :]).reshape(n, -1)
-        first = (one_hot.T @ weighted).reshape(model.means.shape)
-        return cls(occupancy, first, int(keep.sum()))
+        weighted = gamma[..., None] * feats[:, :, None, :]
+        first = (one_hot.T @ weighted.reshape(n, -1)).reshape(model.means.shape)
+        second = None
+        if second_order:
+            squared = (weighted * feats[:, :, None, :]).reshape(n, -1)
+            second = (one_hot.T @ squared).reshape(model.means.shape)
+        return cls(occupancy, first, int(keep.sum()), second)
+
+    def _second_with(self, other: MllrStatistics, sign: float) -> np.ndarray | None:
+        if (self.second_order is None) != (other.second_order is None):
+            raise ValueError("statistics: one has second-order sums and the other has not")
+        if self.second_order is None:
+            return None
+        return self.second_order + sign * other.second_order
 
     def __add__(self, other: MllrStatistics) -> MllrStatistics:
         return MllrStatistics(
             self.occupancy + other.occupancy,
             self.first_order + other.first_order,
             self.frames + other.frames,
+            self._second_with(other, 1.0),
         )
 
     def __sub__(self, other: MllrStatistics) -> MllrStatistics:
@@ -525,6 +548,7 @@ class MllrStatistics:
             self.occupancy - other.occupancy,
             self.first_order - other.first_order,
             self.frames - other.frames,
+            self._second_with(other, -1.0),
         )
 
     def transform(self, model: AcousticModel) -> MllrTransform:
@@ -556,6 +580,33 @@ class MllrStatistics:
         if not np.all(np.isfinite(w)):
             raise ValueError(f"statistics: the transform is not finite ({self.frames} frames)")
         return MllrTransform(w[..., :CEPSTRA], w[..., CEPSTRA])
+
+    def variance_scales(self, model: AcousticModel, transform: MllrTransform) -> np.ndarray:
+        """One global diagonal variance transform after the mean transform: every variance
+        of stream f and dimension d scaled by
+
+        h_fd = Σ_k Σ_t γ_tk (o_tfd − μ'_kfd)² / σ²_kfd  /  Σ_k Σ_t γ_tk,
+
+        μ' the means moved by ``transform``: the maximum-likelihood scale of a transform
+        σ'² = h σ² shared by every Gaussian (M. J. F. Gales, P. C. Woodland, "Mean and
+        variance adaptation within the MLLR framework", Computer Speech and Language 10(4),
+        1996, with H diagonal). Returns (3, 13).
+
+        Raises
+        ------
+        ValueError
+            No :attr:`second_order` (accumulate with ``second_order=True``), or no data.
+        """
+        if self.second_order is None:
+            raise ValueError("statistics: no second-order sums (of_alignment(second_order=True))")
+        moved = transform.apply(model.means)  # n_codebook, 3, K, 13
+        occ = self.occupancy[..., None]
+        squares = self.second_order - 2 * moved * self.first_order + moved**2 * occ
+        weight = occ[..., 0].sum(axis=(0, 2))  # per stream
+        if not np.all(weight > 0):
+            raise ValueError(f"statistics: no aligned frames ({self.frames} frames)")
+        h = (squares / model.variances).sum(axis=(0, 2)) / weight[:, None]
+        return np.maximum(h, 1e-3)  # a rounding below 0 never gives a zero variance
 
     def map_means(self, prior_means: np.ndarray, tau: float) -> np.ndarray:
         """Maximum a posteriori means, μ̂ = (τ μ₀ + Σ_t γ_t o_t) / (τ + Σ_t γ_t), per Gaussian
@@ -594,7 +645,10 @@ class MllrStatistics:
             )
         occupancy = np.where(mask[:, None, None], self.occupancy, 0.0)
         first = np.where(mask[:, None, None, None], self.first_order, 0.0)
-        return MllrStatistics(occupancy, first, int(np.rint(occupancy[:, 0].sum())))
+        second = None
+        if self.second_order is not None:
+            second = np.where(mask[:, None, None, None], self.second_order, 0.0)
+        return MllrStatistics(occupancy, first, int(np.rint(occupancy[:, 0].sum())), second)
 
 
 #: Broad phonetic classes of the model's base phones, for :func:`class_means`: CMUdict's
@@ -690,8 +744,11 @@ MODEL_FILES = (
 )
 
 
-def write_model(means: np.ndarray, directory: str | os.PathLike) -> Path:
-    """A copy of the wheel's acoustic model (:func:`model_dir`) whose means are ``means``.
+def write_model(
+    means: np.ndarray, directory: str | os.PathLike, *, variances: np.ndarray | None = None
+) -> Path:
+    """A copy of the wheel's acoustic model (:func:`model_dir`) whose means are ``means``
+    (and variances ``variances``, if given).
 
     For means no single MLLR transform gives (:func:`class_means`,
     :meth:`MllrStatistics.map_means`), decoded with ``Recogniser(model=directory)``. The
@@ -704,6 +761,9 @@ def write_model(means: np.ndarray, directory: str | os.PathLike) -> Path:
         (n_codebook, 3, n_density, 13), the shape of the wheel's.
     directory : path
         Where the model goes; must not exist yet.
+    variances : ndarray, optional
+        The same shape, every value > 0 (e.g. scaled by :meth:`MllrStatistics.variance_scales`);
+        default: the wheel's variances (linked).
 
     Returns
     -------
@@ -716,7 +776,15 @@ def write_model(means: np.ndarray, directory: str | os.PathLike) -> Path:
     expected = AcousticModel.load().means.shape
     if np.shape(means) != expected:
         raise ValueError(f"means: expected the wheel's shape {expected}, got {np.shape(means)}")
-    data = _s3_gaussians_bytes(means)
+    written = {"means": _s3_gaussians_bytes(means)}
+    if variances is not None:
+        v = np.asarray(variances, dtype=np.float64)
+        if v.shape != expected or not np.all(np.isfinite(v) & (v > 0)):
+            raise ValueError(
+                f"variances: expected positive finite values of the wheel's shape {expected}, "
+                f"got shape {v.shape}"
+            )
+        written["variances"] = _s3_gaussians_bytes(v)
     target = Path(directory)
     if target.exists():
         raise FileExistsError(f"directory: expected a path that does not exist yet, got {target}")
@@ -725,8 +793,8 @@ def write_model(means: np.ndarray, directory: str | os.PathLike) -> Path:
     partial.mkdir(parents=True)
     try:
         for name in MODEL_FILES:
-            if name == "means":
-                (partial / name).write_bytes(data)
+            if name in written:
+                (partial / name).write_bytes(written[name])
                 continue
             try:
                 (partial / name).symlink_to(source / name)

@@ -186,12 +186,15 @@ def recognition_trials(
     return pd.DataFrame([r for g in groups for r in g], columns=columns)
 
 
-def _voice_statistics(voice: str, commands, model) -> tuple[list, list]:
+def _voice_statistics(
+    voice: str, commands, model, *, second_order: bool = False
+) -> tuple[list, list]:
     """Each of a voice's commands synthesised, and its MLLR statistics: the utterance aligned
     to the phrase the recogniser kept (no statistics where it kept none).
 
     ``commands`` are ``(speed, carrier, colour, text, warp)``; returns the ``(samples,
-    rate)`` of each and its :class:`~nao_fusion.speech.adaptation.MllrStatistics`."""
+    rate)`` of each and its :class:`~nao_fusion.speech.adaptation.MllrStatistics` (with
+    second-order sums if ``second_order``, for a variance transform)."""
     from nao_fusion.speech import adaptation
 
     plain = recognition.Recogniser(warps=(1.0,))
@@ -199,11 +202,12 @@ def _voice_statistics(voice: str, commands, model) -> tuple[list, list]:
     for speed, carrier, colour, text, warp in commands:
         rate, samples = synthesis.synthesise(carrier.replace("…", colour), voice, int(speed))
         audio.append((samples, rate))
-        s = adaptation.MllrStatistics.zeros(model)  # nothing heard: nothing to learn from
+        # nothing heard: nothing to learn from
+        s = adaptation.MllrStatistics.zeros(model, second_order=second_order)
         if isinstance(text, str):
             pcm = plain.decoder_audio(samples, rate)
             aligned = adaptation.align(pcm, text, warp=warp)
-            s = adaptation.MllrStatistics.of_alignment(aligned, model)
+            s = adaptation.MllrStatistics.of_alignment(aligned, model, second_order=second_order)
         stats.append(s)
     return audio, stats
 
