@@ -190,7 +190,7 @@ def _eps_values(text: str) -> tuple[float, ...]:
     try:
         if ":" in text:
             start, stop, step = (float(v) for v in text.split(":"))
-            if not step > 0 or stop < start:
+            if not (np.isfinite([start, stop, step]).all() and step > 0 and stop >= start):
                 raise ValueError
             n = int(np.floor((stop - start) / step + 1e-9)) + 1
             if n > MAX_EPS_VALUES:

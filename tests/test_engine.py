@@ -187,6 +187,8 @@ def test_eps_on_the_command_line_is_a_list_or_a_range_with_its_end(text, values)
     ("args", "message"),
     [
         (["--eps", "0:0.5:0"], "argument --eps: expected thresholds"),
+        (["--eps", "0:inf:0.1"], "argument --eps: expected thresholds"),
+        (["--eps", "0.1,nan"], "argument --eps: expected finite thresholds"),
         (["--eps", "0:0.5:0.0001"], "at most 101 thresholds"),
         (["--eps", "low"], "argument --eps"),
         (["--camera-sets", "nao+"], "argument --camera-sets"),
