@@ -29,6 +29,7 @@ import ast
 import contextlib
 import logging
 import os
+import sys
 import tempfile
 import time
 import tomllib
@@ -365,12 +366,15 @@ def _timing_text(seconds: float, slowest: Sequence[tuple[int, float]]) -> str:
     return text
 
 
-def execute_notebook(path: Path, output: Path) -> list[tuple[int, float]]:
+def execute_notebook(
+    path: Path, output: Path, *, progress: bool = False
+) -> list[tuple[int, float]]:
     """Execute the notebook ``path`` with papermill into ``output``, without run metadata.
 
     The kernel starts in ``path``'s folder and inherits this process's environment. The
     output is stripped (:func:`strip_run_metadata`) whether execution succeeds or fails, so a
-    failed notebook can be read at ``output``.
+    failed notebook can be read at ``output``. ``progress``: a bar over the cells on stderr,
+    named after the notebook and cleared when it ends (the outputs are the same either way).
 
     A kernel that dies before it replies (:data:`KERNEL_DIED_AT_START`: it lost the race for
     its ports to another process, docs/design.md §4.55) is started again, at most
@@ -407,7 +411,12 @@ def execute_notebook(path: Path, output: Path) -> list[tuple[int, float]]:
                     str(path),
                     str(output),
                     cwd=str(Path(path).parent),
-                    progress_bar=False,
+                    # disable=False: the kernels' TQDM_DISABLE is in this process's environment
+                    progress_bar=(
+                        {"desc": Path(path).name, "leave": False, "disable": False}
+                        if progress
+                        else False
+                    ),
                     kernel_name=KERNEL_NAME,
                     config=kernel_config,
                     execution_timeout=CELL_TIMEOUT_S,
@@ -546,16 +555,23 @@ def write_gallery(figures: Path, captions: dict | None = None) -> Path:
 OVERVIEW_PREFIX = "00_"
 
 
-def _run_one(path: Path, outputs, width: int) -> None:
-    """Execute one notebook into ``outputs.notebooks``, printing its name and time."""
-    print(f"reproduce: {path.name:<{width}} ", end="", flush=True)
+def _run_one(path: Path, outputs, width: int, progress: bool = False) -> None:
+    """Execute one notebook into ``outputs.notebooks``, printing its name and time
+    (``progress``: with a bar over its cells meanwhile, the line printed when it ends)."""
+    name = f"reproduce: {path.name:<{width}} "
+    if not progress:
+        print(name, end="", flush=True)
     began = time.perf_counter()
     try:
-        slowest = execute_notebook(path, outputs.notebooks / path.name)
+        slowest = execute_notebook(path, outputs.notebooks / path.name, progress=progress)
     except BaseException:
-        print(f"failed after {time.perf_counter() - began:.1f} s", flush=True)
+        print(
+            f"{name if progress else ''}failed after {time.perf_counter() - began:.1f} s",
+            flush=True,
+        )
         raise
-    print(_timing_text(time.perf_counter() - began, slowest), flush=True)
+    timing = _timing_text(time.perf_counter() - began, slowest)
+    print(f"{name if progress else ''}{timing}", flush=True)
 
 
 #: Wall time of a full run of each notebook run alone on the project's two-core machine (s,
@@ -740,6 +756,9 @@ def reproduce(
         "MPLBACKEND": None,  # the inline backend, so executed notebooks keep their figures
     }
     width = max(len(p.name) for p in paths)
+    # a bar over each notebook's cells where someone watches (asked before the kernels'
+    # TQDM_DISABLE enters this process's environment)
+    progress = config.progress_enabled() and sys.stderr.isatty()
     # the overview renders the merged claims: it runs after the chapters and the merge
     overview = [p for p in paths if p.name.startswith(OVERVIEW_PREFIX)]
     chapters = [p for p in paths if p not in overview]
@@ -748,7 +767,7 @@ def reproduce(
             _run_side_by_side(chapters, outputs, width, min(jobs, len(chapters)))
         else:
             for path in chapters:
-                _run_one(path, outputs, width)
+                _run_one(path, outputs, width, progress)
     if only is None:
         from nao_fusion.evaluation import claims
 
@@ -761,7 +780,7 @@ def reproduce(
         write_gallery(outputs.figures)
     with _environment(kernel_environment):
         for path in overview:
-            _run_one(path, outputs, width)
+            _run_one(path, outputs, width, progress)
     print(f"reproduce: {len(paths)} notebook(s) in {time.perf_counter() - start:.1f} s")
     where = (
         config.display_path(outputs.figures)

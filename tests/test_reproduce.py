@@ -420,7 +420,7 @@ def test_only_in_place_writes_the_gallery_and_elsewhere_not(monkeypatch, tmp_pat
     listed at once; a run into another folder leaves the gallery alone (no notebook is
     executed here)."""
     written = []
-    monkeypatch.setattr(reproduce, "_run_one", lambda path, outputs, width: None)
+    monkeypatch.setattr(reproduce, "_run_one", lambda path, outputs, width, progress: None)
     monkeypatch.setattr(
         reproduce, "write_gallery", lambda figures, captions=None: written.append(figures)
     )
@@ -574,3 +574,17 @@ def test_the_report_names_the_slowest_cells():
     assert reproduce._timing_text(0.5, []) == "   0.5 s"
     stripped = reproduce.strip_run_metadata(nb)
     assert reproduce.slowest_cells(stripped) == []  # nothing of the run stays committed
+
+
+@pytest.mark.slow
+def test_a_progress_bar_over_the_cells_changes_no_output(tmp_path, monkeypatch, capfd):
+    """With ``progress`` a bar named after the notebook goes to stderr, even with the
+    kernels' TQDM_DISABLE in the environment; the executed notebook is the same bytes."""
+    monkeypatch.setenv("TQDM_DISABLE", "1")
+    one_cell_notebook(tmp_path / "small.ipynb", "print(6 * 7)", "nao-fusion")
+    reproduce.execute_notebook(tmp_path / "small.ipynb", tmp_path / "plain.ipynb")
+    assert "small.ipynb" not in capfd.readouterr().err
+    reproduce.execute_notebook(tmp_path / "small.ipynb", tmp_path / "bar.ipynb", progress=True)
+    assert "small.ipynb" in capfd.readouterr().err
+    assert (tmp_path / "bar.ipynb").read_bytes() == (tmp_path / "plain.ipynb").read_bytes()
+    assert "42" in (tmp_path / "bar.ipynb").read_text()
