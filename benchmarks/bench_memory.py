@@ -10,7 +10,9 @@ Each rule runs in a fresh process, which reports its peak resident set size
 (``getrusage(RUSAGE_SELF).ru_maxrss``: the whole process — Python, numpy, the two inputs,
 the temporaries and the result). ``inputs_mb`` is the size of the two input batches,
 ``result_mb`` the size of the combined batch, ``peak / (inputs + result)`` how much the
-combination needs beyond its unavoidable arrays. The peer column is the target.
+combination needs beyond its unavoidable arrays. The peer column is the target. Most rows
+are dogmatic (no mass on Ω), which the cautious rules refuse: they run with
+``on_dogmatic="discount"``, the discount included in what they measure.
 """
 
 from __future__ import annotations
@@ -48,7 +50,13 @@ def _measure(rule: str, n: int) -> dict:
     """Combine in this process; its peak RSS and the sizes (run by a fresh process)."""
     a, b = sources(n)
     inputs = sum(x.focal.nbytes + x.mass.nbytes for x in (a, b))
-    options = {"on_total_conflict": "vacuous"} if rule == "dempster" else {}
+    options = {
+        "dempster": {"on_total_conflict": "vacuous"},
+        # the sources are dogmatic (m(Ω) = 0) in most rows: the cautious rules discount them
+        # first, as belief.combine offers, and that discount is part of what is measured
+        "cautious": {"on_dogmatic": "discount"},
+        "normalized_cautious": {"on_dogmatic": "discount"},
+    }.get(rule, {})
     t0 = time.perf_counter()
     out = combine([a, b], rule=rule, **options)
     seconds = time.perf_counter() - t0

@@ -26,3 +26,18 @@ def test_results_hold_every_path_and_peer():
         assert set(colour.loc[colour["method"] == method, "rule_base"]) == {"hsv", "lab"}, method
     exact = colour[colour["method"].str.startswith("colour_map exact")]
     assert (exact["same_colour"] == 1.0).all() and (exact["max_abs_dy"] == 0.0).all()
+
+
+def test_the_memory_benchmark_combines_with_every_rule():
+    """Each rule of belief.RULES runs on the benchmark's sources (dogmatic in most rows: the
+    cautious rules discount them first), so ``make bench`` never stops on one of them."""
+    from nao_fusion.core.belief import RULES
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_memory", ROOT / "benchmarks" / "bench_memory.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for rule in RULES:
+        row = bench._measure(rule, 200)
+        assert row["rule"] == rule and row["n"] == 200 and row["result_width"] >= 1
