@@ -220,7 +220,9 @@ def main(quick: bool = False) -> pd.DataFrame:
             "colour_map exact (24-bit table)",
             1e3 * t,
             fuzzy.colour_map(img, fis),
-            f"table built in {build:.1f} s once, loaded from the cache in {load:.2f} s",
+            "preparation not timed in quick mode"
+            if quick
+            else f"table built in {build:.1f} s once, loaded from the cache in {load:.2f} s",
             prep=build,
         )
         lut_build = time.process_time()
