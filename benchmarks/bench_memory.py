@@ -10,7 +10,7 @@ Each rule runs in a fresh process, which reports its peak resident set size
 (``getrusage(RUSAGE_SELF).ru_maxrss``: the whole process — Python, numpy, the two inputs,
 the temporaries and the result). ``inputs_mb`` is the size of the two input batches,
 ``result_mb`` the size of the combined batch, ``peak / (inputs + result)`` how much the
-combination needs beyond its unavoidable arrays. The peer column is the target. Most rows
+combination needs beyond its unavoidable arrays. The target, Dempster's only, is in its row. Most rows
 are dogmatic (no mass on Ω), which the cautious rules refuse: they run with
 ``on_dogmatic="discount"``, the discount included in what they measure.
 """
@@ -87,8 +87,12 @@ def main(quick: bool = False) -> pd.DataFrame:
     table["peak / (inputs + result)"] = (
         table["peak_gb"] * 1e3 / (table["inputs_mb"] + table["result_mb"])
     ).round(2)
-    table["target_gb"] = TARGET_GB if n == N_FULL else np.nan
-    table["meets"] = table["peak_gb"] < TARGET_GB
+    # the target is Dempster's (docs/design.md §6.2); the other rules are reported beside it
+    targeted = (table["rule"] == "dempster") & (n == N_FULL)
+    table["target_gb"] = np.where(targeted, TARGET_GB, np.nan)
+    table["meets"] = [
+        bool(p < TARGET_GB) if t else None for p, t in zip(table["peak_gb"], targeted, strict=True)
+    ]
     return table.round({"seconds": 2, "peak_gb": 3, "inputs_mb": 1, "result_mb": 1})
 
 
