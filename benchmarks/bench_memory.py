@@ -7,11 +7,11 @@ mask per row) and Dirichlet(1, …, 1) masses: 81 products per pair, far more th
 workload (2–3 focal sets per camera), so that the temporaries and the result are large.
 
 Each rule runs in a fresh process, which reports its peak resident set size
-(``getrusage(RUSAGE_SELF).ru_maxrss``: the whole process — Python, numpy, the two inputs,
-the temporaries and the result). ``inputs_mb`` is the size of the two input batches,
-``result_mb`` the size of the combined batch, ``peak / (inputs + result)`` how much the
-combination needs beyond its unavoidable arrays. The target, Dempster's only, is in its row. Most rows
-are dogmatic (no mass on Ω), which the cautious rules refuse: they run with
+(``getrusage(RUSAGE_SELF).ru_maxrss``: the whole process — Python, numpy, the two inputs, the
+temporaries and the result). ``inputs_mb`` is the size of the two input batches, ``result_mb``
+the size of the combined batch, ``peak / (inputs + result)`` how much the combination needs
+beyond its unavoidable arrays. The target, Dempster's only, is in its row. Most rows are
+dogmatic (no mass on Ω), which the cautious rules refuse: they run with
 ``on_dogmatic="discount"``, the discount included in what they measure.
 """
 
