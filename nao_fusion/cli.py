@@ -134,7 +134,35 @@ def _sweep(args: argparse.Namespace) -> int:
         f"{done.seconds:.1f} s; wrote {where}/: {done.parquet.name}, {done.summary.name}, "
         + ", ".join(p.name for p in done.figures)
     )
+    _print_sweep_summary(done.summary)
     return 0
+
+
+#: A sweep summary of at most this many rows is printed after the run (else only its path).
+SUMMARY_ROWS_PRINTED = 40
+
+
+def _print_sweep_summary(path: Path) -> None:
+    """The ε chosen on the calibration split per rule base, space, set and rule, with its test
+    rate and interval, from ``sweep_summary.csv``; only the file's name when it is long."""
+    import numpy as np
+    import pandas as pd
+
+    from nao_fusion.evaluation.tables import interval_text
+
+    summary = pd.read_csv(path)
+    if len(summary) > SUMMARY_ROWS_PRINTED:
+        print(f"sweep: {len(summary)} chosen settings in {path.name}")
+        return
+    numbers = summary[["test_rate", "test_ci_low", "test_ci_high"]].to_numpy(dtype=float)
+    rows = summary[["rule_base", "space", "cameras", "rule", "eps"]].assign(
+        test_rate=[  # a rate over no test trial is said in words, not printed as "nan"
+            interval_text(*values, 3) if np.isfinite(values).all() else "none (no test trial)"
+            for values in numbers
+        ]
+    )
+    print("ε chosen on the calibration split, and its test recognition rate [95 % interval]:")
+    print(rows.rename(columns={"eps": "ε"}).to_string(index=False))
 
 
 def _bench(args: argparse.Namespace) -> int:

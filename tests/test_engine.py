@@ -8,6 +8,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -143,12 +144,17 @@ def test_sweep_command_line_errors(tmp_path, capsys):
         sweep.run_sweep(tmp_path, workers=2, scheduler="tcp://127.0.0.1:1")
 
 
-def test_sweep_axes_from_the_command_line_replace_only_those_axes(tmp_path):
+def test_sweep_axes_from_the_command_line_replace_only_those_axes(tmp_path, capsys):
     out = tmp_path / "sweep"
     args = ["--eps", "0.1:0.3:0.1", "--rules", "dempster,pcr6", "--camera-sets", "nao+ip"]
     args += ["--spaces", "hsv", "--rule-bases", "shipped", "--conditions", "all"]
     argv = ["sweep", "--quick", *args, "--n-boot", "20", "--workers", "1", "--out", str(out)]
     assert cli.main(argv) == 0
+    printed = capsys.readouterr().out
+    summary = pd.read_csv(out / "sweep_summary.csv")
+    assert len(summary) == 2 and "ε chosen on the calibration split" in printed
+    for r in summary.itertuples():  # every chosen setting, with its interval as the file has it
+        assert f"{r.test_rate:.3f} [{r.test_ci_low:.3f}, {r.test_ci_high:.3f}]" in printed
     table = pd.read_parquet(out / "sweep.parquet")
     configurations = table[["rule_base", "space", "cameras", "rule", "eps", "condition"]]
     assert set(map(tuple, configurations.drop_duplicates().to_numpy())) == {
@@ -229,3 +235,20 @@ def test_data_build_on_a_scheduler_gives_the_in_process_bytes(cluster, tmp_path)
         registry.build("tiny", manifest_dir=folder, data_root=folder, **kw)
         outputs[name] = tomllib.loads((folder / "tiny.toml").read_text())["outputs"]
     assert outputs["here"] == outputs["cluster"] and len(outputs["here"]) == 2 * 7 + 2
+
+
+def test_the_printed_sweep_summary_says_none_for_no_test_trial_and_stays_short(tmp_path, capsys):
+    row = {"rule_base": "balls", "space": "hsv", "cameras": "nao+ip", "rule": "dempster"}
+    rates = {"test_rate": 0.9, "test_ci_low": 0.8, "test_ci_high": 0.95}
+    table = pd.DataFrame([{**row, "eps": 0.1, **rates}, {**row, "eps": 0.2, "test_rate": np.nan}])
+    table.to_csv(tmp_path / "short.csv", index=False)
+    cli._print_sweep_summary(tmp_path / "short.csv")
+    printed = capsys.readouterr().out
+    assert "0.900 [0.800, 0.950]" in printed and "none (no test trial)" in printed
+    assert "nan" not in printed
+    long = pd.concat([table.iloc[:1]] * (cli.SUMMARY_ROWS_PRINTED + 1), ignore_index=True)
+    long.to_csv(tmp_path / "long.csv", index=False)
+    cli._print_sweep_summary(tmp_path / "long.csv")
+    assert capsys.readouterr().out.strip() == (
+        f"sweep: {cli.SUMMARY_ROWS_PRINTED + 1} chosen settings in long.csv"
+    )
