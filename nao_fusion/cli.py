@@ -88,16 +88,8 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The grid axes ``nao-fusion sweep`` can set, as (option, SweepGrid field).
-SWEEP_AXES = (
-    ("eps", "eps"),
-    ("spaces", "spaces"),
-    ("rules", "rules"),
-    ("camera_sets", "camera_sets"),
-    ("rule_bases", "rule_bases"),
-    ("conditions", "conditions"),
-    ("n_boot", "n_boot"),
-)
+#: The grid axes ``nao-fusion sweep`` can set: SweepGrid fields, each the dest of its option.
+SWEEP_AXES = ("eps", "spaces", "rules", "camera_sets", "rule_bases", "conditions", "n_boot")
 
 
 def sweep_grid(args: argparse.Namespace):
@@ -109,7 +101,7 @@ def sweep_grid(args: argparse.Namespace):
     from nao_fusion.studies import sweep as study
 
     base = study.quick_grid() if args.quick else study.full_grid()
-    given = {field: getattr(args, option) for option, field in SWEEP_AXES}
+    given = {axis: getattr(args, axis) for axis in SWEEP_AXES}
     return dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None})
 
 

@@ -559,19 +559,17 @@ def _run_one(path: Path, outputs, width: int, progress: bool = False) -> None:
     """Execute one notebook into ``outputs.notebooks``, printing its name and time
     (``progress``: with a bar over its cells meanwhile, the line printed when it ends)."""
     name = f"reproduce: {path.name:<{width}} "
+    # without a bar the name goes first; a bar would overwrite it, so it comes with the time
+    lead = name if progress else ""
     if not progress:
         print(name, end="", flush=True)
     began = time.perf_counter()
     try:
         slowest = execute_notebook(path, outputs.notebooks / path.name, progress=progress)
     except BaseException:
-        print(
-            f"{name if progress else ''}failed after {time.perf_counter() - began:.1f} s",
-            flush=True,
-        )
+        print(f"{lead}failed after {time.perf_counter() - began:.1f} s", flush=True)
         raise
-    timing = _timing_text(time.perf_counter() - began, slowest)
-    print(f"{name if progress else ''}{timing}", flush=True)
+    print(f"{lead}{_timing_text(time.perf_counter() - began, slowest)}", flush=True)
 
 
 #: Wall time of a full run of each notebook run alone on the project's two-core machine (s,

@@ -362,18 +362,14 @@ def _checked_batch_shape(batch_shape) -> tuple[int, ...]:
     """``batch_shape`` (a count or a sequence of counts ≥ 0) as a tuple, else ``TypeError``
     or ``ValueError`` naming it."""
     if is_whole_number(batch_shape):
-        shape: tuple = (batch_shape,)
+        shape: tuple | None = (batch_shape,)
     else:
         try:
             shape = tuple(batch_shape)
         except TypeError:
-            raise TypeError(
-                f"batch_shape: expected a count or a tuple of counts, got {batch_shape!r}"
-            ) from None
-        if not all(is_whole_number(n) for n in shape):
-            raise TypeError(
-                f"batch_shape: expected a count or a tuple of counts, got {batch_shape!r}"
-            )
+            shape = None
+    if shape is None or not all(is_whole_number(n) for n in shape):
+        raise TypeError(f"batch_shape: expected a count or a tuple of counts, got {batch_shape!r}")
     if any(n < 0 for n in shape):
         raise ValueError(f"batch_shape: expected counts ≥ 0, got {batch_shape!r}")
     return tuple(int(n) for n in shape)
